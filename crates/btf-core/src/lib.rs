@@ -1,0 +1,3 @@
+//! Core types of flatbtf.
+pub mod sampling;
+pub use sampling::Direction;

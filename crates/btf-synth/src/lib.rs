@@ -1,0 +1,1 @@
+//! Synthesis of BTFs, Flat-BTFs and VDIMs.
