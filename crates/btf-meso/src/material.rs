@@ -2,22 +2,60 @@
 //!
 //! Evaluation of the BRDFs lives in `btf-synth`; this module only holds parameters.
 
+pub use crate::models::isba::WoodAlbedo;
+pub use crate::models::pulli::KnitAlbedo;
+use crate::noise::fbm3;
+
 /// Linear RGB triple (sRGB primaries, D65 white).
 pub type Rgb = [f32; 3];
 
 /// Spatially varying diffuse albedo, evaluated at a 3D point of the tile.
+///
+/// Every variant is periodic in x and y with period 1 and deterministic (a pure function of
+/// the point and the stored parameters).
 #[derive(Debug, Clone, PartialEq)]
 pub enum Albedo {
     /// The same albedo everywhere.
     Constant(Rgb),
+    /// A colour modulated by smooth 3D value noise (quasi-uniform materials).
+    Noise(NoiseAlbedo),
+    /// Wood of the Isba logs: per-log tint and grain (see [`WoodAlbedo`]).
+    Wood(WoodAlbedo),
+    /// Yarn of the Pulli knit: per-stitch colour (see [`KnitAlbedo`]).
+    Knit(KnitAlbedo),
 }
 
 impl Albedo {
     /// The linear RGB albedo at a point `p` of the tile (periodic in x and y).
-    pub fn at(&self, _p: [f64; 3]) -> Rgb {
+    pub fn at(&self, p: [f64; 3]) -> Rgb {
         match self {
             Albedo::Constant(c) => *c,
+            Albedo::Noise(n) => n.at(p),
+            Albedo::Wood(w) => w.at(p),
+            Albedo::Knit(k) => k.at(p),
         }
+    }
+}
+
+/// `base * (1 + amplitude * (2 noise(p) - 1))` with two octaves of value noise whose lattice
+/// has `cells` cells per tile side.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NoiseAlbedo {
+    /// Mean colour (linear RGB).
+    pub base: Rgb,
+    /// Relative modulation amplitude (0.05 = +-5 %).
+    pub amplitude: f32,
+    /// Noise lattice cells per tile side.
+    pub cells: u32,
+    /// Noise seed.
+    pub seed: u64,
+}
+
+impl NoiseAlbedo {
+    /// The albedo at `p`.
+    pub fn at(&self, p: [f64; 3]) -> Rgb {
+        let f = 1.0 + self.amplitude * (2.0 * fbm3(p, self.cells, 2, self.seed) - 1.0) as f32;
+        [self.base[0] * f, self.base[1] * f, self.base[2] * f]
     }
 }
 

@@ -1,5 +1,7 @@
 //! The triangle mesh of one periodic meso-geometry tile.
 
+use crate::vec3::{add, cross, normalize, sub};
+
 /// A triangle mesh of one tile: x, y in [0, 1], z up, geometry in 0 <= z <= H.
 ///
 /// Architecture invariant: a validated mesh is a disk-topology sheet whose single
@@ -15,4 +17,62 @@ pub struct Mesh {
     pub uvs: Option<Vec<[f64; 2]>>,
     /// Counter-clockwise triangles (seen from the outside/upper side), vertex indices.
     pub triangles: Vec<[u32; 3]>,
+}
+
+impl Mesh {
+    /// Twice the area times the unit normal of triangle `face` (the cross product of its
+    /// edges); its direction is the geometric normal implied by the vertex order.
+    ///
+    /// Panics if `face` or one of its indices is out of range (validate first).
+    pub fn face_cross(&self, face: usize) -> [f64; 3] {
+        let [a, b, c] = self.triangles[face].map(|i| self.positions[i as usize]);
+        cross(sub(b, a), sub(c, a))
+    }
+
+    /// The area of triangle `face` (panics on out-of-range indices, like [`Mesh::face_cross`]).
+    pub fn face_area(&self, face: usize) -> f64 {
+        let c = self.face_cross(face);
+        0.5 * (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt()
+    }
+
+    /// Area-weighted vertex normals: the normalized sum of the geometric normals of the faces
+    /// around each vertex, weighted by face area. A vertex used by no face gets +z.
+    ///
+    /// Panics on out-of-range indices (validate first).
+    pub fn area_weighted_normals(&self) -> Vec<[f64; 3]> {
+        let mut acc = vec![[0.0; 3]; self.positions.len()];
+        for (f, tri) in self.triangles.iter().enumerate() {
+            let c = self.face_cross(f);
+            for &i in tri {
+                acc[i as usize] = add(acc[i as usize], c);
+            }
+        }
+        acc.into_iter()
+            .map(|n| normalize(n).unwrap_or([0.0, 0.0, 1.0]))
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn area_and_normals_of_a_unit_square() {
+        let mesh = Mesh {
+            positions: vec![
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [1.0, 1.0, 0.0],
+                [0.0, 1.0, 0.0],
+            ],
+            normals: vec![[0.0, 0.0, 1.0]; 4],
+            uvs: None,
+            triangles: vec![[0, 1, 2], [0, 2, 3]],
+        };
+        assert!((mesh.face_area(0) + mesh.face_area(1) - 1.0).abs() < 1e-15);
+        for n in mesh.area_weighted_normals() {
+            assert_eq!(n, [0.0, 0.0, 1.0]);
+        }
+    }
 }

@@ -1,4 +1,21 @@
 //! Mean value coordinates parameterization (Floater 2003).
+//!
+//! For an interior vertex i with neighbours j, the parameter u_i solves
+//! `sum_j w_ij (u_j - u_i) = 0` with
+//! `w_ij = (tan(a_ij^- / 2) + tan(a_ij^+ / 2)) / |x_j - x_i|`, where a_ij^-, a_ij^+ are the
+//! angles at x_i of the two triangles adjacent to edge ij. The boundary loop is pinned to the
+//! unit square by arc length ([`crate::boundary::boundary_uv`]). The weights are positive
+//! (every angle is below pi), so with a convex boundary the map is one-to-one (Tutte/Floater):
+//! no triangle flips, whatever the 3D shape (folds and overhangs included).
+
+use btf_meso::Mesh;
+use faer::Mat;
+use faer::linalg::solvers::Solve;
+use faer::sparse::{SparseColMat, Triplet};
+
+use crate::ParamError;
+use crate::boundary::{boundary_loop, boundary_uv};
+use crate::mesh_check::check_mesh;
 
 /// Per-vertex parameter coordinates (s, t) in [0, 1]^2 of a mesh.
 ///
@@ -8,4 +25,155 @@
 pub struct Parameterization {
     /// (s, t) per vertex of the mesh.
     pub uv: Vec<[f64; 2]>,
+}
+
+impl Parameterization {
+    /// The parameterization stored in a mesh's `uvs` (e.g. read from an OBJ `vt`), if any.
+    pub fn from_mesh_uvs(mesh: &Mesh) -> Option<Self> {
+        mesh.uvs
+            .as_ref()
+            .map(|uv| Parameterization { uv: uv.clone() })
+    }
+
+    /// Number of vertices parameterized.
+    pub fn len(&self) -> usize {
+        self.uv.len()
+    }
+
+    /// True when no vertex is parameterized.
+    pub fn is_empty(&self) -> bool {
+        self.uv.is_empty()
+    }
+
+    /// Stores the coordinates as the mesh's `uvs` (what an OBJ export writes as `vt`).
+    pub fn apply_to(&self, mesh: &mut Mesh) {
+        mesh.uvs = Some(self.uv.clone());
+    }
+}
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+fn norm(a: [f64; 3]) -> f64 {
+    dot(a, a).sqrt()
+}
+
+/// Directed mean value weight contributions `(i, j, w)` of every triangle corner: the triangle
+/// (i, j, l) adds `tan(alpha_i / 2) / |x_j - x_i|` to w_ij and `tan(alpha_i / 2) / |x_l - x_i|`
+/// to w_il. Summing over the triangles gives Floater's weights.
+pub fn weight_contributions(mesh: &Mesh) -> Result<Vec<(u32, u32, f64)>, ParamError> {
+    check_mesh(mesh, false)?;
+    let mut out = Vec::with_capacity(mesh.triangles.len() * 6);
+    for (triangle, t) in mesh.triangles.iter().enumerate() {
+        let degenerate = || ParamError::DegenerateTriangle {
+            triangle,
+            vertices: *t,
+        };
+        for k in 0..3 {
+            let (i, j, l) = (t[k], t[(k + 1) % 3], t[(k + 2) % 3]);
+            let xi = mesh.positions[i as usize];
+            let a = sub(mesh.positions[j as usize], xi);
+            let b = sub(mesh.positions[l as usize], xi);
+            let (la, lb) = (norm(a), norm(b));
+            let c = norm(cross(a, b));
+            let denom = la * lb + dot(a, b);
+            // tan(alpha / 2) = sin / (1 + cos) = |a x b| / (|a||b| + a.b), stable near 0.
+            if la <= 0.0 || lb <= 0.0 || c <= 1e-14 * la * lb || denom <= 0.0 {
+                return Err(degenerate());
+            }
+            let th = c / denom;
+            out.push((i, j, th / la));
+            out.push((i, l, th / lb));
+        }
+    }
+    Ok(out)
+}
+
+/// Mean value coordinates parameterization of a tile onto the unit square.
+///
+/// The boundary loop is mapped by 3D arc length onto the square's sides, corners to corners
+/// (s grows with x, t with y), then the interior solves the mean value system with one sparse
+/// LU factorization (faer) and two right-hand sides (s and t).
+///
+/// Errors: structural errors of the mesh, an isolated vertex, a degenerate triangle, the
+/// boundary errors of [`boundary_loop`] and [`boundary_uv`], a singular system or a non-finite
+/// result.
+pub fn mean_value(mesh: &Mesh) -> Result<Parameterization, ParamError> {
+    check_mesh(mesh, true)?;
+    let boundary = boundary_loop(mesh)?;
+    let fixed = boundary_uv(mesh, &boundary)?;
+    let n = mesh.positions.len();
+    let mut uv = vec![[0.0f64; 2]; n];
+    let mut row_of: Vec<usize> = vec![usize::MAX; n];
+    let mut is_boundary = vec![false; n];
+    for &(v, p) in &fixed {
+        uv[v as usize] = p;
+        is_boundary[v as usize] = true;
+    }
+    let mut interior: Vec<usize> = Vec::new();
+    for v in 0..n {
+        if !is_boundary[v] {
+            row_of[v] = interior.len();
+            interior.push(v);
+        }
+    }
+    let m = interior.len();
+    if m == 0 {
+        return Ok(Parameterization { uv });
+    }
+    let contributions = weight_contributions(mesh)?;
+    let mut row_sum = vec![0.0f64; n];
+    for &(i, _, w) in &contributions {
+        row_sum[i as usize] += w;
+    }
+    let mut triplets: Vec<Triplet<usize, usize, f64>> = Vec::with_capacity(contributions.len() + m);
+    let mut rhs = Mat::<f64>::zeros(m, 2);
+    for r in 0..m {
+        triplets.push(Triplet::new(r, r, 1.0));
+    }
+    for &(i, j, w) in &contributions {
+        let r = row_of[i as usize];
+        if r == usize::MAX {
+            continue;
+        }
+        let lambda = w / row_sum[i as usize];
+        let c = row_of[j as usize];
+        if c == usize::MAX {
+            let p = uv[j as usize];
+            rhs[(r, 0)] += lambda * p[0];
+            rhs[(r, 1)] += lambda * p[1];
+        } else {
+            triplets.push(Triplet::new(r, c, -lambda));
+        }
+    }
+    let a = SparseColMat::<usize, f64>::try_new_from_triplets(m, m, &triplets).map_err(|e| {
+        ParamError::SingularSystem {
+            detail: format!("could not assemble the {m}x{m} matrix: {e:?}"),
+        }
+    })?;
+    let lu = a.sp_lu().map_err(|e| ParamError::SingularSystem {
+        detail: format!("sparse LU of the {m}x{m} matrix failed: {e}"),
+    })?;
+    lu.solve_in_place(rhs.as_mut());
+    for (r, &v) in interior.iter().enumerate() {
+        let p = [rhs[(r, 0)], rhs[(r, 1)]];
+        if !p[0].is_finite() || !p[1].is_finite() {
+            return Err(ParamError::NonFiniteResult { vertex: v, uv: p });
+        }
+        uv[v] = p;
+    }
+    Ok(Parameterization { uv })
 }

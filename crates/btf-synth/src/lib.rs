@@ -1,1 +1,67 @@
-//! Synthesis of BTFs, Flat-BTFs and VDIMs.
+//! Synthesis of BTFs, Flat-BTFs and view-dependent indirection maps (report §3.3–3.5).
+//!
+//! A meso-geometry tile ([`btf_meso::Mesh`], x, y in [0, 1), repeated with period 1, z up) and
+//! its material become a [`Scene`]: a BVH over ONE copy of the tile ([`bvh::TileBvh`], obvhs
+//! CWBVH, f32 ray tests in the local frame of a cell) and a 2D DDA over tile cells
+//! ([`trace::PeriodicTracer`]) that traces rays over the periodic repetition. From it:
+//!
+//! - [`reference`]: the reference BTF, orthographic images per (view, light), S x S
+//!   stratified subsamples per texel, streamed view by view;
+//! - [`flat`]: the Flat-BTF on a [`btf_param::GeometryImage`], with the visibility mask per view;
+//! - [`vdim`]: the VDIM per view (unwrapped (s, t) of the first hit), its `R + d δ` encoding
+//!   and its interpolation at any direction; [`packed`]: the GPU texture of Figure 7;
+//! - [`reconstruct`]: `BTF = FBTF ∘ VDIM` with periodic bilinear filtering.
+//!
+//! Values are `pi f_r max(0, n.l) visibility` ([`brdf`]): a white Lambertian lit from the
+//! zenith is 1.0.
+//!
+//! Architecture invariant: the mesh lies inside the tile box (checked), so cells are visited
+//! in ray order and the first cell with a hit holds the closest hit.
+//! Architecture invariant: primary hits depend only on the view and are reused for all
+//! lights; Flat-BTF shadowing depends only on the light and is computed once per light.
+//! Architecture invariant: undefined values are carried by masks, never NaN; every value
+//! produced is finite (grazing directions included).
+//!
+//! ```
+//! use btf_core::Direction;
+//! use btf_meso::{Albedo, Brdf, Material, Mesh};
+//! use btf_synth::{Scene, reference::{ReferenceParams, reference_btf_all}};
+//!
+//! // A flat plane at z = 0 (two triangles).
+//! let mesh = Mesh {
+//!     positions: vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]],
+//!     normals: vec![[0.0, 0.0, 1.0]; 4],
+//!     uvs: None,
+//!     triangles: vec![[0, 1, 2], [0, 2, 3]],
+//! };
+//! let material = Material { albedo: Albedo::Constant([0.5; 3]), brdf: Brdf::Lambert };
+//! let scene = Scene::new(&mesh, material).unwrap();
+//! let params = ReferenceParams { resolution: 4, ..Default::default() };
+//! let btf = reference_btf_all(&scene, &[Direction::from_degrees(30.0, 0.0)],
+//!     &[Direction::from_degrees(60.0, 0.0)], &params).unwrap();
+//! assert!((btf[0][0] - 0.25).abs() < 1e-6); // albedo * cos 60°
+//! ```
+
+// Per-channel RGB loops index several arrays at once; iterator chains would be less clear.
+#![allow(clippy::needless_range_loop)]
+
+pub mod brdf;
+pub mod bvh;
+pub mod error;
+pub mod flat;
+pub mod packed;
+pub mod reconstruct;
+pub mod reference;
+pub mod scene;
+pub mod shadow_map;
+pub mod trace;
+pub mod vdim;
+
+#[cfg(test)]
+mod test_scenes;
+#[cfg(test)]
+mod tests;
+
+pub use error::{Result, SynthError};
+pub use scene::{Indirect, Scene, SurfacePoint};
+pub use trace::{Hit, PeriodicTracer};

@@ -1,0 +1,314 @@
+//! Colour conversions and colour differences (DESIGN §3 "Colour").
+//!
+//! - Linear RGB has the sRGB primaries and the D65 white point (IEC 61966-2-1).
+//! - [`linear_rgb_to_xyz`] uses the RGB→XYZ matrix derived in full precision from the
+//!   standard's primaries (R 0.64, 0.33; G 0.30, 0.60; B 0.15, 0.06) and white (D65
+//!   0.3127, 0.3290), Y of white = 1. The 4-digit matrix printed in the standard is the
+//!   rounding of this one.
+//! - CIELAB uses as reference white the XYZ of RGB (1, 1, 1) ([`WHITE_XYZ`]), so Lab of
+//!   RGB (1, 1, 1) is exactly (100, 0, 0).
+//! - Stability: before the cube-root function of CIELAB, each ratio X/Xn, Y/Yn, Z/Zn is
+//!   clamped to [0, f64::MAX] and NaN is replaced by 0. Negative, huge or NaN inputs therefore
+//!   give finite Lab (negative values count as black).
+//! - ΔE means CIE76 ([`delta_e76`]) unless a column says `de2000` ([`delta_e2000`], Sharma,
+//!   Wu and Dalal 2005, kL = kC = kH = 1).
+
+/// RGB → XYZ matrix (rows X, Y, Z) of linear sRGB, D65, Y of white = 1.
+pub const RGB_TO_XYZ: [[f64; 3]; 3] = [
+    [0.4123907992659594, 0.35758433938387796, 0.1804807884018343],
+    [0.2126390058715103, 0.7151686787677559, 0.07219231536073371],
+    [
+        0.019330818715591825,
+        0.11919477979462596,
+        0.9505321522496607,
+    ],
+];
+
+/// The CIELAB reference white: XYZ of linear RGB (1, 1, 1) (the row sums of [`RGB_TO_XYZ`]).
+pub const WHITE_XYZ: [f64; 3] = [
+    RGB_TO_XYZ[0][0] + RGB_TO_XYZ[0][1] + RGB_TO_XYZ[0][2],
+    RGB_TO_XYZ[1][0] + RGB_TO_XYZ[1][1] + RGB_TO_XYZ[1][2],
+    RGB_TO_XYZ[2][0] + RGB_TO_XYZ[2][1] + RGB_TO_XYZ[2][2],
+];
+
+/// sRGB transfer function: linear value → encoded value (IEC 61966-2-1). Negative input
+/// stays on the linear segment (12.92·x); no clamping.
+pub fn srgb_encode(x: f32) -> f32 {
+    if x <= 0.003_130_8 {
+        12.92 * x
+    } else {
+        1.055 * x.powf(1.0 / 2.4) - 0.055
+    }
+}
+
+/// Inverse sRGB transfer function: encoded value → linear value.
+pub fn srgb_decode(x: f32) -> f32 {
+    if x <= 0.04045 {
+        x / 12.92
+    } else {
+        ((x + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// Linear RGB (sRGB primaries, D65) → CIE XYZ with Y of white = 1.
+pub fn linear_rgb_to_xyz(rgb: [f32; 3]) -> [f64; 3] {
+    let c = rgb.map(f64::from);
+    RGB_TO_XYZ.map(|row| row[0] * c[0] + row[1] * c[1] + row[2] * c[2])
+}
+
+/// CIE XYZ → CIELAB relative to [`WHITE_XYZ`]. Ratios are clamped to [0, f64::MAX] (NaN → 0)
+/// before the cube-root function, so the result is always finite.
+pub fn xyz_to_lab(xyz: [f64; 3]) -> [f64; 3] {
+    const D: f64 = 6.0 / 29.0;
+    let f = |v: f64, white: f64| {
+        let t = v / white;
+        let t = if t.is_nan() {
+            0.0
+        } else {
+            t.clamp(0.0, f64::MAX)
+        };
+        if t > D * D * D {
+            t.cbrt()
+        } else {
+            t / (3.0 * D * D) + 4.0 / 29.0
+        }
+    };
+    let fx = f(xyz[0], WHITE_XYZ[0]);
+    let fy = f(xyz[1], WHITE_XYZ[1]);
+    let fz = f(xyz[2], WHITE_XYZ[2]);
+    [116.0 * fy - 16.0, 500.0 * (fx - fy), 200.0 * (fy - fz)]
+}
+
+/// Linear RGB → CIELAB (see the module docs for the white and the clamping).
+pub fn rgb_to_lab(rgb: [f32; 3]) -> [f64; 3] {
+    xyz_to_lab(linear_rgb_to_xyz(rgb))
+}
+
+/// CIE76 colour difference: Euclidean distance in CIELAB.
+pub fn delta_e76(a: [f64; 3], b: [f64; 3]) -> f64 {
+    let d = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+}
+
+/// CIEDE2000 colour difference (kL = kC = kH = 1), following the implementation notes of
+/// Sharma, Wu and Dalal (2005), including their hue conventions (hue 0 for a neutral colour,
+/// mean hue and hue difference taken on the shorter arc).
+pub fn delta_e2000(lab1: [f64; 3], lab2: [f64; 3]) -> f64 {
+    let [l1, a1, b1] = lab1;
+    let [l2, a2, b2] = lab2;
+    let c1 = a1.hypot(b1);
+    let c2 = a2.hypot(b2);
+    let c_bar = 0.5 * (c1 + c2);
+    let c_bar7 = c_bar.powi(7);
+    let g = 0.5 * (1.0 - (c_bar7 / (c_bar7 + 25f64.powi(7))).sqrt());
+    let a1p = (1.0 + g) * a1;
+    let a2p = (1.0 + g) * a2;
+    let c1p = a1p.hypot(b1);
+    let c2p = a2p.hypot(b2);
+    let hue = |b: f64, a: f64| {
+        if a == 0.0 && b == 0.0 {
+            0.0
+        } else {
+            let h = b.atan2(a).to_degrees();
+            if h < 0.0 { h + 360.0 } else { h }
+        }
+    };
+    let h1p = hue(b1, a1p);
+    let h2p = hue(b2, a2p);
+
+    let dl = l2 - l1;
+    let dc = c2p - c1p;
+    let cc = c1p * c2p;
+    let dh_angle = if cc == 0.0 {
+        0.0
+    } else {
+        let d = h2p - h1p;
+        if d > 180.0 {
+            d - 360.0
+        } else if d < -180.0 {
+            d + 360.0
+        } else {
+            d
+        }
+    };
+    let dh = 2.0 * cc.sqrt() * (0.5 * dh_angle).to_radians().sin();
+
+    let l_bar = 0.5 * (l1 + l2);
+    let c_bar_p = 0.5 * (c1p + c2p);
+    let h_bar = if cc == 0.0 {
+        h1p + h2p
+    } else if (h1p - h2p).abs() <= 180.0 {
+        0.5 * (h1p + h2p)
+    } else if h1p + h2p < 360.0 {
+        0.5 * (h1p + h2p + 360.0)
+    } else {
+        0.5 * (h1p + h2p - 360.0)
+    };
+    let cosd = |deg: f64| deg.to_radians().cos();
+    let t =
+        1.0 - 0.17 * cosd(h_bar - 30.0) + 0.24 * cosd(2.0 * h_bar) + 0.32 * cosd(3.0 * h_bar + 6.0)
+            - 0.20 * cosd(4.0 * h_bar - 63.0);
+    let d_theta = 30.0 * (-((h_bar - 275.0) / 25.0).powi(2)).exp();
+    let c_bar_p7 = c_bar_p.powi(7);
+    let rc = 2.0 * (c_bar_p7 / (c_bar_p7 + 25f64.powi(7))).sqrt();
+    let l50 = (l_bar - 50.0).powi(2);
+    let sl = 1.0 + 0.015 * l50 / (20.0 + l50).sqrt();
+    let sc = 1.0 + 0.045 * c_bar_p;
+    let sh = 1.0 + 0.015 * c_bar_p * t;
+    let rt = -(2.0 * d_theta).to_radians().sin() * rc;
+    let (xl, xc, xh) = (dl / sl, dc / sc, dh / sh);
+    (xl * xl + xc * xc + xh * xh + rt * xc * xh).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Table 1 of Sharma, Wu and Dalal (2005): L1 a1 b1 L2 a2 b2 ΔE00.
+    const SHARMA: [[f64; 7]; 34] = [
+        [50.0000, 2.6772, -79.7751, 50.0000, 0.0000, -82.7485, 2.0425],
+        [50.0000, 3.1571, -77.2803, 50.0000, 0.0000, -82.7485, 2.8615],
+        [50.0000, 2.8361, -74.0200, 50.0000, 0.0000, -82.7485, 3.4412],
+        [
+            50.0000, -1.3802, -84.2814, 50.0000, 0.0000, -82.7485, 1.0000,
+        ],
+        [
+            50.0000, -1.1848, -84.8006, 50.0000, 0.0000, -82.7485, 1.0000,
+        ],
+        [
+            50.0000, -0.9009, -85.5211, 50.0000, 0.0000, -82.7485, 1.0000,
+        ],
+        [50.0000, 0.0000, 0.0000, 50.0000, -1.0000, 2.0000, 2.3669],
+        [50.0000, -1.0000, 2.0000, 50.0000, 0.0000, 0.0000, 2.3669],
+        [50.0000, 2.4900, -0.0010, 50.0000, -2.4900, 0.0009, 7.1792],
+        [50.0000, 2.4900, -0.0010, 50.0000, -2.4900, 0.0010, 7.1792],
+        [50.0000, 2.4900, -0.0010, 50.0000, -2.4900, 0.0011, 7.2195],
+        [50.0000, 2.4900, -0.0010, 50.0000, -2.4900, 0.0012, 7.2195],
+        [50.0000, -0.0010, 2.4900, 50.0000, 0.0009, -2.4900, 4.8045],
+        [50.0000, -0.0010, 2.4900, 50.0000, 0.0010, -2.4900, 4.8045],
+        [50.0000, -0.0010, 2.4900, 50.0000, 0.0011, -2.4900, 4.7461],
+        [50.0000, 2.5000, 0.0000, 50.0000, 0.0000, -2.5000, 4.3065],
+        [50.0000, 2.5000, 0.0000, 73.0000, 25.0000, -18.0000, 27.1492],
+        [50.0000, 2.5000, 0.0000, 61.0000, -5.0000, 29.0000, 22.8977],
+        [50.0000, 2.5000, 0.0000, 56.0000, -27.0000, -3.0000, 31.9030],
+        [50.0000, 2.5000, 0.0000, 58.0000, 24.0000, 15.0000, 19.4535],
+        [50.0000, 2.5000, 0.0000, 50.0000, 3.1736, 0.5854, 1.0000],
+        [50.0000, 2.5000, 0.0000, 50.0000, 3.2972, 0.0000, 1.0000],
+        [50.0000, 2.5000, 0.0000, 50.0000, 1.8634, 0.5757, 1.0000],
+        [50.0000, 2.5000, 0.0000, 50.0000, 3.2592, 0.3350, 1.0000],
+        [
+            60.2574, -34.0099, 36.2677, 60.4626, -34.1751, 39.4387, 1.2644,
+        ],
+        [
+            63.0109, -31.0961, -5.8663, 62.8187, -29.7946, -4.0864, 1.2630,
+        ],
+        [61.2901, 3.7196, -5.3901, 61.4292, 2.2480, -4.9620, 1.8731],
+        [35.0831, -44.1164, 3.7933, 35.0232, -40.0716, 1.5901, 1.8645],
+        [
+            22.7233, 20.0904, -46.6940, 23.0331, 14.9730, -42.5619, 2.0373,
+        ],
+        [36.4612, 47.8580, 18.3852, 36.2715, 50.5065, 21.2231, 1.4146],
+        [90.8027, -2.0831, 1.4410, 91.1528, -1.6435, 0.0447, 1.4441],
+        [90.9257, -0.5406, -0.9208, 88.6381, -0.8985, -0.7239, 1.5381],
+        [6.7747, -0.2908, -2.4247, 5.8714, -0.0985, -2.2286, 0.6377],
+        [2.0776, 0.0795, -1.1350, 0.9033, -0.0636, -0.5514, 0.9082],
+    ];
+
+    #[test]
+    fn ciede2000_sharma_table() {
+        for (i, r) in SHARMA.iter().enumerate() {
+            let a = [r[0], r[1], r[2]];
+            let b = [r[3], r[4], r[5]];
+            let d = delta_e2000(a, b);
+            assert!((d - r[6]).abs() <= 1e-4, "pair {}: {d} != {}", i + 1, r[6]);
+            // symmetric
+            assert!(
+                (delta_e2000(b, a) - d).abs() < 1e-12,
+                "pair {} not symmetric",
+                i + 1
+            );
+        }
+        assert_eq!(delta_e2000([50.0, 10.0, -3.0], [50.0, 10.0, -3.0]), 0.0);
+    }
+
+    #[test]
+    fn lab_of_white_black_and_primaries() {
+        let w = rgb_to_lab([1.0, 1.0, 1.0]);
+        assert!(
+            (w[0] - 100.0).abs() < 1e-9 && w[1].abs() < 1e-9 && w[2].abs() < 1e-9,
+            "{w:?}"
+        );
+        assert_eq!(rgb_to_lab([0.0, 0.0, 0.0]), [0.0, 0.0, 0.0]);
+        let expect = [
+            ([1.0, 0.0, 0.0], [53.24, 80.09, 67.20]),
+            ([0.0, 1.0, 0.0], [87.73, -86.18, 83.18]),
+            ([0.0, 0.0, 1.0], [32.30, 79.19, -107.86]),
+        ];
+        for (rgb, lab) in expect {
+            let got = rgb_to_lab(rgb);
+            for k in 0..3 {
+                assert!(
+                    (got[k] - lab[k]).abs() <= 0.01,
+                    "{rgb:?}: {got:?} != {lab:?}"
+                );
+            }
+        }
+        // mid grey is neutral
+        let g = rgb_to_lab([0.18, 0.18, 0.18]);
+        assert!(g[1].abs() < 1e-9 && g[2].abs() < 1e-9);
+    }
+
+    #[test]
+    fn matrix_matches_srgb_chromaticities() {
+        // each primary's xy chromaticity, and white's
+        let xy = |c: [f64; 3]| (c[0] / (c[0] + c[1] + c[2]), c[1] / (c[0] + c[1] + c[2]));
+        let col = |j: usize| [RGB_TO_XYZ[0][j], RGB_TO_XYZ[1][j], RGB_TO_XYZ[2][j]];
+        for (j, (x, y)) in [(0.64, 0.33), (0.30, 0.60), (0.15, 0.06)]
+            .into_iter()
+            .enumerate()
+        {
+            let (cx, cy) = xy(col(j));
+            assert!(
+                (cx - x).abs() < 1e-12 && (cy - y).abs() < 1e-12,
+                "primary {j}: ({cx}, {cy})"
+            );
+        }
+        let (wx, wy) = xy(WHITE_XYZ);
+        assert!((wx - 0.3127).abs() < 1e-12 && (wy - 0.3290).abs() < 1e-12);
+        assert!((WHITE_XYZ[1] - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn lab_is_finite_for_hostile_input() {
+        for rgb in [
+            [-1.0f32, -5.0, -0.5],
+            [f32::MAX, f32::MAX, f32::MAX],
+            [f32::INFINITY, 0.0, 1.0],
+            [f32::NAN, 0.5, 0.5],
+            [1e30, -1e30, 0.0],
+        ] {
+            let lab = rgb_to_lab(rgb);
+            assert!(lab.iter().all(|v| v.is_finite()), "{rgb:?} -> {lab:?}");
+        }
+        // negatives count as black
+        assert_eq!(rgb_to_lab([-1.0, -1.0, -1.0]), [0.0, 0.0, 0.0]);
+    }
+
+    #[test]
+    fn srgb_round_trip_and_known_values() {
+        for i in 0..=1000 {
+            let x = i as f32 / 1000.0;
+            let y = srgb_decode(srgb_encode(x));
+            assert!((x - y).abs() <= 2e-6, "{x} -> {y}");
+        }
+        assert!((srgb_encode(0.18) - 0.461_356).abs() < 1e-5);
+        assert!((srgb_encode(1.0) - 1.0).abs() < 1e-6);
+        assert!((srgb_decode(0.5) - 0.214_041).abs() < 1e-5);
+        assert_eq!(srgb_encode(0.0), 0.0);
+    }
+
+    #[test]
+    fn delta_e76_is_euclidean() {
+        assert!((delta_e76([50.0, 0.0, 0.0], [53.0, 4.0, 0.0]) - 5.0).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,127 @@
+//! Deterministic pseudo-random numbers and periodic value noise.
+//!
+//! Everything here is a pure function of its inputs and a seed, so a model built twice with the
+//! same seed is bit-identical. Noise is periodic in x and y with an integer lattice period, so
+//! the tile repeats seamlessly.
+
+/// One step of splitmix64 (Steele, Lea and Flood 2014): advances `state` and returns 64 bits.
+pub(crate) fn splitmix64(state: &mut u64) -> u64 {
+    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    mix64(*state)
+}
+
+/// The splitmix64 finalizer: a bijective avalanche mix of 64 bits.
+pub(crate) fn mix64(mut z: u64) -> u64 {
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// A small seeded generator (splitmix64 stream).
+#[derive(Debug, Clone)]
+pub(crate) struct Rng(u64);
+
+impl Rng {
+    /// A generator for `seed`, decorrelated per `stream` (e.g. one stream per model).
+    pub(crate) fn new(seed: u64, stream: u64) -> Self {
+        Rng(mix64(seed ^ mix64(stream.wrapping_add(0x5EED))))
+    }
+
+    /// A uniform number in [0, 1).
+    pub(crate) fn unit(&mut self) -> f64 {
+        (splitmix64(&mut self.0) >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+
+    /// A uniform number in [a, b).
+    pub(crate) fn range(&mut self, a: f64, b: f64) -> f64 {
+        a + (b - a) * self.unit()
+    }
+
+    /// A uniform number in [-1, 1).
+    pub(crate) fn signed(&mut self) -> f64 {
+        2.0 * self.unit() - 1.0
+    }
+}
+
+/// Hash of three lattice coordinates and a seed, uniform in [0, 1).
+pub(crate) fn hash_unit(a: i64, b: i64, c: i64, seed: u64) -> f64 {
+    let mut h = mix64(seed ^ 0xA076_1D64_78BD_642F);
+    h = mix64(h ^ (a as u64).wrapping_mul(0xE703_7ED1_A0B4_28DB));
+    h = mix64(h ^ (b as u64).wrapping_mul(0x8EBC_6AF0_9C88_C6E3));
+    h = mix64(h ^ (c as u64).wrapping_mul(0x5899_65CC_7537_4CC3));
+    (h >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+}
+
+/// Quintic fade `6t^5 - 15t^4 + 10t^3` (C2 at lattice points).
+fn fade(t: f64) -> f64 {
+    t * t * t * (t * (t * 6.0 - 15.0) + 10.0)
+}
+
+/// Value noise in [0, 1] at (x, y, z), periodic in x and y with period 1 when `cells` lattice
+/// cells span the unit tile; z uses the same lattice spacing and is not periodic.
+pub(crate) fn value_noise3(p: [f64; 3], cells: u32, seed: u64) -> f64 {
+    let n = cells.max(1) as i64;
+    let s = [p[0] * n as f64, p[1] * n as f64, p[2] * n as f64];
+    let i = s.map(|c| c.floor());
+    let f = [fade(s[0] - i[0]), fade(s[1] - i[1]), fade(s[2] - i[2])];
+    let (ix, iy, iz) = (i[0] as i64, i[1] as i64, i[2] as i64);
+    let corner = |dx: i64, dy: i64, dz: i64| {
+        hash_unit(
+            (ix + dx).rem_euclid(n),
+            (iy + dy).rem_euclid(n),
+            iz + dz,
+            seed,
+        )
+    };
+    let lerp = |a: f64, b: f64, t: f64| a + (b - a) * t;
+    let x00 = lerp(corner(0, 0, 0), corner(1, 0, 0), f[0]);
+    let x10 = lerp(corner(0, 1, 0), corner(1, 1, 0), f[0]);
+    let x01 = lerp(corner(0, 0, 1), corner(1, 0, 1), f[0]);
+    let x11 = lerp(corner(0, 1, 1), corner(1, 1, 1), f[0]);
+    lerp(lerp(x00, x10, f[1]), lerp(x01, x11, f[1]), f[2])
+}
+
+/// Fractal sum of `octaves` value-noise octaves (doubling frequency, halving amplitude),
+/// normalized to [0, 1]; periodic like [`value_noise3`].
+pub(crate) fn fbm3(p: [f64; 3], cells: u32, octaves: u32, seed: u64) -> f64 {
+    let (mut sum, mut amp, mut norm) = (0.0, 1.0, 0.0);
+    let mut c = cells.max(1);
+    for o in 0..octaves.max(1) {
+        sum += amp * value_noise3(p, c, seed.wrapping_add(o as u64 * 0x9E37));
+        norm += amp;
+        amp *= 0.5;
+        c = c.saturating_mul(2);
+    }
+    sum / norm
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rng_is_deterministic_and_in_range() {
+        let mut a = Rng::new(7, 1);
+        let mut b = Rng::new(7, 1);
+        let mut c = Rng::new(8, 1);
+        let va: Vec<f64> = (0..100).map(|_| a.unit()).collect();
+        let vb: Vec<f64> = (0..100).map(|_| b.unit()).collect();
+        let vc: Vec<f64> = (0..100).map(|_| c.unit()).collect();
+        assert_eq!(va, vb);
+        assert_ne!(va, vc);
+        assert!(va.iter().all(|&x| (0.0..1.0).contains(&x)));
+        let mean = va.iter().sum::<f64>() / 100.0;
+        assert!((mean - 0.5).abs() < 0.1, "mean {mean}");
+    }
+
+    #[test]
+    fn noise_is_periodic_in_x_and_y() {
+        for k in 0..20 {
+            let p = [0.037 * k as f64, 0.71 - 0.029 * k as f64, 0.05];
+            let a = fbm3(p, 5, 3, 11);
+            let b = fbm3([p[0] + 1.0, p[1] - 2.0, p[2]], 5, 3, 11);
+            assert!((a - b).abs() < 1e-12, "{a} vs {b}");
+            assert!((0.0..=1.0).contains(&a));
+        }
+    }
+}

@@ -1,0 +1,220 @@
+//! Distortion of a parameterization: area stretch, conformal (angle) distortion, flips.
+
+use std::fmt;
+
+use btf_meso::Mesh;
+
+use crate::Parameterization;
+
+/// A 2D triangle counts as degenerate when |signed area| is at most this fraction of the mean
+/// |signed area| of the mesh's triangles.
+pub const DEGENERATE_2D_RELATIVE: f64 = 1e-12;
+
+/// Distortion of one triangle under a parameterization.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TriangleDistortion {
+    /// 3D area.
+    pub area_3d: f64,
+    /// Signed 2D area in (s, t) (positive: orientation kept).
+    pub area_2d: f64,
+    /// `(A3d / sum A3d) / (A2d / sum A2d)`: above 1, the triangle got less parameter space than
+    /// its share of the surface (undersampled by a Flat-BTF). Infinite for a flipped or
+    /// degenerate triangle.
+    pub area_stretch: f64,
+    /// Conformal distortion `sigma1 / sigma2 >= 1` of the affine map from (s, t) to the 3D
+    /// triangle (1 = angles kept). Infinite for a flipped or degenerate triangle.
+    pub conformal: f64,
+}
+
+/// Summary of the distortion of a parameterization.
+///
+/// Stretch and conformal statistics are taken over the triangles that are neither flipped
+/// nor degenerate in 2D; means are weighted by normalized 3D area.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DistortionReport {
+    /// Number of triangles.
+    pub triangles: usize,
+    /// Smallest per-triangle area stretch.
+    pub area_stretch_min: f64,
+    /// Mean area stretch weighted by normalized 3D area, `sum a3 * (a3 / a2)` with normalized
+    /// areas: 1 exactly when the map is area-uniform, above 1 otherwise (Cauchy-Schwarz).
+    pub area_stretch_mean: f64,
+    /// Largest per-triangle area stretch.
+    pub area_stretch_max: f64,
+    /// Mean conformal distortion `sigma1 / sigma2` of the Jacobian, 3D-area weighted.
+    pub angle_distortion_mean: f64,
+    /// Largest conformal distortion `sigma1 / sigma2`.
+    pub angle_distortion_max: f64,
+    /// Triangles with non-positive signed 2D area (this count includes exact zeros).
+    pub flipped: usize,
+    /// Triangles whose |signed 2D area| is at most [`DEGENERATE_2D_RELATIVE`] times the mean
+    /// (these may also be counted in `flipped`).
+    pub degenerate_2d: usize,
+}
+
+impl fmt::Display for DistortionReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{} triangles: area stretch min {:.4} / mean {:.4} / max {:.4} \
+             (normalized 3D area over normalized 2D area, 3D-area weighted mean); \
+             conformal distortion sigma1/sigma2 mean {:.4} / max {:.4}; \
+             {} flipped, {} degenerate in parameter space",
+            self.triangles,
+            self.area_stretch_min,
+            self.area_stretch_mean,
+            self.area_stretch_max,
+            self.angle_distortion_mean,
+            self.angle_distortion_max,
+            self.flipped,
+            self.degenerate_2d
+        )
+    }
+}
+
+fn area_3d(p0: [f64; 3], p1: [f64; 3], p2: [f64; 3]) -> f64 {
+    let e1 = [p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]];
+    let e2 = [p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2]];
+    let c = [
+        e1[1] * e2[2] - e1[2] * e2[1],
+        e1[2] * e2[0] - e1[0] * e2[2],
+        e1[0] * e2[1] - e1[1] * e2[0],
+    ];
+    0.5 * (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt()
+}
+
+/// Signed area of a 2D triangle (positive when counter-clockwise).
+pub fn signed_area_2d(u0: [f64; 2], u1: [f64; 2], u2: [f64; 2]) -> f64 {
+    0.5 * ((u1[0] - u0[0]) * (u2[1] - u0[1]) - (u1[1] - u0[1]) * (u2[0] - u0[0]))
+}
+
+/// Conformal distortion sigma1 / sigma2 of the affine map taking the 2D triangle u onto the 3D
+/// triangle p; infinite when either is degenerate.
+fn conformal_distortion(p: [[f64; 3]; 3], u: [[f64; 2]; 3]) -> f64 {
+    let e1 = [p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]];
+    let e2 = [p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]];
+    let l1 = (e1[0] * e1[0] + e1[1] * e1[1] + e1[2] * e1[2]).sqrt();
+    if l1 <= 0.0 {
+        return f64::INFINITY;
+    }
+    // Local orthonormal frame of the 3D triangle: x along e1, y in the plane.
+    let q2x = (e1[0] * e2[0] + e1[1] * e2[1] + e1[2] * e2[2]) / l1;
+    let e2sq = e2[0] * e2[0] + e2[1] * e2[1] + e2[2] * e2[2];
+    let q2y = (e2sq - q2x * q2x).max(0.0).sqrt();
+    // U columns: u1 - u0, u2 - u0.
+    let (a, b) = (u[1][0] - u[0][0], u[2][0] - u[0][0]);
+    let (c, d) = (u[1][1] - u[0][1], u[2][1] - u[0][1]);
+    let det_u = a * d - b * c;
+    if det_u == 0.0 || q2y <= 0.0 {
+        return f64::INFINITY;
+    }
+    // U^-1 = [d -b; -c a] / det_u ; J = Q U^-1 with Q = [l1 q2x; 0 q2y].
+    let (i00, i01, i10, i11) = (d / det_u, -b / det_u, -c / det_u, a / det_u);
+    let j00 = l1 * i00 + q2x * i10;
+    let j01 = l1 * i01 + q2x * i11;
+    let j10 = q2y * i10;
+    let j11 = q2y * i11;
+    // Singular values of a 2x2 matrix without cancellation: with P = |conformal part| and
+    // Q = |anti-conformal part|, sigma1 = (P + Q) / 2 and sigma2 = |P - Q| / 2.
+    let pp = ((j00 + j11).powi(2) + (j10 - j01).powi(2)).sqrt();
+    let qq = ((j00 - j11).powi(2) + (j01 + j10).powi(2)).sqrt();
+    let s2 = (pp - qq).abs();
+    if s2 <= 0.0 {
+        return f64::INFINITY;
+    }
+    ((pp + qq) / s2).max(1.0)
+}
+
+/// Per-triangle distortion of a parameterization (same order as `mesh.triangles`).
+///
+/// `param.uv` must hold one entry per vertex (checked by [`crate::geometry_image()`]; here a
+/// missing vertex reads as (0, 0)).
+pub fn triangle_distortion(mesh: &Mesh, param: &Parameterization) -> Vec<TriangleDistortion> {
+    let uv = |v: u32| param.uv.get(v as usize).copied().unwrap_or([0.0, 0.0]);
+    let pos = |v: u32| mesh.positions.get(v as usize).copied().unwrap_or([0.0; 3]);
+    let raw: Vec<(f64, f64, f64)> = mesh
+        .triangles
+        .iter()
+        .map(|t| {
+            let p = [pos(t[0]), pos(t[1]), pos(t[2])];
+            let u = [uv(t[0]), uv(t[1]), uv(t[2])];
+            let a2 = signed_area_2d(u[0], u[1], u[2]);
+            let conf = if a2 > 0.0 {
+                conformal_distortion(p, u)
+            } else {
+                f64::INFINITY
+            };
+            (area_3d(p[0], p[1], p[2]), a2, conf)
+        })
+        .collect();
+    let sum3: f64 = raw.iter().map(|r| r.0).sum();
+    let sum2: f64 = raw.iter().map(|r| r.1).sum();
+    raw.into_iter()
+        .map(|(a3, a2, conformal)| {
+            let area_stretch = if a2 > 0.0 && sum2 > 0.0 && sum3 > 0.0 {
+                (a3 / sum3) / (a2 / sum2)
+            } else {
+                f64::INFINITY
+            };
+            TriangleDistortion {
+                area_3d: a3,
+                area_2d: a2,
+                area_stretch,
+                conformal,
+            }
+        })
+        .collect()
+}
+
+/// Summary of the distortion of a parameterization (see [`DistortionReport`]).
+pub fn distortion(mesh: &Mesh, param: &Parameterization) -> DistortionReport {
+    let per = triangle_distortion(mesh, param);
+    let mean_abs2 = if per.is_empty() {
+        0.0
+    } else {
+        per.iter().map(|d| d.area_2d.abs()).sum::<f64>() / per.len() as f64
+    };
+    let tol = DEGENERATE_2D_RELATIVE * mean_abs2;
+    let mut report = DistortionReport {
+        triangles: per.len(),
+        area_stretch_min: f64::INFINITY,
+        area_stretch_mean: 0.0,
+        area_stretch_max: 0.0,
+        angle_distortion_mean: 0.0,
+        angle_distortion_max: 0.0,
+        flipped: 0,
+        degenerate_2d: 0,
+    };
+    let mut weight = 0.0;
+    for d in &per {
+        let degenerate = d.area_2d.abs() <= tol;
+        if d.area_2d <= 0.0 {
+            report.flipped += 1;
+        }
+        if degenerate {
+            report.degenerate_2d += 1;
+        }
+        if degenerate || d.area_2d <= 0.0 || !d.area_stretch.is_finite() {
+            continue;
+        }
+        report.area_stretch_min = report.area_stretch_min.min(d.area_stretch);
+        report.area_stretch_max = report.area_stretch_max.max(d.area_stretch);
+        report.area_stretch_mean += d.area_3d * d.area_stretch;
+        if d.conformal.is_finite() {
+            report.angle_distortion_mean += d.area_3d * d.conformal;
+            report.angle_distortion_max = report.angle_distortion_max.max(d.conformal);
+        }
+        weight += d.area_3d;
+    }
+    if weight > 0.0 {
+        report.area_stretch_mean /= weight;
+        report.angle_distortion_mean /= weight;
+    } else {
+        report.area_stretch_min = f64::NAN;
+        report.area_stretch_mean = f64::NAN;
+        report.area_stretch_max = f64::NAN;
+        report.angle_distortion_mean = f64::NAN;
+        report.angle_distortion_max = f64::NAN;
+    }
+    report
+}

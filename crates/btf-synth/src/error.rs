@@ -1,0 +1,103 @@
+//! Typed errors of the synthesis stage.
+
+use thiserror::Error;
+
+/// Everything that can go wrong when building a scene or synthesizing a BTF, a Flat-BTF or a VDIM.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum SynthError {
+    /// The mesh has no triangles.
+    #[error("mesh has no triangles (expected at least 1)")]
+    EmptyMesh,
+    /// A triangle refers to a vertex that does not exist.
+    #[error("triangle {triangle} refers to vertex {vertex} (expected < {vertex_count})")]
+    VertexIndex {
+        /// Triangle index.
+        triangle: usize,
+        /// Offending vertex index.
+        vertex: u32,
+        /// Number of vertices.
+        vertex_count: usize,
+    },
+    /// A vertex position or normal is not finite.
+    #[error("vertex {vertex} has a non-finite {what} {value:?} (expected finite numbers)")]
+    NonFinite {
+        /// Vertex index.
+        vertex: usize,
+        /// "position", "normal" or "uv".
+        what: &'static str,
+        /// The value found.
+        value: [f64; 3],
+    },
+    /// A vertex lies outside the tile box x, y in [0, 1].
+    #[error(
+        "vertex {vertex} at ({x}, {y}) lies outside the tile x, y in [0, 1] (the periodic tracer needs one tile copy per cell)"
+    )]
+    OutsideTile {
+        /// Vertex index.
+        vertex: usize,
+        /// x coordinate.
+        x: f64,
+        /// y coordinate.
+        y: f64,
+    },
+    /// Two arrays that must have the same length do not.
+    #[error("{what} has length {found} (expected {expected})")]
+    Length {
+        /// Which array.
+        what: &'static str,
+        /// Its length.
+        found: usize,
+        /// The required length.
+        expected: usize,
+    },
+    /// A parameter is out of its allowed range.
+    #[error("invalid {name} {value} (expected {expected})")]
+    Parameter {
+        /// Parameter name.
+        name: &'static str,
+        /// Value given (formatted).
+        value: String,
+        /// Allowed range, in words.
+        expected: &'static str,
+    },
+    /// A direction is not in the upper hemisphere or is not finite.
+    #[error(
+        "invalid {what} direction theta={theta_deg} deg, phi={phi_deg} deg (expected 0 <= theta < 90)"
+    )]
+    Direction {
+        /// "view" or "light".
+        what: &'static str,
+        /// Polar angle, degrees.
+        theta_deg: f64,
+        /// Azimuth, degrees.
+        phi_deg: f64,
+    },
+    /// The consumer callback of a streamed computation asked to stop.
+    #[error("stopped by the consumer at view {view}: {message}")]
+    Consumer {
+        /// View index at which the consumer failed.
+        view: usize,
+        /// The consumer's message.
+        message: String,
+    },
+}
+
+/// Result alias of this crate.
+pub type Result<T> = std::result::Result<T, SynthError>;
+
+/// Checks a direction for use as view or light: finite, 0 <= theta < 90 degrees.
+pub(crate) fn check_direction(what: &'static str, d: btf_core::Direction) -> Result<()> {
+    let ok = d.theta.is_finite()
+        && d.phi.is_finite()
+        && d.theta >= 0.0
+        && d.theta < std::f64::consts::FRAC_PI_2;
+    if ok {
+        Ok(())
+    } else {
+        Err(SynthError::Direction {
+            what,
+            theta_deg: d.theta.to_degrees(),
+            phi_deg: d.phi.to_degrees(),
+        })
+    }
+}

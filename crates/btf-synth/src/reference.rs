@@ -1,0 +1,237 @@
+//! The reference BTF: orthographic rectified images of the periodic tile, S x S stratified
+//! subsamples per texel, streamed view by view.
+//!
+//! Architecture invariant: primary hits depend only on the view; they are traced once per view
+//! and reused for every light. Output block layout: light-major, then row, then column.
+
+use btf_core::Direction;
+use btf_meso::Rgb;
+use glam::DVec3;
+use rayon::prelude::*;
+
+use crate::error::{Result, SynthError, check_direction};
+use crate::scene::{Scene, SurfacePoint};
+use crate::shadow_map::ShadowMap;
+
+/// How cast shadows are decided.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Visibility {
+    /// One exact shadow ray per shading point and light.
+    #[default]
+    Exact,
+    /// Per-light orthographic depth maps of the periodic tile (fast, approximate near edges).
+    ShadowMap {
+        /// Map resolution (texels per side).
+        resolution: usize,
+    },
+}
+
+/// Parameters of the reference BTF.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ReferenceParams {
+    /// N: images are N x N.
+    pub resolution: usize,
+    /// S: S x S subsamples per texel at the centres of a regular S x S grid (deterministic).
+    pub samples_per_axis: usize,
+    /// Shadow mode.
+    pub visibility: Visibility,
+}
+
+impl Default for ReferenceParams {
+    fn default() -> Self {
+        Self {
+            resolution: 64,
+            samples_per_axis: 1,
+            visibility: Visibility::Exact,
+        }
+    }
+}
+
+impl ReferenceParams {
+    /// Checks the ranges: resolution 1..=8192, samples 1..=16, shadow-map resolution 1..=16384.
+    pub fn validate(&self) -> Result<()> {
+        if !(1..=8192).contains(&self.resolution) {
+            return Err(SynthError::Parameter {
+                name: "resolution",
+                value: self.resolution.to_string(),
+                expected: "1..=8192",
+            });
+        }
+        if !(1..=16).contains(&self.samples_per_axis) {
+            return Err(SynthError::Parameter {
+                name: "samples per axis",
+                value: self.samples_per_axis.to_string(),
+                expected: "1..=16",
+            });
+        }
+        if let Visibility::ShadowMap { resolution } = self.visibility
+            && !(1..=16384).contains(&resolution)
+        {
+            return Err(SynthError::Parameter {
+                name: "shadow map resolution",
+                value: resolution.to_string(),
+                expected: "1..=16384",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// One streamed view of a reference BTF.
+#[derive(Debug, Clone, Copy)]
+pub struct ReferenceView<'a> {
+    /// Index of the view in the view list.
+    pub view: usize,
+    /// The view direction.
+    pub direction: Direction,
+    /// N.
+    pub resolution: usize,
+    /// `lights * N * N` values, light-major, then row, then column.
+    pub values: &'a [Rgb],
+    /// Number of (sub)samples of this view whose primary ray missed the geometry or hit a
+    /// back-facing point (they contribute 0).
+    pub invisible_samples: usize,
+}
+
+/// A traced primary subsample: `None` = miss or back-facing.
+type Primary = Option<SurfacePoint>;
+
+/// Traces the primary subsamples of one view (texel-major, S*S per texel).
+pub(crate) fn primaries(scene: &Scene, v: DVec3, n: usize, s: usize) -> Vec<Primary> {
+    let per_texel = s * s;
+    let mut out = vec![None; n * n * per_texel];
+    out.par_chunks_mut(n * per_texel)
+        .enumerate()
+        .for_each(|(row, chunk)| {
+            for col in 0..n {
+                for b in 0..s {
+                    for a in 0..s {
+                        let x = (col as f64 + (a as f64 + 0.5) / s as f64) / n as f64;
+                        let y = (row as f64 + (b as f64 + 0.5) / s as f64) / n as f64;
+                        chunk[col * per_texel + b * s + a] = scene
+                            .tracer()
+                            .reference_ray(x, y, v.to_array())
+                            .map(|h| scene.surface(&h))
+                            .filter(|p| scene.faces(p, v));
+                    }
+                }
+            }
+        });
+    out
+}
+
+/// Computes one view of the reference BTF (`lights * N * N` values) and the number of
+/// invisible subsamples. `maps` holds one shadow map per light in shadow-map mode.
+fn reference_view(
+    scene: &Scene,
+    view_index: usize,
+    view: Direction,
+    lights: &[DVec3],
+    params: &ReferenceParams,
+    maps: Option<&[ShadowMap]>,
+) -> (Vec<Rgb>, usize) {
+    let n = params.resolution;
+    let s = params.samples_per_axis;
+    let v = DVec3::from_array(view.to_vec());
+    let prim = primaries(scene, v, n, s);
+    let invisible = prim.iter().filter(|p| p.is_none()).count();
+    let per_texel = s * s;
+    let inv = 1.0 / per_texel as f64;
+    let mut values = vec![[0.0f32; 3]; lights.len() * n * n];
+    values
+        .par_chunks_mut(n)
+        .enumerate()
+        .for_each(|(chunk_index, out_row)| {
+            let li = chunk_index / n;
+            let row = chunk_index % n;
+            let l = lights[li];
+            for (col, out) in out_row.iter_mut().enumerate() {
+                let texel = row * n + col;
+                let mut acc = [0.0f64; 3];
+                for k in 0..per_texel {
+                    let Some(p) = &prim[texel * per_texel + k] else {
+                        continue;
+                    };
+                    let lit = scene.faces(p, l)
+                        && match maps {
+                            Some(m) => m[li].lit(p),
+                            None => scene.sees(p, l),
+                        };
+                    let d = scene.direct(p, v, l, lit);
+                    let key = (((view_index as u64) << 40) ^ ((li as u64) << 24))
+                        ^ (texel * per_texel + k) as u64;
+                    let ind = scene.indirect_light(p, v, l, key);
+                    for c in 0..3 {
+                        acc[c] += f64::from(d[c]) + f64::from(ind[c]);
+                    }
+                }
+                *out = acc.map(|c| (c * inv) as f32);
+            }
+        });
+    (values, invisible)
+}
+
+/// Streams the reference BTF view by view to `consumer` (views in order). A consumer error
+/// stops the computation and is returned as [`SynthError::Consumer`].
+pub fn reference_btf<F, E>(
+    scene: &Scene,
+    views: &[Direction],
+    lights: &[Direction],
+    params: &ReferenceParams,
+    mut consumer: F,
+) -> Result<()>
+where
+    F: FnMut(&ReferenceView<'_>) -> std::result::Result<(), E>,
+    E: std::fmt::Display,
+{
+    params.validate()?;
+    for v in views {
+        check_direction("view", *v)?;
+    }
+    for l in lights {
+        check_direction("light", *l)?;
+    }
+    let lvec: Vec<DVec3> = lights
+        .iter()
+        .map(|l| DVec3::from_array(l.to_vec()))
+        .collect();
+    let maps: Option<Vec<ShadowMap>> = match params.visibility {
+        Visibility::Exact => None,
+        Visibility::ShadowMap { resolution } => Some(
+            lvec.iter()
+                .map(|&l| ShadowMap::new(scene.tracer(), l, resolution))
+                .collect(),
+        ),
+    };
+    for (vi, view) in views.iter().enumerate() {
+        let (values, invisible) = reference_view(scene, vi, *view, &lvec, params, maps.as_deref());
+        let block = ReferenceView {
+            view: vi,
+            direction: *view,
+            resolution: params.resolution,
+            values: &values,
+            invisible_samples: invisible,
+        };
+        consumer(&block).map_err(|e| SynthError::Consumer {
+            view: vi,
+            message: e.to_string(),
+        })?;
+    }
+    Ok(())
+}
+
+/// Convenience: the whole reference BTF in memory (`views * lights * N * N`, view-major).
+pub fn reference_btf_all(
+    scene: &Scene,
+    views: &[Direction],
+    lights: &[Direction],
+    params: &ReferenceParams,
+) -> Result<Vec<Rgb>> {
+    let mut all =
+        Vec::with_capacity(views.len() * lights.len() * params.resolution * params.resolution);
+    reference_btf(scene, views, lights, params, |b| {
+        all.extend_from_slice(b.values);
+        Ok::<(), SynthError>(())
+    })?;
+    Ok(all)
+}

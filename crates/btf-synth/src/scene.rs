@@ -1,0 +1,224 @@
+//! The shading scene: the periodic tracer, shading normals and the material, lit by one
+//! directional light with cast shadows, plus optional Monte-Carlo indirect bounces.
+
+use btf_meso::{Material, Mesh, Rgb};
+use glam::DVec3;
+
+use crate::brdf;
+use crate::error::{Result, SynthError};
+use crate::trace::{Hit, PeriodicTracer};
+
+/// Monte-Carlo indirect illumination settings. `bounces = 0` (the default) computes direct
+/// light only and costs nothing.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Indirect {
+    /// Number of indirect bounces (0 = direct light only).
+    pub bounces: u32,
+    /// Cosine-weighted samples at the first bounce (deeper bounces use one sample each).
+    pub samples: u32,
+    /// Seed of the deterministic sample sequence.
+    pub seed: u64,
+}
+
+/// A shading point of the mesh.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SurfacePoint {
+    /// Position in the frame of the tile copy (0, 0), i.e. a point of the mesh.
+    pub position: DVec3,
+    /// Unit interpolated vertex normal.
+    pub shading_normal: DVec3,
+    /// Unit geometric normal of the triangle.
+    pub geometric_normal: DVec3,
+    /// Mesh triangle index.
+    pub triangle: u32,
+    /// Linear RGB albedo at the point.
+    pub albedo: Rgb,
+}
+
+/// A tile ready to shade: tracer + normals + material + indirect settings.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    tracer: PeriodicTracer,
+    normals: Vec<DVec3>,
+    triangles: Vec<[u32; 3]>,
+    material: Material,
+    indirect: Indirect,
+}
+
+impl Scene {
+    /// Builds the scene (validates the mesh and the BRDF parameters); indirect light off.
+    pub fn new(mesh: &Mesh, material: Material) -> Result<Self> {
+        brdf::validate(&material.brdf)?;
+        let tracer = PeriodicTracer::new(mesh)?;
+        Ok(Self {
+            tracer,
+            normals: mesh.normals.iter().map(|n| DVec3::from_array(*n)).collect(),
+            triangles: mesh.triangles.clone(),
+            material,
+            indirect: Indirect::default(),
+        })
+    }
+
+    /// Sets the indirect-illumination settings (`samples` must be >= 1 when `bounces` > 0).
+    pub fn with_indirect(mut self, indirect: Indirect) -> Result<Self> {
+        if indirect.bounces > 0 && indirect.samples == 0 {
+            return Err(SynthError::Parameter {
+                name: "indirect samples",
+                value: "0".into(),
+                expected: ">= 1 when bounces > 0",
+            });
+        }
+        if indirect.bounces > 16 {
+            return Err(SynthError::Parameter {
+                name: "indirect bounces",
+                value: indirect.bounces.to_string(),
+                expected: "0..=16",
+            });
+        }
+        self.indirect = indirect;
+        Ok(self)
+    }
+
+    /// The ray caster.
+    pub fn tracer(&self) -> &PeriodicTracer {
+        &self.tracer
+    }
+
+    /// The material.
+    pub fn material(&self) -> &Material {
+        &self.material
+    }
+
+    /// The indirect-illumination settings.
+    pub fn indirect(&self) -> Indirect {
+        self.indirect
+    }
+
+    /// The mesh triangles (vertex indices).
+    pub fn triangles(&self) -> &[[u32; 3]] {
+        &self.triangles
+    }
+
+    /// Number of mesh triangles.
+    pub fn triangle_count(&self) -> usize {
+        self.triangles.len()
+    }
+
+    /// The shading point of a hit (normal interpolated with the barycentrics).
+    pub fn surface(&self, hit: &Hit) -> SurfacePoint {
+        let tri = self.triangles[hit.triangle as usize];
+        let n = self.normals[tri[0] as usize] * hit.bary[0]
+            + self.normals[tri[1] as usize] * hit.bary[1]
+            + self.normals[tri[2] as usize] * hit.bary[2];
+        let position = DVec3::from_array(hit.local_position);
+        let geometric_normal = DVec3::from_array(self.tracer.geometric_normal(hit.triangle));
+        SurfacePoint {
+            position,
+            shading_normal: n.try_normalize().unwrap_or(geometric_normal),
+            geometric_normal,
+            triangle: hit.triangle,
+            albedo: self.material.albedo.at(hit.local_position),
+        }
+    }
+
+    /// Whether a point faces the direction `dir`: both the shading and the geometric normal
+    /// must have a positive dot product with it (DESIGN §3: back-facing shading normal = not visible).
+    pub fn faces(&self, p: &SurfacePoint, dir: DVec3) -> bool {
+        p.shading_normal.dot(dir) > 0.0 && p.geometric_normal.dot(dir) > 0.0
+    }
+
+    /// Exact visibility of the direction `dir` from a surface point (shadow ray).
+    pub fn sees(&self, p: &SurfacePoint, dir: DVec3) -> bool {
+        self.tracer
+            .sees(p.position.to_array(), p.triangle, dir.to_array())
+    }
+
+    /// Direct light: `pi f_r(v, l) max(0, n.l)` if `lit`, else 0.
+    pub fn direct(&self, p: &SurfacePoint, v: DVec3, l: DVec3, lit: bool) -> Rgb {
+        if !lit {
+            return [0.0; 3];
+        }
+        brdf::value(&self.material.brdf, p.albedo, p.shading_normal, v, l)
+    }
+
+    /// Indirect light at `p` seen from `v` under light `l` (0 when bounces = 0). `key` makes
+    /// the sample sequence deterministic per (view, light, texel, subsample).
+    pub fn indirect_light(&self, p: &SurfacePoint, v: DVec3, l: DVec3, key: u64) -> Rgb {
+        if self.indirect.bounces == 0 {
+            return [0.0; 3];
+        }
+        let mut rng = SplitMix(self.indirect.seed ^ key.wrapping_mul(0x9E37_79B9_7F4A_7C15));
+        let m = self.indirect.samples;
+        let mut acc = [0.0f64; 3];
+        for _ in 0..m {
+            let c = self.bounce(p, v, l, self.indirect.bounces, &mut rng);
+            for k in 0..3 {
+                acc[k] += c[k];
+            }
+        }
+        acc.map(|c| (c / f64::from(m)) as f32)
+    }
+
+    /// One path sample of the light reflected at `p` towards `v` after `depth` bounces.
+    fn bounce(
+        &self,
+        p: &SurfacePoint,
+        v: DVec3,
+        l: DVec3,
+        depth: u32,
+        rng: &mut SplitMix,
+    ) -> [f64; 3] {
+        let w = cosine_sample(p.shading_normal, rng.next_f64(), rng.next_f64());
+        if p.geometric_normal.dot(w) <= 0.0 {
+            return [0.0; 3];
+        }
+        let origin = p.position + p.geometric_normal * self.tracer.epsilon();
+        let Some(hit) = self
+            .tracer
+            .closest_hit(origin.to_array(), w.to_array(), f64::INFINITY)
+        else {
+            return [0.0; 3];
+        };
+        let q = self.surface(&hit);
+        let back = -w;
+        if !self.faces(&q, back) {
+            return [0.0; 3];
+        }
+        let lit = self.faces(&q, l) && self.sees(&q, l);
+        let mut radiance = self.direct(&q, back, l, lit).map(f64::from);
+        if depth > 1 {
+            let more = self.bounce(&q, back, l, depth - 1, rng);
+            for k in 0..3 {
+                radiance[k] += more[k];
+            }
+        }
+        // Estimator with pdf cos / pi: pi f_r(v, w) * value(q, -w).
+        let f = brdf::pi_f(&self.material.brdf, p.albedo, p.shading_normal, v, w);
+        [0, 1, 2].map(|k| f[k] * radiance[k])
+    }
+}
+
+/// Cosine-weighted direction around unit `n`.
+fn cosine_sample(n: DVec3, u1: f64, u2: f64) -> DVec3 {
+    let r = u1.sqrt();
+    let phi = std::f64::consts::TAU * u2;
+    let (t, b) = n.any_orthonormal_pair();
+    (t * (r * phi.cos()) + b * (r * phi.sin()) + n * (1.0 - u1).max(0.0).sqrt()).normalize()
+}
+
+/// SplitMix64, a small deterministic generator.
+#[derive(Debug, Clone)]
+pub(crate) struct SplitMix(pub(crate) u64);
+
+impl SplitMix {
+    pub(crate) fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    pub(crate) fn next_f64(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+}

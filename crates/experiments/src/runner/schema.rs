@@ -1,0 +1,247 @@
+//! The experiment file (TOML) and its validation into a checked [`Plan`] before any work starts.
+//!
+//! Every error names the file, the line, the key, the value and what was expected, e.g.
+//! `experiments/table3.toml:7: key 'resolution': invalid value 0 (expected 8..=4096)`.
+
+use btf_core::sampling::Sampling;
+use btf_meso::models::Model;
+use serde::Deserialize;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+use toml::Spanned;
+
+/// The experiment kinds the runner knows.
+pub const TABLES: [&str; 1] = ["table3"];
+
+/// How large a run is: the file's own values, or its `[quick]` overrides for tests.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Scale {
+    /// The file's values (paper scale by default).
+    Paper,
+    /// The file's `[quick]` overrides, or built-in small values.
+    Quick,
+}
+
+/// Keys that `[quick]` may override.
+#[derive(Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawOverrides {
+    models: Option<Spanned<Vec<Spanned<String>>>>,
+    mesh_resolution: Option<Spanned<i64>>,
+    resolution: Option<Spanned<i64>>,
+    views: Option<Spanned<String>>,
+    lights: Option<Spanned<String>>,
+    spp: Option<Spanned<i64>>,
+}
+
+/// The file as written.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawExperiment {
+    table: Spanned<String>,
+    models: Spanned<Vec<Spanned<String>>>,
+    seed: Option<Spanned<i64>>,
+    mesh_resolution: Option<Spanned<i64>>,
+    resolution: Option<Spanned<i64>>,
+    views: Option<Spanned<String>>,
+    lights: Option<Spanned<String>>,
+    spp: Option<Spanned<i64>>,
+    texel1: Option<Spanned<[f64; 2]>>,
+    texel2: Option<Spanned<[f64; 2]>>,
+    quick: Option<RawOverrides>,
+}
+
+/// A validated experiment: every value checked, ready to run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    /// The experiment file.
+    pub file: PathBuf,
+    /// The experiment's name (the file stem), used for output files.
+    pub name: String,
+    /// The experiment kind (`table3`, …).
+    pub table: String,
+    /// Models, in file order.
+    pub models: Vec<Model>,
+    /// Seed of the procedural models and of every random choice.
+    pub seed: u64,
+    /// Mesh resolution of the procedural models (grid cells per side).
+    pub mesh_resolution: usize,
+    /// BTF and Flat-BTF resolution N (N × N texels).
+    pub resolution: usize,
+    /// View directions.
+    pub views: Sampling,
+    /// Light directions.
+    pub lights: Sampling,
+    /// Samples per texel (S × S).
+    pub spp: usize,
+    /// Texel 1 of Table 3, as a fraction of the image (x, y) in [0, 1).
+    pub texel1: [f64; 2],
+    /// Texel 2 of Table 3, as a fraction of the image (x, y) in [0, 1).
+    pub texel2: [f64; 2],
+    /// The scale this plan was built for.
+    pub scale: Scale,
+}
+
+/// A bad experiment file.
+#[derive(Debug, thiserror::Error)]
+#[error("{}", self.render())]
+pub struct PlanError {
+    /// The file.
+    pub file: String,
+    /// 1-based line (0 when unknown).
+    pub line: usize,
+    /// What is wrong, naming the key, the value and what was expected.
+    pub message: String,
+}
+
+impl PlanError {
+    fn render(&self) -> String {
+        if self.line == 0 { format!("{}: {}", self.file, self.message) } else { format!("{}:{}: {}", self.file, self.line, self.message) }
+    }
+}
+
+/// Resolves a bare experiment name (`table3.toml`) to `experiments/table3.toml`.
+pub fn resolve(file: &Path) -> PathBuf {
+    if file.exists() || file.components().count() > 1 { file.to_path_buf() } else { Path::new("experiments").join(file) }
+}
+
+struct Ctx<'a> {
+    file: String,
+    text: &'a str,
+}
+
+impl Ctx<'_> {
+    fn line(&self, span: &Range<usize>) -> usize {
+        self.text[..span.start.min(self.text.len())].matches('\n').count() + 1
+    }
+    fn err(&self, span: &Range<usize>, message: String) -> PlanError {
+        PlanError { file: self.file.clone(), line: self.line(span), message }
+    }
+    fn int(&self, v: &Spanned<i64>, key: &str, range: std::ops::RangeInclusive<i64>) -> Result<usize, PlanError> {
+        let x = *v.get_ref();
+        if range.contains(&x) {
+            Ok(x as usize)
+        } else {
+            Err(self.err(&v.span(), format!("key '{key}': invalid value {x} (expected {}..={})", range.start(), range.end())))
+        }
+    }
+    fn sampling(&self, v: &Spanned<String>, key: &str) -> Result<Sampling, PlanError> {
+        v.get_ref().parse::<Sampling>().map_err(|e| self.err(&v.span(), format!("key '{key}': {e}")))
+    }
+    fn models(&self, v: &Spanned<Vec<Spanned<String>>>) -> Result<Vec<Model>, PlanError> {
+        if v.get_ref().is_empty() {
+            return Err(self.err(&v.span(), "key 'models': empty list (expected at least one of button, isba, pulli, sponge)".into()));
+        }
+        v.get_ref()
+            .iter()
+            .map(|m| m.get_ref().parse::<Model>().map_err(|e| self.err(&m.span(), format!("key 'models': {e}"))))
+            .collect()
+    }
+}
+
+/// Reads and validates an experiment file for a scale.
+pub fn load(file: &Path, scale: Scale) -> Result<Plan, PlanError> {
+    let path = resolve(file);
+    let shown = path.display().to_string();
+    let text = std::fs::read_to_string(&path).map_err(|e| PlanError {
+        file: shown.clone(),
+        line: 0,
+        message: format!("cannot read the experiment file: {e} (expected a TOML file, e.g. experiments/table3.toml)"),
+    })?;
+    parse(&text, &path, scale)
+}
+
+/// Validates the text of an experiment file.
+pub fn parse(text: &str, path: &Path, scale: Scale) -> Result<Plan, PlanError> {
+    let ctx = Ctx { file: path.display().to_string(), text };
+    let raw: RawExperiment = toml::from_str(text).map_err(|e| PlanError {
+        file: ctx.file.clone(),
+        line: e.span().map(|s| ctx.line(&s)).unwrap_or(0),
+        message: e.message().trim().replace('\n', " "),
+    })?;
+    let table = raw.table.get_ref().clone();
+    if !TABLES.contains(&table.as_str()) {
+        return Err(ctx.err(&raw.table.span(), format!("key 'table': unknown experiment {table:?} (expected one of {})", TABLES.join(", "))));
+    }
+    let q = match scale {
+        Scale::Quick => raw.quick.unwrap_or_default(),
+        Scale::Paper => RawOverrides::default(),
+    };
+    let quick = scale == Scale::Quick;
+    let models = ctx.models(q.models.as_ref().unwrap_or(&raw.models))?;
+    let seed = match &raw.seed {
+        Some(s) => ctx.int(s, "seed", 0..=i64::MAX)? as u64,
+        None => 1,
+    };
+    let pick_int = |over: &Option<Spanned<i64>>, base: &Option<Spanned<i64>>, key: &str, range, paper: usize, small: usize| {
+        match over.as_ref().or(base.as_ref()) {
+            Some(v) => ctx.int(v, key, range),
+            None => Ok(if quick { small } else { paper }),
+        }
+    };
+    let mesh_resolution = pick_int(&q.mesh_resolution, &raw.mesh_resolution, "mesh_resolution", 8..=1024, 96, 32)?;
+    let resolution = pick_int(&q.resolution, &raw.resolution, "resolution", 8..=4096, 256, 32)?;
+    let spp = pick_int(&q.spp, &raw.spp, "spp", 1..=16, 1, 1)?;
+    let pick_sampling = |over: &Option<Spanned<String>>, base: &Option<Spanned<String>>, key: &str| match over.as_ref().or(base.as_ref()) {
+        Some(v) => ctx.sampling(v, key),
+        None => Ok(if quick { Sampling::Grid { polar: 3, azimuth: 6, theta_max_deg: 60.0 } } else { Sampling::Ubo81 }),
+    };
+    let views = pick_sampling(&q.views, &raw.views, "views")?;
+    let lights = pick_sampling(&q.lights, &raw.lights, "lights")?;
+    let texel = |v: &Option<Spanned<[f64; 2]>>, key: &str, default: [f64; 2]| match v {
+        Some(t) if t.get_ref().iter().all(|c| (0.0..1.0).contains(c)) => Ok(*t.get_ref()),
+        Some(t) => Err(ctx.err(&t.span(), format!("key '{key}': invalid value {:?} (expected [x, y] with 0 <= x, y < 1)", t.get_ref()))),
+        None => Ok(default),
+    };
+    let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| table.clone());
+    Ok(Plan {
+        file: path.to_path_buf(),
+        name,
+        table,
+        models,
+        seed,
+        mesh_resolution,
+        resolution,
+        views,
+        lights,
+        spp,
+        texel1: texel(&raw.texel1, "texel1", [0.3, 0.6])?,
+        texel2: texel(&raw.texel2, "texel2", [0.7, 0.25])?,
+        scale,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn check(text: &str) -> String {
+        parse(text, Path::new("x.toml"), Scale::Paper).unwrap_err().to_string()
+    }
+
+    #[test]
+    fn defaults_are_paper_scale() {
+        let p = parse("table = 'table3'\nmodels = ['isba']\n", Path::new("t3.toml"), Scale::Paper).unwrap();
+        assert_eq!((p.resolution, p.views.len(), p.lights.len(), p.name.as_str()), (256, 81, 81, "t3"));
+        let q = parse("table = 'table3'\nmodels = ['isba']\n[quick]\nresolution = 16\n", Path::new("t3.toml"), Scale::Quick).unwrap();
+        assert_eq!(q.resolution, 16);
+    }
+
+    #[test]
+    fn bad_input_names_file_line_key_and_allowed_values() {
+        let e = check("table = 'table3'\nmodels = ['isba']\ncolour = 3\n");
+        assert!(e.starts_with("x.toml:3:") && e.contains("colour"), "{e}");
+        let e = check("table = 'table3'\nmodels = ['isba']\nresolution = 'big'\n");
+        assert!(e.starts_with("x.toml:3:") && e.contains("integer"), "{e}");
+        let e = check("table = 'table3'\nmodels = ['isba', 'velvet']\n");
+        assert!(e.starts_with("x.toml:2:") && e.contains("velvet") && e.contains("sponge"), "{e}");
+        let e = check("table = 'table3'\nmodels = ['isba']\nviews = 'ubo82'\n");
+        assert!(e.starts_with("x.toml:3:") && e.contains("views") && e.contains("ubo81"), "{e}");
+        for bad in [0, 100000] {
+            let e = check(&format!("table = 'table3'\nmodels = ['isba']\nresolution = {bad}\n"));
+            assert!(e.starts_with("x.toml:3:") && e.contains(&format!("invalid value {bad} (expected 8..=4096)")), "{e}");
+        }
+        let e = load(Path::new("no/such/file.toml"), Scale::Paper).unwrap_err().to_string();
+        assert!(e.starts_with("no/such/file.toml: cannot read") && e.contains("cannot read"), "{e}");
+    }
+}
