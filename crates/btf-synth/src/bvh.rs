@@ -1,4 +1,4 @@
-//! The BVH over ONE copy of the tile (obvhs CWBVH) and the f32 ray/triangle test.
+//! The BVH over ONE copy of the tile (obvhs BVH2) and the f32 ray/triangle test.
 //!
 //! Rays given to [`TileBvh`] are expressed in the frame of the tile copy being tested
 //! (the periodic repetition is handled by [`crate::trace`]), so all f32 coordinates stay
@@ -175,8 +175,8 @@ impl TileBvh {
                 v2: c.as_vec3a(),
             });
         }
-        // Boxes padded by AABB_PAD: the compressed CWBVH nodes of flat (zero-thickness)
-        // geometry such as a plane at z = 0 would otherwise be missed by the ray/box test.
+        // Boxes padded by AABB_PAD: flat (zero-thickness) boxes such as those of a plane at
+        // z = 0 would otherwise be missed by the ray/box test (the compressed CWBVH lost them).
         let boxes: Vec<Aabb> = obvhs_tris
             .iter()
             .map(|t| {

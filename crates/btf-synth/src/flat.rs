@@ -14,6 +14,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use crate::error::{Result, SynthError, check_direction};
+use crate::parallel::ParallelCaster;
 use crate::scene::{Scene, SurfacePoint};
 
 /// A hole filler: fills `values` (M x M, row-major) where `defined` is false, in place,
@@ -106,19 +107,164 @@ fn texel_points(scene: &Scene, gi: &GeometryImage) -> Result<Vec<Option<SurfaceP
         .collect())
 }
 
-/// Which texel points see the direction `d` (facing and unoccluded); rayon-parallel.
-fn seen_mask(scene: &Scene, points: &[Option<SurfacePoint>], d: DVec3) -> Vec<bool> {
+/// Which texel points see the direction `d` (facing and unoccluded), with the exact
+/// parallel-ray caster `caster` of `d`; rayon-parallel.
+fn seen_mask(
+    scene: &Scene,
+    points: &[Option<SurfacePoint>],
+    d: DVec3,
+    caster: &ParallelCaster,
+) -> Vec<bool> {
     points
         .par_iter()
         .map(|p| {
             p.as_ref()
-                .is_some_and(|p| scene.faces(p, d) && scene.sees(p, d))
+                .is_some_and(|p| scene.faces(p, d) && caster.sees(p))
         })
         .collect()
 }
 
-/// Streams the Flat-BTF of `gi` view by view to `consumer`. `fill` (optional) fills the holes
-/// of every (view, light) image using the view's mask.
+/// One view of a Flat-BTF.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FlatViewData {
+    /// The view direction.
+    pub direction: Direction,
+    /// `lights * M * M` values, light-major, then row (t), then column (s); 0 outside the mask.
+    pub values: Vec<Rgb>,
+    /// `M * M`: true where the texel's point is visible from the view (defined values).
+    pub mask: Vec<bool>,
+}
+
+/// Computes Flat-BTF views of one geometry image under a fixed set of lights.
+///
+/// Architecture invariant: the texel points and the per-light shadow masks are computed once
+/// in [`FlatBtfBuilder::new`]; a view costs one visibility mask plus the shading.
+#[derive(Debug, Clone)]
+pub struct FlatBtfBuilder<'a> {
+    scene: &'a Scene,
+    m: usize,
+    points: Vec<Option<SurfacePoint>>,
+    lights: Vec<DVec3>,
+    /// Per light, per texel: lit (facing the light and unoccluded).
+    lit: Vec<Vec<bool>>,
+}
+
+impl<'a> FlatBtfBuilder<'a> {
+    /// Prepares the texel points of `gi` and the shadow mask of every light.
+    pub fn new(scene: &'a Scene, gi: &GeometryImage, lights: &[Direction]) -> Result<Self> {
+        if !(1..=8192).contains(&gi.resolution) {
+            return Err(SynthError::Parameter {
+                name: "geometry image resolution",
+                value: gi.resolution.to_string(),
+                expected: "1..=8192",
+            });
+        }
+        for l in lights {
+            check_direction("light", *l)?;
+        }
+        let points = texel_points(scene, gi)?;
+        let lvec: Vec<DVec3> = lights
+            .iter()
+            .map(|l| DVec3::from_array(l.to_vec()))
+            .collect();
+        let casters = scene.casters(&lvec);
+        let lit = lvec
+            .iter()
+            .zip(&casters)
+            .map(|(&l, c)| seen_mask(scene, &points, l, c))
+            .collect();
+        Ok(Self {
+            scene,
+            m: gi.resolution,
+            points,
+            lights: lvec,
+            lit,
+        })
+    }
+
+    /// M: the parameter-space images are M x M.
+    pub fn resolution(&self) -> usize {
+        self.m
+    }
+
+    /// Number of lights.
+    pub fn light_count(&self) -> usize {
+        self.lights.len()
+    }
+
+    /// The Flat-BTF of view `v`: values (0 outside the mask) and the visibility mask.
+    pub fn view(&self, v: Direction) -> Result<FlatViewData> {
+        check_direction("view", v)?;
+        Ok(self.view_keyed(v, crate::reference::view_key(v)))
+    }
+
+    fn view_keyed(&self, view: Direction, vkey: u64) -> FlatViewData {
+        let scene = self.scene;
+        let m = self.m;
+        let v = DVec3::from_array(view.to_vec());
+        let caster = ParallelCaster::new(scene.tracer(), v);
+        let mask = seen_mask(scene, &self.points, v, &caster);
+        let indirect = scene.indirect().bounces > 0;
+        let mut values = vec![[0.0f32; 3]; self.lights.len() * m * m];
+        // Tasks of one row of one light image: enough work per task, many tasks.
+        values
+            .par_chunks_mut(m)
+            .enumerate()
+            .for_each(|(chunk, out_row)| {
+                let li = chunk / m;
+                let row = chunk % m;
+                let l = self.lights[li];
+                let lit = &self.lit[li];
+                for (col, out) in out_row.iter_mut().enumerate() {
+                    let k = row * m + col;
+                    let (Some(p), true) = (&self.points[k], mask[k]) else {
+                        continue;
+                    };
+                    let mut d = scene.direct(p, v, l, lit[k]);
+                    if indirect {
+                        let key = (vkey ^ ((li as u64) << 24)) ^ k as u64;
+                        let ind = scene.indirect_light(p, v, l, key);
+                        for c in 0..3 {
+                            d[c] += ind[c];
+                        }
+                    }
+                    *out = d;
+                }
+            });
+        FlatViewData {
+            direction: view,
+            values,
+            mask,
+        }
+    }
+
+    /// A filled copy of `data.values`: every light image has its holes (outside `data.mask`)
+    /// filled by `filler` (e.g. the periodic `btf_core::fill::PushPull::default()`), in
+    /// parallel over lights. An image the filler rejects (e.g. no defined texel) keeps 0.
+    pub fn fill<F: Filler + Sync + ?Sized>(&self, data: &FlatViewData, filler: &F) -> Vec<Rgb> {
+        let m = self.m;
+        let mut out = data.values.clone();
+        if data.mask.len() != m * m || !out.len().is_multiple_of(m * m) {
+            return out;
+        }
+        let mask = ImageMask::from_bools(m, m, &data.mask);
+        let Ok(mask) = mask else {
+            return out;
+        };
+        out.par_chunks_mut(m * m).for_each(|image| {
+            if let Ok(mut img) = Image::from_data(m, m, image.to_vec())
+                && filler.fill(&mut img, &mask).is_ok()
+                && img.data.len() == image.len()
+            {
+                image.copy_from_slice(&img.data);
+            }
+        });
+        out
+    }
+}
+
+/// Streams the Flat-BTF of `gi` view by view to `consumer` (on top of [`FlatBtfBuilder`]).
+/// `fill` (optional) fills the holes of every (view, light) image using the view's mask.
 pub fn flat_btf<F, E>(
     scene: &Scene,
     gi: &GeometryImage,
@@ -131,57 +277,25 @@ where
     F: FnMut(&FlatView<'_>) -> std::result::Result<(), E>,
     E: std::fmt::Display,
 {
-    if !(1..=8192).contains(&gi.resolution) {
-        return Err(SynthError::Parameter {
-            name: "geometry image resolution",
-            value: gi.resolution.to_string(),
-            expected: "1..=8192",
-        });
-    }
     for v in views {
         check_direction("view", *v)?;
     }
-    for l in lights {
-        check_direction("light", *l)?;
-    }
-    let m = gi.resolution;
-    let points = texel_points(scene, gi)?;
-    let lvec: Vec<DVec3> = lights
-        .iter()
-        .map(|l| DVec3::from_array(l.to_vec()))
-        .collect();
-    // Shadowing: once per light, reused for all views.
-    let lit: Vec<Vec<bool>> = lvec.iter().map(|&l| seen_mask(scene, &points, l)).collect();
-    let mut values = vec![[0.0f32; 3]; lights.len() * m * m];
+    let builder = FlatBtfBuilder::new(scene, gi, lights)?;
+    let m = builder.m;
     for (vi, view) in views.iter().enumerate() {
-        let v = DVec3::from_array(view.to_vec());
-        let mask = seen_mask(scene, &points, v);
-        values
-            .par_chunks_mut(m * m)
-            .enumerate()
-            .for_each(|(li, image)| {
-                let l = lvec[li];
-                for (k, out) in image.iter_mut().enumerate() {
-                    *out = match (&points[k], mask[k]) {
-                        (Some(p), true) => {
-                            let d = scene.direct(p, v, l, lit[li][k]);
-                            let key = (((vi as u64) << 40) ^ ((li as u64) << 24)) ^ k as u64;
-                            let ind = scene.indirect_light(p, v, l, key);
-                            [d[0] + ind[0], d[1] + ind[1], d[2] + ind[2]]
-                        }
-                        _ => [0.0; 3],
-                    };
-                }
-                if let Some(f) = fill {
-                    f(image, &mask, m);
-                }
-            });
+        let mut data = builder.view_keyed(*view, ((vi as u64) << 40) ^ 0x5EED);
+        if let Some(f) = fill {
+            let mask = &data.mask;
+            data.values
+                .par_chunks_mut(m * m)
+                .for_each(|image| f(image, mask, m));
+        }
         let block = FlatView {
             view: vi,
             direction: *view,
             resolution: m,
-            values: &values,
-            mask: &mask,
+            values: &data.values,
+            mask: &data.mask,
             filled: fill.is_some(),
         };
         consumer(&block).map_err(|e| SynthError::Consumer {

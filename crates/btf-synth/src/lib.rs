@@ -1,16 +1,29 @@
 //! Synthesis of BTFs, Flat-BTFs and view-dependent indirection maps (report §3.3–3.5).
 //!
 //! A meso-geometry tile ([`btf_meso::Mesh`], x, y in [0, 1), repeated with period 1, z up) and
-//! its material become a [`Scene`]: a BVH over ONE copy of the tile ([`bvh::TileBvh`], obvhs
-//! CWBVH, f32 ray tests in the local frame of a cell) and a 2D DDA over tile cells
-//! ([`trace::PeriodicTracer`]) that traces rays over the periodic repetition. From it:
+//! its material become a [`Scene`]. Two exact ray casters trace the periodic repetition:
+//!
+//! - [`parallel::ParallelCaster`] (the hot path): all rays of ONE direction (a view's primary
+//!   rays, a light's shadow rays) are parallel, so the triangles are projected along that
+//!   direction onto z = 0 and binned into a periodic 2D grid; a ray is a 2D point location plus
+//!   a height comparison. The scene caches one caster per light (built in parallel on first use).
+//! - [`trace::PeriodicTracer`] (general rays: indirect bounces, tests): a BVH2 over ONE copy of
+//!   the tile ([`bvh::TileBvh`], obvhs BVH2 with padded boxes; the compressed CWBVH lost rays
+//!   on flat geometry) and a 2D DDA over tile cells, f32 ray tests in a cell's local frame.
+//!
+//! From them:
 //!
 //! - [`reference`]: the reference BTF, orthographic images per (view, light), S x S
-//!   stratified subsamples per texel, streamed view by view;
-//! - [`flat`]: the Flat-BTF on a [`btf_param::GeometryImage`], with the visibility mask per view;
+//!   subsamples per texel: [`reference::reference_view`] (one view) and the streaming
+//!   [`reference::reference_btf`]; exact shadow rays or per-light [`shadow_map`]s;
+//! - [`flat`]: the Flat-BTF on a [`btf_param::GeometryImage`]: [`flat::FlatBtfBuilder`]
+//!   (texel points and per-light shadows once, then one view at a time, push-pull fill), and
+//!   the streaming [`flat::flat_btf`];
 //! - [`vdim`]: the VDIM per view (unwrapped (s, t) of the first hit), its `R + d δ` encoding
 //!   and its interpolation at any direction; [`packed`]: the GPU texture of Figure 7;
-//! - [`reconstruct`]: `BTF = FBTF ∘ VDIM` with periodic bilinear filtering.
+//! - [`reconstruct`]: `BTF = FBTF ∘ VDIM` with periodic bilinear filtering;
+//! - [`pipeline`]: the per-view chain for the runner: [`pipeline::reconstruct`] and the CIELAB
+//!   ΔE76 statistics [`pipeline::compare_view`] (mergeable over views).
 //!
 //! Values are `pi f_r max(0, n.l) visibility` ([`brdf`]): a white Lambertian lit from the
 //! zenith is 1.0.
@@ -19,10 +32,15 @@
 //! in ray order and the first cell with a hit holds the closest hit.
 //! Architecture invariant: primary hits depend only on the view and are reused for all
 //! lights; Flat-BTF shadowing depends only on the light and is computed once per light.
+//! Architecture invariant: the parallel caster and the BVH tracer answer the same queries
+//! (same first hit, same shadow-ray epsilon and ignored triangle), tested on a non-height-field
+//! model; the caster's memory is O(triangles) per direction (about 12 grid entries per triangle).
+//! Architecture invariant: every stage streams view by view; nothing holds the 6D tensor.
 //! Architecture invariant: undefined values are carried by masks, never NaN; every value
 //! produced is finite (grazing directions included).
 //!
 //! ```
+//! # // One view through the whole pipeline: see `examples/paper_scale.rs`.
 //! use btf_core::Direction;
 //! use btf_meso::{Albedo, Brdf, Material, Mesh};
 //! use btf_synth::{Scene, reference::{ReferenceParams, reference_btf_all}};
@@ -50,6 +68,8 @@ pub mod bvh;
 pub mod error;
 pub mod flat;
 pub mod packed;
+pub mod parallel;
+pub mod pipeline;
 pub mod reconstruct;
 pub mod reference;
 pub mod scene;
@@ -61,6 +81,8 @@ pub mod vdim;
 mod test_scenes;
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_pipeline;
 
 pub use error::{Result, SynthError};
 pub use scene::{Indirect, Scene, SurfacePoint};

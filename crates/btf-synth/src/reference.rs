@@ -9,7 +9,10 @@ use btf_meso::Rgb;
 use glam::DVec3;
 use rayon::prelude::*;
 
+use std::sync::Arc;
+
 use crate::error::{Result, SynthError, check_direction};
+use crate::parallel::ParallelCaster;
 use crate::scene::{Scene, SurfacePoint};
 use crate::shadow_map::ShadowMap;
 
@@ -96,8 +99,10 @@ pub struct ReferenceView<'a> {
 /// A traced primary subsample: `None` = miss or back-facing.
 type Primary = Option<SurfacePoint>;
 
-/// Traces the primary subsamples of one view (texel-major, S*S per texel).
+/// Traces the primary subsamples of one view (texel-major, S*S per texel) with the exact
+/// parallel-ray caster of the view.
 pub(crate) fn primaries(scene: &Scene, v: DVec3, n: usize, s: usize) -> Vec<Primary> {
+    let caster = ParallelCaster::new(scene.tracer(), v);
     let per_texel = s * s;
     let mut out = vec![None; n * n * per_texel];
     out.par_chunks_mut(n * per_texel)
@@ -108,9 +113,8 @@ pub(crate) fn primaries(scene: &Scene, v: DVec3, n: usize, s: usize) -> Vec<Prim
                     for a in 0..s {
                         let x = (col as f64 + (a as f64 + 0.5) / s as f64) / n as f64;
                         let y = (row as f64 + (b as f64 + 0.5) / s as f64) / n as f64;
-                        chunk[col * per_texel + b * s + a] = scene
-                            .tracer()
-                            .reference_ray(x, y, v.to_array())
+                        chunk[col * per_texel + b * s + a] = caster
+                            .first_hit(scene.tracer(), x, y)
                             .map(|h| scene.surface(&h))
                             .filter(|p| scene.faces(p, v));
                     }
@@ -120,16 +124,98 @@ pub(crate) fn primaries(scene: &Scene, v: DVec3, n: usize, s: usize) -> Vec<Prim
     out
 }
 
-/// Computes one view of the reference BTF (`lights * N * N` values) and the number of
-/// invisible subsamples. `maps` holds one shadow map per light in shadow-map mode.
-fn reference_view(
+/// One view of the reference BTF.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReferenceData {
+    /// `lights * N * N` values, light-major, then row, then column.
+    pub values: Vec<Rgb>,
+    /// Number of (sub)samples whose primary ray missed the geometry or hit a back-facing
+    /// point (they contribute 0).
+    pub invisible_samples: usize,
+}
+
+/// Per-light visibility oracles of a reference computation.
+enum LightVisibility {
+    Exact(Vec<Arc<ParallelCaster>>),
+    Maps(Vec<Arc<ShadowMap>>),
+}
+
+impl LightVisibility {
+    fn new(scene: &Scene, lights: &[DVec3], params: &ReferenceParams) -> Self {
+        match params.visibility {
+            Visibility::Exact => Self::Exact(scene.casters(lights)),
+            Visibility::ShadowMap { resolution } => Self::Maps(
+                lights
+                    .iter()
+                    .map(|&l| scene.shadow_map(l, resolution))
+                    .collect(),
+            ),
+        }
+    }
+
+    #[inline]
+    fn lit(&self, li: usize, p: &SurfacePoint) -> bool {
+        match self {
+            Self::Exact(c) => c[li].sees(p),
+            Self::Maps(m) => m[li].lit(p),
+        }
+    }
+}
+
+fn check_inputs(
+    params: &ReferenceParams,
+    views: &[Direction],
+    lights: &[Direction],
+) -> Result<Vec<DVec3>> {
+    params.validate()?;
+    for v in views {
+        check_direction("view", *v)?;
+    }
+    for l in lights {
+        check_direction("light", *l)?;
+    }
+    Ok(lights
+        .iter()
+        .map(|l| DVec3::from_array(l.to_vec()))
+        .collect())
+}
+
+/// Computes one view of the reference BTF: `lights * N * N` values and the number of
+/// invisible subsamples. Primary hits are traced once and reused for every light; the
+/// per-light casters (exact) or shadow maps are cached in the scene, so calling this view
+/// after view costs no per-light set-up after the first call.
+pub fn reference_view(
     scene: &Scene,
-    view_index: usize,
+    view: Direction,
+    lights: &[Direction],
+    params: &ReferenceParams,
+) -> Result<ReferenceData> {
+    let lvec = check_inputs(params, &[view], lights)?;
+    let vis = LightVisibility::new(scene, &lvec, params);
+    Ok(render_view(
+        scene,
+        view_key(view),
+        view,
+        &lvec,
+        params,
+        &vis,
+    ))
+}
+
+/// A deterministic per-view key of the indirect-light sample sequence.
+pub(crate) fn view_key(view: Direction) -> u64 {
+    let mut h = crate::scene::SplitMix(view.theta.to_bits() ^ view.phi.to_bits().rotate_left(29));
+    h.next_u64()
+}
+
+fn render_view(
+    scene: &Scene,
+    view_key: u64,
     view: Direction,
     lights: &[DVec3],
     params: &ReferenceParams,
-    maps: Option<&[ShadowMap]>,
-) -> (Vec<Rgb>, usize) {
+    vis: &LightVisibility,
+) -> ReferenceData {
     let n = params.resolution;
     let s = params.samples_per_axis;
     let v = DVec3::from_array(view.to_vec());
@@ -137,6 +223,7 @@ fn reference_view(
     let invisible = prim.iter().filter(|p| p.is_none()).count();
     let per_texel = s * s;
     let inv = 1.0 / per_texel as f64;
+    let indirect = scene.indirect().bounces > 0;
     let mut values = vec![[0.0f32; 3]; lights.len() * n * n];
     values
         .par_chunks_mut(n)
@@ -152,27 +239,34 @@ fn reference_view(
                     let Some(p) = &prim[texel * per_texel + k] else {
                         continue;
                     };
-                    let lit = scene.faces(p, l)
-                        && match maps {
-                            Some(m) => m[li].lit(p),
-                            None => scene.sees(p, l),
-                        };
-                    let d = scene.direct(p, v, l, lit);
-                    let key = (((view_index as u64) << 40) ^ ((li as u64) << 24))
-                        ^ (texel * per_texel + k) as u64;
-                    let ind = scene.indirect_light(p, v, l, key);
-                    for c in 0..3 {
-                        acc[c] += f64::from(d[c]) + f64::from(ind[c]);
+                    // Early-out: a point facing away from the light gets no ray.
+                    let lit = scene.faces(p, l) && vis.lit(li, p);
+                    if lit {
+                        let d = scene.direct(p, v, l, true);
+                        for c in 0..3 {
+                            acc[c] += f64::from(d[c]);
+                        }
+                    }
+                    if indirect {
+                        let key = (view_key ^ ((li as u64) << 24)) ^ (texel * per_texel + k) as u64;
+                        let ind = scene.indirect_light(p, v, l, key);
+                        for c in 0..3 {
+                            acc[c] += f64::from(ind[c]);
+                        }
                     }
                 }
                 *out = acc.map(|c| (c * inv) as f32);
             }
         });
-    (values, invisible)
+    ReferenceData {
+        values,
+        invisible_samples: invisible,
+    }
 }
 
-/// Streams the reference BTF view by view to `consumer` (views in order). A consumer error
-/// stops the computation and is returned as [`SynthError::Consumer`].
+/// Streams the reference BTF view by view to `consumer` (views in order), on top of the
+/// same per-view computation as [`reference_view`]. A consumer error stops the computation
+/// and is returned as [`SynthError::Consumer`].
 pub fn reference_btf<F, E>(
     scene: &Scene,
     views: &[Direction],
@@ -184,33 +278,16 @@ where
     F: FnMut(&ReferenceView<'_>) -> std::result::Result<(), E>,
     E: std::fmt::Display,
 {
-    params.validate()?;
-    for v in views {
-        check_direction("view", *v)?;
-    }
-    for l in lights {
-        check_direction("light", *l)?;
-    }
-    let lvec: Vec<DVec3> = lights
-        .iter()
-        .map(|l| DVec3::from_array(l.to_vec()))
-        .collect();
-    let maps: Option<Vec<ShadowMap>> = match params.visibility {
-        Visibility::Exact => None,
-        Visibility::ShadowMap { resolution } => Some(
-            lvec.iter()
-                .map(|&l| ShadowMap::new(scene.tracer(), l, resolution))
-                .collect(),
-        ),
-    };
+    let lvec = check_inputs(params, views, lights)?;
+    let vis = LightVisibility::new(scene, &lvec, params);
     for (vi, view) in views.iter().enumerate() {
-        let (values, invisible) = reference_view(scene, vi, *view, &lvec, params, maps.as_deref());
+        let data = render_view(scene, view_key(*view), *view, &lvec, params, &vis);
         let block = ReferenceView {
             view: vi,
             direction: *view,
             resolution: params.resolution,
-            values: &values,
-            invisible_samples: invisible,
+            values: &data.values,
+            invisible_samples: data.invisible_samples,
         };
         consumer(&block).map_err(|e| SynthError::Consumer {
             view: vi,

@@ -1,11 +1,17 @@
 //! The shading scene: the periodic tracer, shading normals and the material, lit by one
 //! directional light with cast shadows, plus optional Monte-Carlo indirect bounces.
 
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex, MutexGuard};
+
 use btf_meso::{Material, Mesh, Rgb};
 use glam::DVec3;
+use rayon::prelude::*;
 
 use crate::brdf;
 use crate::error::{Result, SynthError};
+use crate::parallel::ParallelCaster;
+use crate::shadow_map::ShadowMap;
 use crate::trace::{Hit, PeriodicTracer};
 
 /// Monte-Carlo indirect illumination settings. `bounces = 0` (the default) computes direct
@@ -43,6 +49,25 @@ pub struct Scene {
     triangles: Vec<[u32; 3]>,
     material: Material,
     indirect: Indirect,
+    caches: Arc<Caches>,
+}
+
+/// Per-direction acceleration structures, built on first use and shared by clones.
+#[derive(Debug, Default)]
+struct Caches {
+    casters: Mutex<HashMap<[u64; 3], Arc<ParallelCaster>>>,
+    shadow_maps: Mutex<HashMap<MapKey, Arc<ShadowMap>>>,
+}
+
+/// Cache key of a shadow map: direction bits and resolution.
+type MapKey = ([u64; 3], usize);
+
+fn key(d: DVec3) -> [u64; 3] {
+    [d.x.to_bits(), d.y.to_bits(), d.z.to_bits()]
+}
+
+fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|e| e.into_inner())
 }
 
 impl Scene {
@@ -56,6 +81,7 @@ impl Scene {
             triangles: mesh.triangles.clone(),
             material,
             indirect: Indirect::default(),
+            caches: Arc::default(),
         })
     }
 
@@ -82,6 +108,51 @@ impl Scene {
     /// The ray caster.
     pub fn tracer(&self) -> &PeriodicTracer {
         &self.tracer
+    }
+
+    /// The exact parallel-ray caster of direction `dir` (unit, z > 0), built on first use
+    /// and cached in the scene (a light's caster serves every view).
+    pub fn caster(&self, dir: DVec3) -> Arc<ParallelCaster> {
+        self.casters(&[dir]).remove(0)
+    }
+
+    /// The casters of several directions; missing ones are built in parallel and cached.
+    pub fn casters(&self, dirs: &[DVec3]) -> Vec<Arc<ParallelCaster>> {
+        let missing: Vec<DVec3> = {
+            let map = lock(&self.caches.casters);
+            dirs.iter()
+                .filter(|d| !map.contains_key(&key(**d)))
+                .copied()
+                .collect()
+        };
+        let built: Vec<(DVec3, Arc<ParallelCaster>)> = missing
+            .par_iter()
+            .map(|&d| (d, Arc::new(ParallelCaster::new(&self.tracer, d))))
+            .collect();
+        let mut map = lock(&self.caches.casters);
+        for (d, c) in built {
+            map.entry(key(d)).or_insert(c);
+        }
+        dirs.iter().map(|d| Arc::clone(&map[&key(*d)])).collect()
+    }
+
+    /// The shadow map of light `l` at `resolution`, built on first use and cached.
+    pub fn shadow_map(&self, l: DVec3, resolution: usize) -> Arc<ShadowMap> {
+        if let Some(m) = lock(&self.caches.shadow_maps).get(&(key(l), resolution)) {
+            return Arc::clone(m);
+        }
+        let map = Arc::new(ShadowMap::new(self, l, resolution));
+        Arc::clone(
+            lock(&self.caches.shadow_maps)
+                .entry((key(l), resolution))
+                .or_insert(map),
+        )
+    }
+
+    /// Drops the cached casters and shadow maps (they are rebuilt on demand).
+    pub fn clear_caches(&self) {
+        lock(&self.caches.casters).clear();
+        lock(&self.caches.shadow_maps).clear();
     }
 
     /// The material.

@@ -4,13 +4,12 @@
 //! lies above it along `l`. The map is indexed by the foot `q = p_xy - (p_z / l_z) l_xy`
 //! (mod 1) of the light line through `p` on the plane z = 0, and stores the height of the first
 //! surface met by the light coming down that line (one reference ray per map texel, traced with
-//! the exact periodic tracer). Lookup: nearest texel, slope-scaled bias.
+//! the exact parallel caster). Lookup: nearest texel, slope-scaled bias.
 
 use glam::DVec3;
 use rayon::prelude::*;
 
-use crate::scene::SurfacePoint;
-use crate::trace::PeriodicTracer;
+use crate::scene::{Scene, SurfacePoint};
 
 /// The depth map of one light.
 #[derive(Debug, Clone, PartialEq)]
@@ -23,16 +22,18 @@ pub struct ShadowMap {
 
 impl ShadowMap {
     /// Builds the `resolution x resolution` map of light `l` (unit, z > 0).
-    pub fn new(tracer: &PeriodicTracer, l: DVec3, resolution: usize) -> Self {
+    pub fn new(scene: &Scene, l: DVec3, resolution: usize) -> Self {
         let m = resolution.max(1);
+        let caster = scene.caster(l);
+        let tracer = scene.tracer();
         let depth = (0..m * m)
             .into_par_iter()
             .map(|k| {
                 let (a, b) = (k % m, k / m);
                 let qx = (a as f64 + 0.5) / m as f64;
                 let qy = (b as f64 + 0.5) / m as f64;
-                tracer
-                    .reference_ray(qx, qy, l.to_array())
+                caster
+                    .first_hit(tracer, qx, qy)
                     .map_or(f32::NEG_INFINITY, |h| h.local_position[2] as f32)
             })
             .collect();

@@ -84,6 +84,11 @@ impl PeriodicTracer {
         self.eps
     }
 
+    /// Mesh vertex positions and triangles (f64, tile copy (0, 0)).
+    pub(crate) fn mesh_data(&self) -> (&[DVec3], &[[u32; 3]]) {
+        (&self.positions, &self.triangles)
+    }
+
     /// (z_min, z_max) of the geometry.
     pub fn z_range(&self) -> (f64, f64) {
         (self.bvh.z_min, self.bvh.z_max)

@@ -71,6 +71,7 @@ pub fn vdim_view(
     let s = params.samples_per_axis;
     let v = view.to_vec();
     let tris = scene.triangles();
+    let caster = crate::parallel::ParallelCaster::new(scene.tracer(), DVec3::from_array(v));
     let per: Vec<([f64; 2], bool)> = (0..n * n)
         .into_par_iter()
         .map(|k| {
@@ -81,7 +82,7 @@ pub fn vdim_view(
                 for a in 0..s {
                     let x = (col as f64 + (a as f64 + 0.5) / s as f64) / n as f64;
                     let y = (row as f64 + (b as f64 + 0.5) / s as f64) / n as f64;
-                    if let Some(h) = scene.tracer().reference_ray(x, y, v) {
+                    if let Some(h) = caster.first_hit(scene.tracer(), x, y) {
                         let t = tris[h.triangle as usize];
                         for c in 0..2 {
                             acc[c] += h.bary[0] * uv[t[0] as usize][c]

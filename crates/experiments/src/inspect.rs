@@ -3,87 +3,35 @@
 
 use crate::preview::{IsoLineView, render_iso_lines, side_by_side};
 use crate::staging::Staging;
+use crate::tile::TileArgs;
 use anyhow::{Context, Result, bail};
 use btf_core::Direction;
 use btf_core::io::{write_exr_rgb, write_png_rgb8, write_png_srgb};
 use btf_core::tensor::Image;
-use btf_meso::models::{Model, ModelParams, SHIPPED_RESOLUTIONS, build};
-use btf_meso::{Albedo, Brdf, Material, Mesh};
+use btf_meso::models::SHIPPED_RESOLUTIONS;
 use btf_param::distortion::distortion;
 use btf_param::geometry_image::{geometry_image, normal_map_rgb};
 use btf_param::mvc::mean_value;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 /// Arguments of `experiments inspect`.
 #[derive(clap::Args)]
 pub struct InspectArgs {
-    /// The model: button, isba, pulli or sponge.
-    model: Option<String>,
-    /// An OBJ tile to inspect instead of a built-in model.
-    #[arg(long, conflicts_with = "model")]
-    mesh: Option<PathBuf>,
+    /// The model: button, isba, pulli or sponge (same as --model).
+    #[arg(value_name = "MODEL", conflicts_with_all = ["model", "mesh"])]
+    positional: Option<String>,
+    #[command(flatten)]
+    tile: TileArgs,
     /// Output folder.
     #[arg(long)]
     out: PathBuf,
-    /// Mesh resolution of a built-in model (grid cells per side); default: the finest shipped.
-    #[arg(long)]
-    resolution: Option<usize>,
-    /// Seed of a built-in model.
-    #[arg(long, default_value_t = 1)]
-    seed: u64,
     /// Size N of the parameter-space maps (N x N).
     #[arg(long, default_value_t = 256)]
     maps: usize,
     /// Supersampling of the parameter-space maps (S x S samples per texel).
     #[arg(long, default_value_t = 2)]
     supersample: usize,
-}
-
-struct Tile {
-    name: String,
-    mesh: Mesh,
-    material: Material,
-}
-
-fn load_tile(args: &InspectArgs) -> Result<Tile> {
-    match (&args.model, &args.mesh) {
-        (Some(name), None) => {
-            let model: Model = name.parse()?;
-            let resolution = args
-                .resolution
-                .unwrap_or(SHIPPED_RESOLUTIONS[SHIPPED_RESOLUTIONS.len() - 1]);
-            let tile = build(
-                model,
-                &ModelParams {
-                    resolution,
-                    seed: args.seed,
-                },
-            )?;
-            Ok(Tile {
-                name: tile.name,
-                mesh: tile.mesh,
-                material: tile.material,
-            })
-        }
-        (None, Some(path)) => {
-            let mesh = btf_meso::obj::read_obj(path)?;
-            let material = Material {
-                albedo: Albedo::Constant([0.8, 0.8, 0.8]),
-                brdf: Brdf::Lambert,
-            };
-            let name = path
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_default();
-            Ok(Tile {
-                name,
-                mesh,
-                material,
-            })
-        }
-        _ => bail!("inspect needs a model (button, isba, pulli, sponge) or --mesh FILE.obj"),
-    }
 }
 
 /// Runs `experiments inspect`.
@@ -99,7 +47,11 @@ pub fn run(args: &InspectArgs) -> Result<()> {
     }
     let mut stages: Vec<(&str, f64)> = Vec::new();
     let clock = Instant::now();
-    let mut tile = load_tile(args)?;
+    let mut source = args.tile.clone();
+    if args.positional.is_some() {
+        source.model = args.positional.clone();
+    }
+    let mut tile = source.load(SHIPPED_RESOLUTIONS[SHIPPED_RESOLUTIONS.len() - 1])?;
     stages.push(("build or read mesh", clock.elapsed().as_secs_f64()));
 
     let clock = Instant::now();
@@ -198,79 +150,4 @@ fn to_u8(img: &Image) -> Vec<[u8; 3]> {
         .iter()
         .map(|p| p.map(|c| (c.clamp(0.0, 1.0) * 255.0).round() as u8))
         .collect()
-}
-
-/// The interim `experiments run`: until the experiment runner lands, it checks the file and runs
-/// the foundation stages (model, validation, parameterization) on the file's models.
-pub fn run_foundation(file: &Path, _out: &Path) -> Result<()> {
-    let path = if file.exists() || file.components().count() > 1 {
-        file.to_path_buf()
-    } else {
-        Path::new("experiments").join(file)
-    };
-    let text = std::fs::read_to_string(&path)
-        .with_context(|| format!("cannot read experiment file {}", path.display()))?;
-    let plan: InterimPlan = toml::from_str(&text)
-        .map_err(|e| anyhow::anyhow!("{}: {}", path.display(), e.message()))?;
-    println!(
-        "{}: the experiment runner (issue 4) is not built yet; running the foundation stages on its models",
-        path.display()
-    );
-    println!(
-        "{:<8} {:>9} {:>9} {:>8} {:>8} {:>8} {:>7} {:>8}",
-        "model", "vertices", "triangles", "stretch", "min", "max", "flips", "seconds"
-    );
-    for name in &plan.models {
-        let model: Model = name.parse()?;
-        let clock = Instant::now();
-        let tile = build(
-            model,
-            &ModelParams {
-                resolution: plan.mesh_resolution,
-                seed: plan.seed,
-            },
-        )?;
-        btf_meso::validate::validate(&tile.mesh)?;
-        let param = mean_value(&tile.mesh)?;
-        let d = distortion(&tile.mesh, &param);
-        println!(
-            "{:<8} {:>9} {:>9} {:>8.3} {:>8.3} {:>8.3} {:>7} {:>8.2}",
-            tile.name,
-            tile.mesh.positions.len(),
-            tile.mesh.triangles.len(),
-            d.area_stretch_mean,
-            d.area_stretch_min,
-            d.area_stretch_max,
-            d.flipped,
-            clock.elapsed().as_secs_f64()
-        );
-    }
-    Ok(())
-}
-
-/// The keys the interim runner reads; the full schema arrives with the runner.
-#[derive(serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-#[allow(dead_code)]
-struct InterimPlan {
-    table: String,
-    models: Vec<String>,
-    #[serde(default = "default_mesh_resolution")]
-    mesh_resolution: usize,
-    #[serde(default = "default_seed")]
-    seed: u64,
-    #[serde(default)]
-    resolution: Option<usize>,
-    #[serde(default)]
-    views: Option<String>,
-    #[serde(default)]
-    lights: Option<String>,
-}
-
-fn default_mesh_resolution() -> usize {
-    SHIPPED_RESOLUTIONS[1]
-}
-
-fn default_seed() -> u64 {
-    1
 }

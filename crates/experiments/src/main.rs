@@ -3,12 +3,14 @@
 //! Exit codes: 0 on success, 2 on any error (bad input, bad files, failed stages); the error is
 //! printed on one line with the thing, the value and what was expected.
 
+mod export;
 mod inspect;
 mod preview;
+mod runner;
 mod staging;
+mod tile;
 
 use clap::{Parser, Subcommand};
-use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -26,21 +28,18 @@ struct Cli {
 enum Command {
     /// Builds a model (or reads an OBJ tile), parameterizes it and writes pictures of it.
     Inspect(inspect::InspectArgs),
+    /// Writes the reference, Flat-BTF, mask, VDIM and reconstruction of one (view, light) pair.
+    Export(export::ExportArgs),
     /// Runs an experiment file (a bare name is looked up in experiments/).
-    Run {
-        /// The experiment file, e.g. `table3.toml`.
-        file: PathBuf,
-        /// Output folder.
-        #[arg(long, default_value = "results")]
-        out: PathBuf,
-    },
+    Run(runner::RunArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Inspect(args) => inspect::run(&args),
-        Command::Run { file, out } => inspect::run_foundation(&file, &out),
+        Command::Export(args) => export::run(&args),
+        Command::Run(args) => runner::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -20,18 +20,23 @@ impl JobStore {
     pub fn open(out: &Path, name: &str, fingerprint: &str, resume: bool) -> Result<(Self, bool)> {
         let dir = out.join(format!(".{name}.jobs"));
         let print = dir.join("PLAN");
-        let same_plan = std::fs::read_to_string(&print).map(|s| s == fingerprint).unwrap_or(false);
+        let same_plan = std::fs::read_to_string(&print)
+            .map(|s| s == fingerprint)
+            .unwrap_or(false);
         if dir.exists() && !(resume && same_plan) {
-            std::fs::remove_dir_all(&dir).with_context(|| format!("cannot clear {}", dir.display()))?;
+            std::fs::remove_dir_all(&dir)
+                .with_context(|| format!("cannot clear {}", dir.display()))?;
         }
         let resumed = resume && same_plan;
-        std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        std::fs::create_dir_all(&dir)
+            .with_context(|| format!("cannot create {}", dir.display()))?;
         write_atomic(&print, fingerprint.as_bytes())?;
         Ok((Self { dir }, resumed))
     }
 
     fn path(&self, id: &str) -> PathBuf {
-        self.dir.join(format!("{}.csv", id.replace(['/', ' '], "_")))
+        self.dir
+            .join(format!("{}.csv", id.replace(['/', ' '], "_")))
     }
 
     /// The rows of a finished job, if it finished in an earlier run of the same plan.
@@ -40,8 +45,11 @@ impl JobStore {
         if !p.exists() {
             return Ok(None);
         }
-        let text = std::fs::read_to_string(&p).with_context(|| format!("cannot read {}", p.display()))?;
-        Ok(Some(from_csv(&text).with_context(|| format!("corrupt job file {}", p.display()))?))
+        let text =
+            std::fs::read_to_string(&p).with_context(|| format!("cannot read {}", p.display()))?;
+        Ok(Some(from_csv(&text).with_context(|| {
+            format!("corrupt job file {}", p.display())
+        })?))
     }
 
     /// Records a finished job.
@@ -54,6 +62,7 @@ impl JobStore {
 
     /// Removes the store once the run's outputs are written.
     pub fn close(self) -> Result<()> {
-        std::fs::remove_dir_all(&self.dir).with_context(|| format!("cannot remove {}", self.dir.display()))
+        std::fs::remove_dir_all(&self.dir)
+            .with_context(|| format!("cannot remove {}", self.dir.display()))
     }
 }

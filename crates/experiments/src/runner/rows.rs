@@ -28,7 +28,11 @@ pub const HEADER: &str = "table,model,representation,codec,setting,metric,value"
 
 /// Formats a value with the shortest representation that reads back exactly.
 pub fn format_value(v: f64) -> String {
-    if v.is_finite() && v == v.trunc() && v.abs() < 1e15 { format!("{}", v as i64) } else { format!("{v}") }
+    if v.is_finite() && v == v.trunc() && v.abs() < 1e15 {
+        format!("{}", v as i64)
+    } else {
+        format!("{v}")
+    }
 }
 
 /// All rows as a CSV document with header.
@@ -37,9 +41,19 @@ pub fn to_csv(rows: &[Row]) -> Result<String> {
     w.write_record(HEADER.split(','))?;
     for r in rows {
         let value = format_value(r.value);
-        w.write_record([&r.table, &r.model, &r.representation, &r.codec, &r.setting, &r.metric, &value])?;
+        w.write_record([
+            &r.table,
+            &r.model,
+            &r.representation,
+            &r.codec,
+            &r.setting,
+            &r.metric,
+            &value,
+        ])?;
     }
-    Ok(String::from_utf8(w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?)?)
+    Ok(String::from_utf8(
+        w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?,
+    )?)
 }
 
 /// Parses a CSV document written by [`to_csv`].
@@ -49,7 +63,9 @@ pub fn from_csv(text: &str) -> Result<Vec<Row>> {
     for (k, record) in reader.records().enumerate() {
         let rec = record?;
         let get = |i: usize| rec.get(i).unwrap_or_default().to_string();
-        let value = get(6).parse().with_context(|| format!("row {}: value {:?} is not a number", k + 2, get(6)))?;
+        let value = get(6)
+            .parse()
+            .with_context(|| format!("row {}: value {:?} is not a number", k + 2, get(6)))?;
         rows.push(Row {
             table: get(0),
             model: get(1),
@@ -66,11 +82,13 @@ pub fn from_csv(text: &str) -> Result<Vec<Row>> {
 /// Writes `contents` to `path` atomically (temporary file in the same folder, then rename).
 pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
     if let Some(dir) = path.parent() {
-        std::fs::create_dir_all(dir).with_context(|| format!("cannot create folder {}", dir.display()))?;
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("cannot create folder {}", dir.display()))?;
     }
     let tmp = path.with_extension(format!("{}.tmp", std::process::id()));
     std::fs::write(&tmp, contents).with_context(|| format!("cannot write {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("cannot move {} into place", path.display()))?;
+    std::fs::rename(&tmp, path)
+        .with_context(|| format!("cannot move {} into place", path.display()))?;
     Ok(())
 }
 
@@ -83,7 +101,12 @@ pub fn markdown_table(rows: &[Row]) -> String {
         if !metrics.contains(&r.metric.as_str()) {
             metrics.push(&r.metric);
         }
-        let k = (r.model.as_str(), r.representation.as_str(), r.codec.as_str(), r.setting.as_str());
+        let k = (
+            r.model.as_str(),
+            r.representation.as_str(),
+            r.codec.as_str(),
+            r.setting.as_str(),
+        );
         if !keys.contains(&k) {
             keys.push(k);
         }
@@ -101,7 +124,12 @@ pub fn markdown_table(rows: &[Row]) -> String {
         let _ = write!(out, "| {} | {} | {} | {} |", k.0, k.1, k.2, k.3);
         for m in &metrics {
             let v = rows.iter().find(|r| {
-                (r.model.as_str(), r.representation.as_str(), r.codec.as_str(), r.setting.as_str()) == *k
+                (
+                    r.model.as_str(),
+                    r.representation.as_str(),
+                    r.codec.as_str(),
+                    r.setting.as_str(),
+                ) == *k
                     && r.metric == *m
             });
             match v {

@@ -13,7 +13,9 @@ use toml::Spanned;
 /// The experiment kinds the runner knows.
 pub const TABLES: [&str; 1] = ["table3"];
 
-/// How large a run is: the file's own values, or its `[quick]` overrides for tests.
+/// How large a run is: the file's own values, or small values for tests (the file's `[quick]`
+/// table, else built-in defaults: 32 × 32 texels, mesh resolution 32, `grid:3x6@60` views and
+/// lights, 1 sample per texel).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Scale {
     /// The file's values (paper scale by default).
@@ -96,13 +98,21 @@ pub struct PlanError {
 
 impl PlanError {
     fn render(&self) -> String {
-        if self.line == 0 { format!("{}: {}", self.file, self.message) } else { format!("{}:{}: {}", self.file, self.line, self.message) }
+        if self.line == 0 {
+            format!("{}: {}", self.file, self.message)
+        } else {
+            format!("{}:{}: {}", self.file, self.line, self.message)
+        }
     }
 }
 
 /// Resolves a bare experiment name (`table3.toml`) to `experiments/table3.toml`.
 pub fn resolve(file: &Path) -> PathBuf {
-    if file.exists() || file.components().count() > 1 { file.to_path_buf() } else { Path::new("experiments").join(file) }
+    if file.exists() || file.components().count() > 1 {
+        file.to_path_buf()
+    } else {
+        Path::new("experiments").join(file)
+    }
 }
 
 struct Ctx<'a> {
@@ -112,29 +122,58 @@ struct Ctx<'a> {
 
 impl Ctx<'_> {
     fn line(&self, span: &Range<usize>) -> usize {
-        self.text[..span.start.min(self.text.len())].matches('\n').count() + 1
+        self.text[..span.start.min(self.text.len())]
+            .matches('\n')
+            .count()
+            + 1
     }
     fn err(&self, span: &Range<usize>, message: String) -> PlanError {
-        PlanError { file: self.file.clone(), line: self.line(span), message }
+        PlanError {
+            file: self.file.clone(),
+            line: self.line(span),
+            message,
+        }
     }
-    fn int(&self, v: &Spanned<i64>, key: &str, range: std::ops::RangeInclusive<i64>) -> Result<usize, PlanError> {
+    fn int(
+        &self,
+        v: &Spanned<i64>,
+        key: &str,
+        range: std::ops::RangeInclusive<i64>,
+    ) -> Result<usize, PlanError> {
         let x = *v.get_ref();
         if range.contains(&x) {
             Ok(x as usize)
         } else {
-            Err(self.err(&v.span(), format!("key '{key}': invalid value {x} (expected {}..={})", range.start(), range.end())))
+            Err(self.err(
+                &v.span(),
+                format!(
+                    "key '{key}': invalid value {x} (expected {}..={})",
+                    range.start(),
+                    range.end()
+                ),
+            ))
         }
     }
     fn sampling(&self, v: &Spanned<String>, key: &str) -> Result<Sampling, PlanError> {
-        v.get_ref().parse::<Sampling>().map_err(|e| self.err(&v.span(), format!("key '{key}': {e}")))
+        v.get_ref()
+            .parse::<Sampling>()
+            .map_err(|e| self.err(&v.span(), format!("key '{key}': {e}")))
     }
     fn models(&self, v: &Spanned<Vec<Spanned<String>>>) -> Result<Vec<Model>, PlanError> {
         if v.get_ref().is_empty() {
-            return Err(self.err(&v.span(), "key 'models': empty list (expected at least one of button, isba, pulli, sponge)".into()));
+            return Err(self.err(
+                &v.span(),
+                "key 'models': empty list (expected at least one of button, isba, pulli, sponge)"
+                    .into(),
+            ));
         }
         v.get_ref()
             .iter()
-            .map(|m| m.get_ref().parse::<Model>().map_err(|e| self.err(&m.span(), format!("key 'models': {e}"))))
+            .map(|m| {
+                m.get_ref()
+                    .parse::<Model>()
+                    .map_err(|e| self.err(&m.span(), format!("key 'models': {e}")))
+            })
             .collect()
     }
 }
@@ -153,7 +192,10 @@ pub fn load(file: &Path, scale: Scale) -> Result<Plan, PlanError> {
 
 /// Validates the text of an experiment file.
 pub fn parse(text: &str, path: &Path, scale: Scale) -> Result<Plan, PlanError> {
-    let ctx = Ctx { file: path.display().to_string(), text };
+    let ctx = Ctx {
+        file: path.display().to_string(),
+        text,
+    };
     let raw: RawExperiment = toml::from_str(text).map_err(|e| PlanError {
         file: ctx.file.clone(),
         line: e.span().map(|s| ctx.line(&s)).unwrap_or(0),
@@ -161,7 +203,13 @@ pub fn parse(text: &str, path: &Path, scale: Scale) -> Result<Plan, PlanError> {
     })?;
     let table = raw.table.get_ref().clone();
     if !TABLES.contains(&table.as_str()) {
-        return Err(ctx.err(&raw.table.span(), format!("key 'table': unknown experiment {table:?} (expected one of {})", TABLES.join(", "))));
+        return Err(ctx.err(
+            &raw.table.span(),
+            format!(
+                "key 'table': unknown experiment {table:?} (expected one of {})",
+                TABLES.join(", ")
+            ),
+        ));
     }
     let q = match scale {
         Scale::Quick => raw.quick.unwrap_or_default(),
@@ -173,27 +221,70 @@ pub fn parse(text: &str, path: &Path, scale: Scale) -> Result<Plan, PlanError> {
         Some(s) => ctx.int(s, "seed", 0..=i64::MAX)? as u64,
         None => 1,
     };
-    let pick_int = |over: &Option<Spanned<i64>>, base: &Option<Spanned<i64>>, key: &str, range, paper: usize, small: usize| {
-        match over.as_ref().or(base.as_ref()) {
+    let pick_int = |over: &Option<Spanned<i64>>,
+                    base: &Option<Spanned<i64>>,
+                    key: &str,
+                    range,
+                    paper: usize,
+                    small: usize| {
+        // Quick scale: the `[quick]` value, else a built-in small one (never the paper value).
+        match if quick { over.as_ref() } else { base.as_ref() } {
             Some(v) => ctx.int(v, key, range),
             None => Ok(if quick { small } else { paper }),
         }
     };
-    let mesh_resolution = pick_int(&q.mesh_resolution, &raw.mesh_resolution, "mesh_resolution", 8..=1024, 96, 32)?;
-    let resolution = pick_int(&q.resolution, &raw.resolution, "resolution", 8..=4096, 256, 32)?;
+    let mesh_resolution = pick_int(
+        &q.mesh_resolution,
+        &raw.mesh_resolution,
+        "mesh_resolution",
+        8..=1024,
+        96,
+        32,
+    )?;
+    let resolution = pick_int(
+        &q.resolution,
+        &raw.resolution,
+        "resolution",
+        8..=4096,
+        256,
+        32,
+    )?;
     let spp = pick_int(&q.spp, &raw.spp, "spp", 1..=16, 1, 1)?;
-    let pick_sampling = |over: &Option<Spanned<String>>, base: &Option<Spanned<String>>, key: &str| match over.as_ref().or(base.as_ref()) {
+    let pick_sampling = |over: &Option<Spanned<String>>,
+                         base: &Option<Spanned<String>>,
+                         key: &str| match if quick {
+        over.as_ref()
+    } else {
+        base.as_ref()
+    } {
         Some(v) => ctx.sampling(v, key),
-        None => Ok(if quick { Sampling::Grid { polar: 3, azimuth: 6, theta_max_deg: 60.0 } } else { Sampling::Ubo81 }),
+        None => Ok(if quick {
+            Sampling::Grid {
+                polar: 3,
+                azimuth: 6,
+                theta_max_deg: 60.0,
+            }
+        } else {
+            Sampling::Ubo81
+        }),
     };
     let views = pick_sampling(&q.views, &raw.views, "views")?;
     let lights = pick_sampling(&q.lights, &raw.lights, "lights")?;
     let texel = |v: &Option<Spanned<[f64; 2]>>, key: &str, default: [f64; 2]| match v {
         Some(t) if t.get_ref().iter().all(|c| (0.0..1.0).contains(c)) => Ok(*t.get_ref()),
-        Some(t) => Err(ctx.err(&t.span(), format!("key '{key}': invalid value {:?} (expected [x, y] with 0 <= x, y < 1)", t.get_ref()))),
+        Some(t) => Err(ctx.err(
+            &t.span(),
+            format!(
+                "key '{key}': invalid value {:?} (expected [x, y] with 0 <= x, y < 1)",
+                t.get_ref()
+            ),
+        )),
         None => Ok(default),
     };
-    let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| table.clone());
+    let name = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| table.clone());
     Ok(Plan {
         file: path.to_path_buf(),
         name,
@@ -216,14 +307,29 @@ mod tests {
     use super::*;
 
     fn check(text: &str) -> String {
-        parse(text, Path::new("x.toml"), Scale::Paper).unwrap_err().to_string()
+        parse(text, Path::new("x.toml"), Scale::Paper)
+            .unwrap_err()
+            .to_string()
     }
 
     #[test]
     fn defaults_are_paper_scale() {
-        let p = parse("table = 'table3'\nmodels = ['isba']\n", Path::new("t3.toml"), Scale::Paper).unwrap();
-        assert_eq!((p.resolution, p.views.len(), p.lights.len(), p.name.as_str()), (256, 81, 81, "t3"));
-        let q = parse("table = 'table3'\nmodels = ['isba']\n[quick]\nresolution = 16\n", Path::new("t3.toml"), Scale::Quick).unwrap();
+        let p = parse(
+            "table = 'table3'\nmodels = ['isba']\n",
+            Path::new("t3.toml"),
+            Scale::Paper,
+        )
+        .unwrap();
+        assert_eq!(
+            (p.resolution, p.views.len(), p.lights.len(), p.name.as_str()),
+            (256, 81, 81, "t3")
+        );
+        let q = parse(
+            "table = 'table3'\nmodels = ['isba']\n[quick]\nresolution = 16\n",
+            Path::new("t3.toml"),
+            Scale::Quick,
+        )
+        .unwrap();
         assert_eq!(q.resolution, 16);
     }
 
@@ -234,14 +340,31 @@ mod tests {
         let e = check("table = 'table3'\nmodels = ['isba']\nresolution = 'big'\n");
         assert!(e.starts_with("x.toml:3:") && e.contains("integer"), "{e}");
         let e = check("table = 'table3'\nmodels = ['isba', 'velvet']\n");
-        assert!(e.starts_with("x.toml:2:") && e.contains("velvet") && e.contains("sponge"), "{e}");
+        assert!(
+            e.starts_with("x.toml:2:") && e.contains("velvet") && e.contains("sponge"),
+            "{e}"
+        );
         let e = check("table = 'table3'\nmodels = ['isba']\nviews = 'ubo82'\n");
-        assert!(e.starts_with("x.toml:3:") && e.contains("views") && e.contains("ubo81"), "{e}");
+        assert!(
+            e.starts_with("x.toml:3:") && e.contains("views") && e.contains("ubo81"),
+            "{e}"
+        );
         for bad in [0, 100000] {
-            let e = check(&format!("table = 'table3'\nmodels = ['isba']\nresolution = {bad}\n"));
-            assert!(e.starts_with("x.toml:3:") && e.contains(&format!("invalid value {bad} (expected 8..=4096)")), "{e}");
+            let e = check(&format!(
+                "table = 'table3'\nmodels = ['isba']\nresolution = {bad}\n"
+            ));
+            assert!(
+                e.starts_with("x.toml:3:")
+                    && e.contains(&format!("invalid value {bad} (expected 8..=4096)")),
+                "{e}"
+            );
         }
-        let e = load(Path::new("no/such/file.toml"), Scale::Paper).unwrap_err().to_string();
-        assert!(e.starts_with("no/such/file.toml: cannot read") && e.contains("cannot read"), "{e}");
+        let e = load(Path::new("no/such/file.toml"), Scale::Paper)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("no/such/file.toml: cannot read") && e.contains("cannot read"),
+            "{e}"
+        );
     }
 }

@@ -1,0 +1,111 @@
+//! Criterion benchmarks of the hot kernels on the button tile (mesh resolution 48, 4608
+//! triangles) at 64 x 64 texels: primary rays of one view, shadow rays of one light,
+//! one Flat-BTF view, one VDIM view, one reconstruction. Small enough for < 1 minute.
+
+use btf_core::{Direction, PushPull};
+use btf_meso::{Model, ModelParams};
+use btf_synth::Scene;
+use btf_synth::flat::FlatBtfBuilder;
+use btf_synth::parallel::ParallelCaster;
+use btf_synth::pipeline::reconstruct;
+use btf_synth::reference::{ReferenceParams, reference_view};
+use btf_synth::vdim::{VdimParams, vdim_view};
+use criterion::{Criterion, criterion_main};
+use glam::DVec3;
+use std::hint::black_box;
+use std::time::Duration;
+
+fn kernels(c: &mut Criterion) {
+    let tile = btf_meso::models::build(
+        Model::Button,
+        &ModelParams {
+            resolution: 48,
+            seed: 1,
+        },
+    )
+    .unwrap();
+    let param = btf_param::mean_value(&tile.mesh).unwrap();
+    let n = 64;
+    let gi = btf_param::geometry_image(&tile.mesh, &param, &tile.material.albedo, n, 2).unwrap();
+    let scene = Scene::new(&tile.mesh, tile.material.clone()).unwrap();
+    let view = Direction::from_degrees(45.0, 30.0);
+    let light = Direction::from_degrees(60.0, 200.0);
+    let lights: Vec<Direction> = (0..9)
+        .map(|k| Direction::from_degrees(10.0 * (k % 8) as f64, 40.0 * k as f64))
+        .collect();
+    let tracer = scene.tracer();
+    let v = DVec3::from_array(view.to_vec());
+    let l = DVec3::from_array(light.to_vec());
+    let mut g = c.benchmark_group("btf-synth");
+    g.sample_size(10)
+        .warm_up_time(Duration::from_millis(300))
+        .measurement_time(Duration::from_secs(2));
+    g.bench_function(
+        "primary rays of one view (64x64, caster build included)",
+        |b| {
+            b.iter(|| {
+                let caster = ParallelCaster::new(tracer, v);
+                let mut hits = 0;
+                for k in 0..n * n {
+                    let x = ((k % n) as f64 + 0.5) / n as f64;
+                    let y = ((k / n) as f64 + 0.5) / n as f64;
+                    hits += usize::from(caster.first_hit(tracer, x, y).is_some());
+                }
+                black_box(hits)
+            })
+        },
+    );
+    let caster = ParallelCaster::new(tracer, v);
+    let points: Vec<_> = (0..n * n)
+        .filter_map(|k| {
+            let x = ((k % n) as f64 + 0.5) / n as f64;
+            let y = ((k / n) as f64 + 0.5) / n as f64;
+            caster.first_hit(tracer, x, y).map(|h| scene.surface(&h))
+        })
+        .collect();
+    let lc = ParallelCaster::new(tracer, l);
+    g.bench_function(
+        "shadow rays of one light (64x64 points, parallel caster)",
+        |b| b.iter(|| black_box(points.iter().filter(|p| lc.sees(p)).count())),
+    );
+    g.bench_function("shadow rays of one light (64x64 points, BVH tracer)", |b| {
+        b.iter(|| black_box(points.iter().filter(|p| scene.sees(p, l)).count()))
+    });
+    let params = ReferenceParams {
+        resolution: n,
+        ..Default::default()
+    };
+    g.bench_function("reference view (64x64, 9 lights)", |b| {
+        b.iter(|| black_box(reference_view(&scene, view, &lights, &params).unwrap()))
+    });
+    let builder = FlatBtfBuilder::new(&scene, &gi, &lights).unwrap();
+    g.bench_function("Flat-BTF view (64x64, 9 lights)", |b| {
+        b.iter(|| black_box(builder.view(view).unwrap()))
+    });
+    let flat = builder.view(view).unwrap();
+    let pp = PushPull::default();
+    g.bench_function("push-pull fill of one Flat-BTF view (9 lights)", |b| {
+        b.iter(|| black_box(builder.fill(&flat, &pp)))
+    });
+    let vp = VdimParams {
+        resolution: n,
+        samples_per_axis: 2,
+    };
+    g.bench_function("VDIM view (64x64, 2x2 samples)", |b| {
+        b.iter(|| black_box(vdim_view(&scene, &param.uv, view, &vp).unwrap()))
+    });
+    let filled = builder.fill(&flat, &pp);
+    let vdim = vdim_view(&scene, &param.uv, view, &vp).unwrap();
+    g.bench_function("reconstruction (64x64, 9 lights)", |b| {
+        b.iter(|| black_box(reconstruct(&filled, n, &vdim, n, lights.len()).unwrap()))
+    });
+    g.finish();
+}
+
+// The macro generates an undocumented public function.
+#[allow(missing_docs)]
+mod group {
+    criterion::criterion_group!(benches, super::kernels);
+}
+use group::benches;
+criterion_main!(benches);

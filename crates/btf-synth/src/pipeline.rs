@@ -1,0 +1,133 @@
+//! The per-view pipeline pieces the experiment runner chains: reconstruction of a BTF view
+//! from a filled Flat-BTF view and its VDIM, and its CIELAB ΔE against the reference view.
+//!
+//! One view at a time: `reference::reference_view` → `flat::FlatBtfBuilder::view` →
+//! `FlatBtfBuilder::fill` → `vdim::vdim_view` → [`reconstruct`] → [`compare_view`]; the
+//! [`ViewError`]s of all views merge into the error of the whole BTF.
+
+use btf_core::color::{delta_e76, rgb_to_lab};
+use btf_core::stats::RunningStats;
+use btf_meso::Rgb;
+use rayon::prelude::*;
+
+use crate::error::{Result, SynthError};
+use crate::reconstruct::reconstruct_view;
+use crate::vdim::VdimView;
+
+/// CIE76 ΔE statistics of a reconstruction against its reference (mergeable over views).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ViewError {
+    /// Mean ΔE.
+    pub de_mean: f64,
+    /// Largest ΔE (0 when `count` is 0).
+    pub de_max: f64,
+    /// Population variance of ΔE.
+    pub de_var: f64,
+    /// Number of values compared.
+    pub count: u64,
+    /// The underlying accumulator (merge it with [`ViewError::merge`]).
+    pub stats: RunningStats,
+}
+
+impl ViewError {
+    /// The error of an accumulator of ΔE values.
+    pub fn from_stats(stats: RunningStats) -> Self {
+        Self {
+            de_mean: stats.mean(),
+            de_max: if stats.is_empty() { 0.0 } else { stats.max() },
+            de_var: stats.variance(),
+            count: stats.count(),
+            stats,
+        }
+    }
+
+    /// The error of nothing compared (identity of [`ViewError::merge`]).
+    pub fn empty() -> Self {
+        Self::from_stats(RunningStats::new())
+    }
+
+    /// Combines the error of other values into this one.
+    pub fn merge(&mut self, other: &ViewError) {
+        let mut s = self.stats;
+        s.merge(&other.stats);
+        *self = Self::from_stats(s);
+    }
+}
+
+/// The ΔE76 statistics (CIELAB of linear RGB, btf-core's white) of `recon` against
+/// `reference`, value by value (any layout, same length), rayon-parallel.
+///
+/// Errors: different lengths.
+pub fn compare_view(reference: &[Rgb], recon: &[Rgb]) -> Result<ViewError> {
+    compare_masked(reference, recon, None)
+}
+
+/// [`compare_view`] restricted to the values where `defined` (same length) is true.
+pub fn compare_masked(
+    reference: &[Rgb],
+    recon: &[Rgb],
+    defined: Option<&[bool]>,
+) -> Result<ViewError> {
+    if reference.len() != recon.len() {
+        return Err(SynthError::Length {
+            what: "reconstructed view",
+            found: recon.len(),
+            expected: reference.len(),
+        });
+    }
+    if let Some(d) = defined
+        && d.len() != reference.len()
+    {
+        return Err(SynthError::Length {
+            what: "comparison mask",
+            found: d.len(),
+            expected: reference.len(),
+        });
+    }
+    const CHUNK: usize = 4096;
+    let stats = reference
+        .par_chunks(CHUNK)
+        .zip(recon.par_chunks(CHUNK))
+        .enumerate()
+        .map(|(c, (a, b))| {
+            let mut s = RunningStats::new();
+            for (k, (x, y)) in a.iter().zip(b).enumerate() {
+                if defined.is_some_and(|d| !d[c * CHUNK + k]) {
+                    continue;
+                }
+                s.push(delta_e76(rgb_to_lab(*x), rgb_to_lab(*y)));
+            }
+            s
+        })
+        .reduce(RunningStats::new, RunningStats::merged);
+    Ok(ViewError::from_stats(stats))
+}
+
+/// Reconstructs the `lights * N * N` BTF block of one view (light-major) from the filled
+/// `lights * M * M` Flat-BTF block `flat_filled` and the view's VDIM (N x N): periodic
+/// bilinear lookup of the Flat-BTF at the unwrapped (s, t) of every reference texel.
+///
+/// Errors: `flat_filled` is not `lights * M * M` long, or the VDIM is not N x N.
+pub fn reconstruct(
+    flat_filled: &[Rgb],
+    m: usize,
+    vdim: &VdimView,
+    n: usize,
+    lights: usize,
+) -> Result<Vec<Rgb>> {
+    if flat_filled.len() != lights * m * m {
+        return Err(SynthError::Length {
+            what: "filled Flat-BTF view",
+            found: flat_filled.len(),
+            expected: lights * m * m,
+        });
+    }
+    if vdim.resolution != n {
+        return Err(SynthError::Length {
+            what: "VDIM resolution",
+            found: vdim.resolution,
+            expected: n,
+        });
+    }
+    reconstruct_view(flat_filled, m, &vdim.coords, n)
+}

@@ -1,0 +1,144 @@
+//! `experiments run FILE.toml`: a validated plan, jobs that can resume, tidy CSV, Markdown and
+//! figures (DESIGN §6).
+//!
+//! Architecture invariant: the whole plan is validated before any work starts; a bad file
+//! leaves no output behind. Outputs are written atomically, and the CSV depends only on the
+//! plan (and its seed), never on whether the run was resumed.
+
+pub mod jobs;
+pub mod rows;
+pub mod schema;
+mod setup;
+mod table3;
+
+use anyhow::{Context, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+use jobs::JobStore;
+use rows::{Row, markdown_table, to_csv, write_atomic};
+use schema::{Plan, Scale};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Arguments of `experiments run`.
+#[derive(clap::Args)]
+pub struct RunArgs {
+    /// The experiment file, e.g. `table3.toml` (a bare name is looked up in experiments/).
+    file: PathBuf,
+    /// Output folder.
+    #[arg(long, default_value = "results")]
+    out: PathBuf,
+    /// Skip the jobs an interrupted run of the same plan already finished.
+    #[arg(long)]
+    resume: bool,
+    /// `paper` (the file's values) or `quick` (its `[quick]` overrides; small, for tests).
+    #[arg(long, value_enum, default_value = "paper")]
+    scale: Scale,
+}
+
+/// One unit of work: a model of an experiment. Its rows are saved when it finishes.
+pub struct Job {
+    /// Unique id within the plan, e.g. `table3/button`.
+    pub id: String,
+    /// The model it computes.
+    pub model: btf_meso::models::Model,
+}
+
+/// What an experiment kind provides.
+pub trait Experiment {
+    /// The jobs of a plan, in output order.
+    fn jobs(&self, plan: &Plan) -> Vec<Job>;
+    /// Runs one job; `out` is the figure folder (staged), `bar` shows progress.
+    fn run(&self, plan: &Plan, job: &Job, figures: &Path, bar: &ProgressBar) -> Result<Vec<Row>>;
+    /// The Markdown report of the finished rows.
+    fn report(&self, plan: &Plan, rows: &[Row]) -> String {
+        format!("# {}\n\n{}", plan.name, markdown_table(rows))
+    }
+}
+
+fn experiment(table: &str) -> Box<dyn Experiment> {
+    match table {
+        _ => Box::new(table3::Table3),
+    }
+}
+
+/// A stable fingerprint of the plan: resumed jobs must come from the same plan.
+fn fingerprint(plan: &Plan) -> String {
+    format!("{plan:?}")
+}
+
+/// Test aid: `EXPERIMENTS_JOB_DELAY_MS` pauses after each saved job, so that a test can
+/// interrupt a run between jobs deterministically.
+fn job_delay() {
+    if let Some(ms) = std::env::var("EXPERIMENTS_JOB_DELAY_MS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+    {
+        std::thread::sleep(std::time::Duration::from_millis(ms));
+    }
+}
+
+/// Runs `experiments run`.
+pub fn run(args: &RunArgs) -> Result<()> {
+    let plan = schema::load(&args.file, args.scale)?;
+    let exp = experiment(&plan.table);
+    let jobs = exp.jobs(&plan);
+    let (store, resumed) = JobStore::open(&args.out, &plan.name, &fingerprint(&plan), args.resume)?;
+    let figures = args.out.join(&plan.name);
+    std::fs::create_dir_all(&figures)
+        .with_context(|| format!("cannot create {}", figures.display()))?;
+    eprintln!(
+        "{}: {} job(s), {} x {} texels, {} views x {} lights{}",
+        plan.file.display(),
+        jobs.len(),
+        plan.resolution,
+        plan.resolution,
+        plan.views.len(),
+        plan.lights.len(),
+        if resumed { " (resuming)" } else { "" }
+    );
+    let mut all = Vec::new();
+    for job in &jobs {
+        if let Some(rows) = store.finished(&job.id)? {
+            eprintln!("  {} already finished, skipped", job.id);
+            all.extend(rows);
+            continue;
+        }
+        let bar = ProgressBar::new(0).with_style(
+            ProgressStyle::with_template("  {prefix:<16} [{bar:30}] {pos}/{len} {msg} ETA {eta}")
+                .map_err(|e| anyhow::anyhow!("{e}"))?
+                .progress_chars("=> "),
+        );
+        bar.set_prefix(job.id.clone());
+        let clock = Instant::now();
+        let mut rows = exp
+            .run(&plan, job, &figures, &bar)
+            .with_context(|| format!("job {} failed", job.id))?;
+        bar.finish_and_clear();
+        rows.push(Row {
+            table: plan.table.clone(),
+            model: job.model.to_string(),
+            representation: String::new(),
+            codec: String::new(),
+            setting: "stage=job".into(),
+            metric: "seconds".into(),
+            value: clock.elapsed().as_secs_f64(),
+        });
+        store.save(&job.id, &rows)?;
+        job_delay();
+        eprintln!(
+            "  {} done in {:.1} s",
+            job.id,
+            clock.elapsed().as_secs_f64()
+        );
+        all.extend(rows);
+    }
+    let csv_path = args.out.join(format!("{}.csv", plan.name));
+    write_atomic(&csv_path, to_csv(&all)?.as_bytes())?;
+    let md = exp.report(&plan, &all);
+    let md_path = args.out.join(format!("{}.md", plan.name));
+    write_atomic(&md_path, md.as_bytes())?;
+    store.close()?;
+    println!("{md}");
+    println!("wrote {} and {}", csv_path.display(), md_path.display());
+    Ok(())
+}

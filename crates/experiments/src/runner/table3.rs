@@ -1,0 +1,341 @@
+//! Report Table 3: the ABRDF images (views × lights) of two texels per model, BTF against
+//! Flat-BTF, encoded as PNG (maximum compression) and JPEG (quality 100).
+//!
+//! - Texel 1 is the same meso-geometry point: the BTF texel (i₁, j₁) and the Flat-BTF texel
+//!   its surface point maps to, `R(i₁, j₁)` (the VDIM of the normal view).
+//! - Texel 2 is the same image texel: (i₂, j₂) in both the BTF and the Flat-BTF.
+//!
+//! Only what the table needs is computed: the BTF ABRDF of a texel takes one primary ray per
+//! view and one shadow ray per (view, light); the Flat-BTF is computed view by view and its
+//! push-pull filling only for the views in which a chosen texel is undefined.
+//!
+//! ABRDF image layout: row = view (sampling order), column = light (sampling order); values
+//! tone-mapped by clamping the linear reflectance factor to [0, 1] and sRGB-encoding to 8 bits.
+
+use super::rows::Row;
+use super::schema::Plan;
+use super::setup::setup;
+use super::{Experiment, Job};
+use anyhow::{Context, Result};
+use btf_core::io::linear_to_srgb8;
+use btf_core::{Direction, PushPull};
+use btf_meso::Rgb;
+use btf_synth::Scene;
+use btf_synth::flat::FlatBtfBuilder;
+use btf_synth::vdim::{VdimParams, vdim_view};
+use glam::DVec3;
+use image::ImageEncoder;
+use image::codecs::jpeg::JpegEncoder;
+use image::codecs::png::{CompressionType, FilterType, PngEncoder};
+use indicatif::ProgressBar;
+use std::path::Path;
+
+/// The Table 3 experiment.
+pub struct Table3;
+
+/// One texel's ABRDF: `views * lights` values and, per view, whether the value is defined.
+struct Abrdf {
+    values: Vec<Rgb>,
+    defined: Vec<bool>,
+}
+
+/// The report's Table 3 (kilobytes): [png t1, png t2, jpeg t1, jpeg t2] as (fbtf, btf).
+const REPORT: [(&str, [(f64, f64); 4]); 4] = [
+    (
+        "button",
+        [(3.3, 3.4), (3.2, 5.2), (10.6, 12.6), (10.6, 14.1)],
+    ),
+    ("isba", [(2.1, 4.8), (2.5, 5.7), (5.3, 6.5), (7.9, 11.2)]),
+    ("pulli", [(3.8, 5.6), (1.4, 5.8), (8.9, 12.9), (3.7, 12.8)]),
+    ("sponge", [(3.5, 5.6), (1.1, 5.9), (9.2, 14.7), (3.4, 14.8)]),
+];
+
+fn texel_of(fraction: [f64; 2], n: usize) -> (usize, usize) {
+    let f = |x: f64| ((x * n as f64).floor() as usize).min(n - 1);
+    (f(fraction[0]), f(fraction[1]))
+}
+
+/// The BTF ABRDF at reference texel (i, j): one reference ray per view, exact shadow rays.
+fn btf_abrdf(
+    scene: &Scene,
+    n: usize,
+    (i, j): (usize, usize),
+    views: &[Direction],
+    lights: &[Direction],
+) -> Abrdf {
+    let (x, y) = ((i as f64 + 0.5) / n as f64, (j as f64 + 0.5) / n as f64);
+    let lvec: Vec<DVec3> = lights
+        .iter()
+        .map(|l| DVec3::from_array(l.to_vec()))
+        .collect();
+    let mut values = Vec::with_capacity(views.len() * lights.len());
+    for v in views {
+        let vv = DVec3::from_array(v.to_vec());
+        let point = scene
+            .tracer()
+            .reference_ray(x, y, v.to_vec())
+            .map(|h| scene.surface(&h));
+        for &l in &lvec {
+            values.push(match &point {
+                Some(p) if scene.faces(p, vv) => {
+                    scene.direct(p, vv, l, scene.faces(p, l) && scene.sees(p, l))
+                }
+                _ => [0.0; 3],
+            });
+        }
+    }
+    Abrdf {
+        values,
+        defined: vec![true; views.len()],
+    }
+}
+
+/// Tone-mapped 8-bit sRGB bytes of an ABRDF image.
+fn to_srgb8(a: &Abrdf) -> Vec<u8> {
+    a.values
+        .iter()
+        .flat_map(|p| p.map(linear_to_srgb8))
+        .collect()
+}
+
+fn encode_png(pixels: &[u8], w: u32, h: u32) -> Result<Vec<u8>> {
+    let mut out = Vec::new();
+    PngEncoder::new_with_quality(&mut out, CompressionType::Best, FilterType::Adaptive)
+        .write_image(pixels, w, h, image::ExtendedColorType::Rgb8)?;
+    Ok(out)
+}
+
+fn encode_jpeg(pixels: &[u8], w: u32, h: u32) -> Result<Vec<u8>> {
+    let mut out = Vec::new();
+    JpegEncoder::new_with_quality(&mut out, 100).write_image(
+        pixels,
+        w,
+        h,
+        image::ExtendedColorType::Rgb8,
+    )?;
+    Ok(out)
+}
+
+/// The figure of one model (report Figures 13–14): BTF and Flat-BTF ABRDFs of both texels,
+/// scaled up, undefined Flat-BTF views marked by a blue bar left of their row.
+fn figure(path: &Path, images: &[(&Abrdf, bool)], views: usize, lights: usize) -> Result<()> {
+    const SCALE: usize = 4;
+    const BAR: usize = 6;
+    const GAP: usize = 12;
+    let (w, h) = (lights * SCALE, views * SCALE);
+    let width = images.len() * (BAR + w + GAP);
+    let mut canvas = vec![[255u8; 3]; width * h];
+    for (k, (a, marked)) in images.iter().enumerate() {
+        let x0 = k * (BAR + w + GAP);
+        let px = to_srgb8(a);
+        for y in 0..h {
+            let v = y / SCALE;
+            if *marked && !a.defined[v] {
+                for x in x0..x0 + BAR - 1 {
+                    canvas[y * width + x] = [30, 80, 255];
+                }
+            }
+            for x in 0..w {
+                let q = (v * lights + x / SCALE) * 3;
+                canvas[y * width + x0 + BAR + x] = [px[q], px[q + 1], px[q + 2]];
+            }
+        }
+    }
+    btf_core::io::write_png_rgb8(path, width, h, &canvas)?;
+    Ok(())
+}
+
+impl Experiment for Table3 {
+    fn jobs(&self, plan: &Plan) -> Vec<Job> {
+        plan.models
+            .iter()
+            .map(|&m| Job {
+                id: format!("{}/{m}", plan.name),
+                model: m,
+            })
+            .collect()
+    }
+
+    fn run(&self, plan: &Plan, job: &Job, figures: &Path, bar: &ProgressBar) -> Result<Vec<Row>> {
+        let mut rows = Vec::new();
+        let s = setup(plan, job.model, &mut rows)?;
+        let n = plan.resolution;
+        let views = plan.views.directions();
+        let lights = plan.lights.directions();
+        let clock = std::time::Instant::now();
+        // R = VDIM of the normal view: which surface point each reference texel shows.
+        let r = vdim_view(
+            &s.scene,
+            &s.param.uv,
+            Direction::from_degrees(0.0, 0.0),
+            &VdimParams {
+                resolution: n,
+                samples_per_axis: 1,
+            },
+        )?;
+        let ref1 = texel_of(plan.texel1, n);
+        let ref2 = texel_of(plan.texel2, n);
+        let st = r.coords[ref1.1 * n + ref1.0];
+        let wrap = |x: f64| ((x.rem_euclid(1.0) * n as f64).floor() as usize).min(n - 1);
+        let flat1 = (wrap(st[0]), wrap(st[1]));
+        let flat2 = ref2;
+        let btf = [
+            btf_abrdf(&s.scene, n, ref1, &views, &lights),
+            btf_abrdf(&s.scene, n, ref2, &views, &lights),
+        ];
+        let t_btf = clock.elapsed().as_secs_f64();
+
+        let clock = std::time::Instant::now();
+        bar.set_length(views.len() as u64);
+        bar.set_message("Flat-BTF views");
+        let builder = FlatBtfBuilder::new(&s.scene, &s.gi, &lights)?;
+        let m = s.gi.resolution;
+        let mut fbtf: [Abrdf; 2] = std::array::from_fn(|_| Abrdf {
+            values: Vec::new(),
+            defined: Vec::new(),
+        });
+        let filler = PushPull::default();
+        for v in &views {
+            let data = builder.view(*v)?;
+            let ks = [flat1.1 * m + flat1.0, flat2.1 * m + flat2.0];
+            let filled = if ks.iter().any(|&k| !data.mask[k]) {
+                Some(builder.fill(&data, &filler))
+            } else {
+                None
+            };
+            for (a, &k) in fbtf.iter_mut().zip(&ks) {
+                let src = if data.mask[k] {
+                    &data.values
+                } else {
+                    filled.as_ref().unwrap_or(&data.values)
+                };
+                a.defined.push(data.mask[k]);
+                a.values
+                    .extend((0..lights.len()).map(|l| src[l * m * m + k]));
+            }
+            bar.inc(1);
+        }
+        let t_fbtf = clock.elapsed().as_secs_f64();
+
+        let model = job.model.to_string();
+        let (w, h) = (lights.len() as u32, views.len() as u32);
+        let row =
+            |representation: &str, codec: &str, setting: String, metric: &str, value: f64| Row {
+                table: plan.table.clone(),
+                model: model.clone(),
+                representation: representation.into(),
+                codec: codec.into(),
+                setting,
+                metric: metric.into(),
+                value,
+            };
+        for (k, texel) in [(1, [ref1, flat1]), (2, [ref2, flat2])] {
+            for (representation, a, at) in [
+                ("btf", &btf[k - 1], texel[0]),
+                ("fbtf", &fbtf[k - 1], texel[1]),
+            ] {
+                let px = to_srgb8(a);
+                let png = encode_png(&px, w, h)?;
+                let jpeg = encode_jpeg(&px, w, h)?;
+                let base = format!("{model}_{representation}_texel{k}");
+                std::fs::write(figures.join(format!("{base}.png")), &png)
+                    .context("cannot write ABRDF image")?;
+                std::fs::write(figures.join(format!("{base}.jpg")), &jpeg)
+                    .context("cannot write ABRDF image")?;
+                let setting = format!("texel={k};col={};row={}", at.0, at.1);
+                rows.push(row(
+                    representation,
+                    "png",
+                    setting.clone(),
+                    "bytes",
+                    png.len() as f64,
+                ));
+                rows.push(row(
+                    representation,
+                    "jpeg",
+                    setting.clone(),
+                    "bytes",
+                    jpeg.len() as f64,
+                ));
+                if representation == "fbtf" {
+                    let undefined = a.defined.iter().filter(|d| !**d).count();
+                    rows.push(row(
+                        representation,
+                        "",
+                        setting,
+                        "undefined_views",
+                        undefined as f64,
+                    ));
+                }
+            }
+        }
+        rows.push(row("btf", "", "stage=abrdf".into(), "seconds", t_btf));
+        rows.push(row("fbtf", "", "stage=abrdf".into(), "seconds", t_fbtf));
+        figure(
+            &figures.join(format!("{model}_abrdf.png")),
+            &[
+                (&btf[0], false),
+                (&fbtf[0], true),
+                (&btf[1], false),
+                (&fbtf[1], true),
+            ],
+            views.len(),
+            lights.len(),
+        )?;
+        Ok(rows)
+    }
+
+    fn report(&self, plan: &Plan, rows: &[Row]) -> String {
+        let mut out = format!(
+            "# Table 3: ABRDF image sizes ({} views × {} lights, {}×{} texels)\n\n\
+             Bytes of the ABRDF images (rows = views, columns = lights, 8-bit sRGB) of texel 1 (same \
+             meso-geometry point) and texel 2 (same image texel), Flat-BTF < BTF where the \
+             representation helps. PNG at maximum compression, JPEG at quality 100. Report values \
+             (kB, fbtf < btf) beside ours.\n\n\
+             | model | codec | texel | fbtf bytes | btf bytes | fbtf/btf | report fbtf < btf (kB) |\n\
+             | --- | --- | --- | ---: | ---: | ---: | --- |\n",
+            plan.views.len(),
+            plan.lights.len(),
+            plan.resolution,
+            plan.resolution
+        );
+        let get = |model: &str, rep: &str, codec: &str, texel: usize| {
+            rows.iter()
+                .find(|r| {
+                    r.model == model
+                        && r.representation == rep
+                        && r.codec == codec
+                        && r.metric == "bytes"
+                        && r.setting.starts_with(&format!("texel={texel};"))
+                })
+                .map(|r| r.value)
+        };
+        for m in &plan.models {
+            let model = m.to_string();
+            for (ci, codec) in ["png", "jpeg"].iter().enumerate() {
+                for texel in [1, 2] {
+                    let (Some(f), Some(b)) = (
+                        get(&model, "fbtf", codec, texel),
+                        get(&model, "btf", codec, texel),
+                    ) else {
+                        continue;
+                    };
+                    let report = REPORT
+                        .iter()
+                        .find(|(name, _)| *name == model)
+                        .map(|(_, v)| v[ci * 2 + texel - 1])
+                        .map(|(rf, rb)| format!("{rf} < {rb}"))
+                        .unwrap_or_default();
+                    out.push_str(&format!(
+                        "| {model} | {codec} | {texel} | {f} | {b} | {:.2} | {report} |\n",
+                        f / b
+                    ));
+                }
+            }
+        }
+        out.push_str("\nFigures: `table3/MODEL_abrdf.png` shows, left to right, BTF texel 1, Flat-BTF texel 1, \
+                      BTF texel 2, Flat-BTF texel 2; a blue bar marks the views in which the Flat-BTF texel is \
+                      undefined (filled by push-pull). The encoded images themselves are beside it.\n");
+        out
+    }
+}

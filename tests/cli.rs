@@ -1,0 +1,171 @@
+//! End-to-end tests of the `experiments` binary: bad input and interrupted runs.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_experiments"))
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("flatbtf-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn run_file(dir: &Path, text: &str) -> (Output, PathBuf) {
+    let file = dir.join("bad.toml");
+    std::fs::write(&file, text).unwrap();
+    let out = dir.join("results");
+    let output = bin()
+        .arg("run")
+        .arg(&file)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    (output, out)
+}
+
+const GOOD: &str = "table = \"table3\"\nmodels = [\"isba\"]\n";
+
+#[test]
+fn bad_experiment_files_give_one_line_exit_2_and_no_results() {
+    let dir = scratch("bad");
+    let cases: [(&str, &[&str]); 6] = [
+        ("colour = 3\n", &["bad.toml:3", "colour", "expected one of"]),
+        (
+            "resolution = \"big\"\n",
+            &["bad.toml:3", "resolution", "integer"],
+        ),
+        (
+            "views = \"ubo82\"\n",
+            &["bad.toml:3", "views", "ubo81", "grid:"],
+        ),
+        (
+            "resolution = 0\n",
+            &[
+                "bad.toml:3",
+                "resolution",
+                "invalid value 0 (expected 8..=4096)",
+            ],
+        ),
+        (
+            "resolution = 100000\n",
+            &[
+                "bad.toml:3",
+                "resolution",
+                "invalid value 100000 (expected 8..=4096)",
+            ],
+        ),
+        ("lights = \"grid:0x4\"\n", &["bad.toml:3", "lights"]),
+    ];
+    for (extra, expect) in cases {
+        let (output, out) = run_file(&dir, &format!("{GOOD}{extra}"));
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(2), "{extra}: {stderr}");
+        assert_eq!(stderr.trim().lines().count(), 1, "{extra}: {stderr}");
+        for e in expect {
+            assert!(stderr.contains(e), "{extra}: {stderr:?} lacks {e:?}");
+        }
+        assert!(
+            !out.join("bad.csv").exists() && !out.join("bad.md").exists(),
+            "{extra}: partial results left"
+        );
+    }
+    let (output, _) = run_file(
+        &dir,
+        "table = \"table3\"\nmodels = [\"isba\", \"velvet\"]\n",
+    );
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(2));
+    for e in ["bad.toml:2", "models", "velvet", "button", "sponge"] {
+        assert!(stderr.contains(e), "{stderr:?} lacks {e:?}");
+    }
+    let output = bin()
+        .args(["run", "no-such-experiment.toml", "--out"])
+        .arg(dir.join("r"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(2));
+    assert!(
+        stderr.contains("no-such-experiment.toml") && stderr.contains("cannot read"),
+        "{stderr}"
+    );
+    assert!(!dir.join("r").join("no-such-experiment.csv").exists());
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Rows of a CSV without the timing rows, which legitimately differ between runs.
+fn without_seconds(csv: &str) -> Vec<String> {
+    csv.lines()
+        .filter(|l| !l.contains(",seconds,"))
+        .map(str::to_string)
+        .collect()
+}
+
+#[test]
+fn interrupted_run_resumes_and_matches_an_uninterrupted_one() {
+    let dir = scratch("resume");
+    let file = dir.join("t3.toml");
+    std::fs::write(
+        &file,
+        "table = \"table3\"\nmodels = [\"button\", \"isba\", \"pulli\"]\n[quick]\nresolution = 16\nmesh_resolution = 16\nviews = \"grid:3x4@60\"\nlights = \"grid:3x4@60\"\n",
+    )
+    .unwrap();
+    let quick = |out: &Path| {
+        let mut c = bin();
+        c.arg("run")
+            .arg(&file)
+            .arg("--scale")
+            .arg("quick")
+            .arg("--out")
+            .arg(out);
+        c
+    };
+    // Uninterrupted.
+    let full = dir.join("full");
+    let o = quick(&full).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let expected = std::fs::read_to_string(full.join("t3.csv")).unwrap();
+
+    // Interrupted after the first job, then resumed.
+    let part = dir.join("part");
+    let mut child = quick(&part)
+        .env("EXPERIMENTS_JOB_DELAY_MS", "60000")
+        .spawn()
+        .unwrap();
+    let jobs = part.join(".t3.jobs");
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
+    while !(jobs.join("t3_button.csv").exists()) {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "first job never finished"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(
+        !part.join("t3.csv").exists(),
+        "an interrupted run must not write the results file"
+    );
+    let o = quick(&part).arg("--resume").output().unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("t3/button already finished, skipped"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("t3/isba already finished"), "{stderr}");
+    let resumed = std::fs::read_to_string(part.join("t3.csv")).unwrap();
+    assert_eq!(without_seconds(&resumed), without_seconds(&expected));
+    assert!(without_seconds(&expected).len() > 20);
+    assert!(
+        !jobs.exists(),
+        "the job store is removed after a finished run"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
