@@ -37,7 +37,7 @@ fn bad_experiment_files_give_one_line_exit_2_and_no_results() {
         ("colour = 3\n", &["bad.toml:3", "colour", "expected one of"]),
         (
             "resolution = \"big\"\n",
-            &["bad.toml:3", "resolution", "integer"],
+            &["bad.toml:3", "key 'resolution'", "expected i64"],
         ),
         (
             "views = \"ubo82\"\n",

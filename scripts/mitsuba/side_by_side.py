@@ -72,10 +72,24 @@ def main():
     result = {
         "model": a.model,
         "triangles": stats["triangles"],
-        "slice": {"view": view, "light": light, "resolution": a.res,
-                  "de_mean": float(de.mean()), "de_p99": float(np.percentile(de, 99)),
-                  "pixels_within_1e-3": float((diff < 1e-3).mean())},
+        "slice_textured": {"view": view, "light": light, "resolution": a.res,
+                           "note": "flatbtf evaluates the procedural albedo at the hit point; Mitsuba "
+                                   "samples albedo.exr (N x N, bilinear)",
+                           "de_mean": float(de.mean()), "de_p99": float(np.percentile(de, 99)),
+                           "pixels_within_1e-3": float((diff < 1e-3).mean())},
     }
+    # The same tile with a constant albedo 0.8 (an OBJ tile gets Lambert, albedo 0.8): pure geometry.
+    plain = work / "plain"
+    run([str(exe), "export", "--mesh", str(work / "mesh.obj"), "--view", a.view, "--light", a.light,
+         "--resolution", str(a.res), "--out", str(plain)])
+    ours = np.array(mi.Bitmap(str(plain / "reference.exr")), dtype=np.float64)[..., :3]
+    theirs, _ = render_slices(plain / "mesh.obj", [view], [light], res=a.res, spp=1, albedo=(0.8, 0.8, 0.8))
+    theirs = theirs[0, 0].astype(np.float64)
+    de = np.linalg.norm(lab(ours) - lab(theirs), axis=-1)
+    diff = np.abs(ours - theirs).max(axis=-1)
+    result["slice_constant_albedo"] = {
+        "de_mean": float(de.mean()), "de_p99": float(np.percentile(de, 99)),
+        "pixels_within_1e-3": float((diff < 1e-3).mean()), "pixels_differing_over_0.05": int((diff > 0.05).sum())}
     if not a.skip_timing:
         _, info = render_slices(work / "mesh.obj", parse_directions("ubo81"), parse_directions("ubo81"), res=a.res, spp=1,
                                 albedo_exr=str(work / "albedo.exr"), keep=False)

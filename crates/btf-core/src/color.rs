@@ -68,7 +68,7 @@ pub fn xyz_to_lab(xyz: [f64; 3]) -> [f64; 3] {
             t.clamp(0.0, f64::MAX)
         };
         if t > D * D * D {
-            t.cbrt()
+            cbrt_fast(t)
         } else {
             t / (3.0 * D * D) + 4.0 / 29.0
         }
@@ -82,6 +82,59 @@ pub fn xyz_to_lab(xyz: [f64; 3]) -> [f64; 3] {
 /// Linear RGB → CIELAB (see the module docs for the white and the clamping).
 pub fn rgb_to_lab(rgb: [f32; 3]) -> [f64; 3] {
     xyz_to_lab(linear_rgb_to_xyz(rgb))
+}
+
+/// Cube root of an f64 without a libm call and without a division: a bit-trick initial
+/// guess of `x^(-1/3)` (relative error below 5 %), four Newton steps `y ← y (4 − x y³) / 3`
+/// (quadratic convergence: 5e-2 → 5e-3 → 5e-5 → 5e-9 → 1e-16), then `cbrt x = x y²`. The
+/// relative error is a few ulps for every finite input (tested ≤ 1e-15). Zero, subnormal,
+/// infinite and NaN inputs fall back to `f64::cbrt`; negative inputs give `-cbrt_fast(-x)`;
+/// inputs above 2^960 are scaled by 2^-300 first so `x y³` cannot overflow.
+#[inline]
+pub fn cbrt_fast(x: f64) -> f64 {
+    let a = x.abs();
+    if !(f64::MIN_POSITIVE..=f64::MAX).contains(&a) {
+        return x.cbrt();
+    }
+    let big = f64::from_bits(0x7BF0_0000_0000_0000); // 2^960
+    let (a, scale) = if a > big {
+        (
+            a * f64::from_bits(0x2D30_0000_0000_0000), // 2^-300
+            f64::from_bits(0x4630_0000_0000_0000),     // 2^100
+        )
+    } else {
+        (a, 1.0)
+    };
+    let mut y = f64::from_bits(0x553E_F0FF_289D_D796 - a.to_bits() / 3);
+    for _ in 0..4 {
+        let y3 = y * y * y;
+        y *= (4.0 - a * y3) * (1.0 / 3.0);
+    }
+    // One Newton step on the cube root itself (z ← z − (z³ − a)/(3z²), with 1/z² = y·y·...)
+    // would need a division; x y² is already within a few ulps.
+    (a * y * y * scale).copysign(x)
+}
+
+/// Two Halley steps `y ← y (y³ + 2a) / (2y³ + a)` towards `a^(1/3)`.
+#[inline(always)]
+fn halley2(a: f64, y: f64) -> f64 {
+    let y3 = y * y * y;
+    let y = y * (y3 + 2.0 * a) / (2.0 * y3 + a);
+    let y3 = y * y * y;
+    y * (y3 + 2.0 * a) / (2.0 * y3 + a)
+}
+
+/// Cube root of an f32 without a libm call: the bit-trick guess and two Halley steps in f64,
+/// rounded to f32 (within 1 f32 ulp, tested ≤ 1.2e-7 relative). Same special cases as
+/// [`cbrt_fast`].
+#[inline]
+pub fn cbrtf_fast(x: f32) -> f32 {
+    let a = x.abs();
+    if !(f32::MIN_POSITIVE..=f32::MAX).contains(&a) {
+        return x.cbrt();
+    }
+    let a = f64::from(a);
+    (halley2(a, f64::from_bits(a.to_bits() / 3 + 0x2A9F_7893_782D_A1CE)) as f32).copysign(x)
 }
 
 /// CIE76 colour difference: Euclidean distance in CIELAB.
@@ -305,6 +358,46 @@ mod tests {
         assert!((srgb_encode(1.0) - 1.0).abs() < 1e-6);
         assert!((srgb_decode(0.5) - 0.214_041).abs() < 1e-5);
         assert_eq!(srgb_encode(0.0), 0.0);
+    }
+
+    #[test]
+    fn fast_cube_roots_are_accurate() {
+        // Sweep 60 decades (and the Lab range) with an irrational step; compare y³ with x
+        // in exact-ish arithmetic: relative error of y is (y³/x - 1)/3.
+        let mut worst = 0.0f64;
+        let mut worst32 = 0.0f64;
+        let mut x = 1e-30f64;
+        while x < 1e30 {
+            for s in [1.0, -1.0] {
+                let v = s * x;
+                let y = cbrt_fast(v);
+                let r = v.cbrt();
+                worst = worst.max(((y - r) / r).abs());
+                let v32 = v as f32;
+                if v32.is_normal() {
+                    let y32 = f64::from(cbrtf_fast(v32));
+                    let r32 = f64::from(v32).cbrt();
+                    worst32 = worst32.max(((y32 - r32) / r32).abs());
+                }
+            }
+            x *= 1.000_731_9;
+        }
+        assert!(worst <= 1e-15, "f64 fast cbrt relative error {worst:e}");
+        assert!(
+            worst32 <= 1.2e-7,
+            "f32 fast cbrt relative error {worst32:e}"
+        );
+        // Exact cubes and special values.
+        assert!((cbrt_fast(27.0) - 3.0).abs() < 3e-15);
+        assert!((cbrt_fast(-8.0) + 2.0).abs() < 2e-15);
+        assert_eq!(cbrt_fast(0.0), 0.0);
+        assert!(cbrt_fast(f64::NAN).is_nan());
+        assert_eq!(cbrt_fast(f64::INFINITY), f64::INFINITY);
+        assert!((cbrt_fast(1e-310) - 1e-310f64.cbrt()).abs() < 1e-118);
+        assert_eq!(cbrtf_fast(64.0), 4.0);
+        for big in [f64::MAX, 1e300, 2e289] {
+            assert!(((cbrt_fast(big) - big.cbrt()) / big.cbrt()).abs() < 1e-15);
+        }
     }
 
     #[test]

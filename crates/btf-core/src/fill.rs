@@ -63,6 +63,24 @@ pub enum FillError {
 pub trait Filler {
     /// Fills the undefined texels of `img` in place.
     fn fill(&self, img: &mut Image, mask: &ImageMask) -> Result<(), FillError>;
+
+    /// Fills a `width × height` row-major slice in place (same contract as [`Filler::fill`]),
+    /// without the caller building an [`Image`]. The provided version copies through an
+    /// `Image`; [`PushPull`] works in place.
+    fn fill_slice(
+        &self,
+        width: usize,
+        height: usize,
+        data: &mut [[f32; 3]],
+        mask: &ImageMask,
+    ) -> Result<(), FillError> {
+        let mut img = Image::from_data(width, height, data.to_vec())?;
+        self.fill(&mut img, mask)?;
+        if img.data.len() == data.len() {
+            data.copy_from_slice(&img.data);
+        }
+        Ok(())
+    }
 }
 
 /// Push-pull hole filling (Gortler et al. 1996 style; report §3.3), exactly this variant:
@@ -83,7 +101,8 @@ pub trait Filler {
 ///   pyramid before 1 × 1) get the mean of all defined texels.
 ///
 /// Every filled value is a convex combination of defined values (it lies within their range);
-/// defined texels are never changed. Cost: O(W·H) time and 4/3·W·H extra texels.
+/// defined texels are never changed. Cost: O(W·H) time and 4/3·W·H extra texels (one
+/// per-thread pyramid buffer, reused across calls; no allocation per level).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct PushPull {
     /// Wrap around the borders (periodic image) instead of clamping.
@@ -102,112 +121,150 @@ impl Default for PushPull {
     }
 }
 
-/// One pyramid level: colours and weights, row-major.
-struct Level {
-    w: usize,
-    h: usize,
-    color: Vec<[f32; 3]>,
-    weight: Vec<f32>,
+/// A texel of the pyramid: colour (not premultiplied) and weight.
+type Texel = [f32; 4];
+
+thread_local! {
+    /// Per-thread pyramid buffer of [`PushPull`], reused across calls (one allocation per
+    /// thread, grown to the largest image seen).
+    static PYRAMID: std::cell::RefCell<Vec<Texel>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
-fn pull(fine: &Level) -> Level {
-    let (w, h) = (fine.w.div_ceil(2), fine.h.div_ceil(2));
-    let mut color = vec![[0.0f32; 3]; w * h];
-    let mut weight = vec![0.0f32; w * h];
+/// Pulls the `fw × fh` level `fine` into the `⌈fw/2⌉ × ⌈fh/2⌉` level `coarse`. Weight-0 texels
+/// hold colour 0, so they are summed without a branch (adding `0 · 0` changes no sum).
+fn pull(fine: &[Texel], fw: usize, fh: usize, coarse: &mut [Texel]) {
+    let (w, h) = (fw.div_ceil(2), fh.div_ceil(2));
     for y in 0..h {
-        for x in 0..w {
+        let r0 = &fine[2 * y * fw..(2 * y + 1) * fw];
+        let r1 = (2 * y + 1 < fh).then(|| &fine[(2 * y + 1) * fw..(2 * y + 2) * fw]);
+        let out = &mut coarse[y * w..(y + 1) * w];
+        for (x, o) in out.iter_mut().enumerate() {
+            let x1 = (2 * x + 1 < fw).then_some(2 * x + 1);
             let mut sw = 0.0f32;
             let mut sc = [0.0f32; 3];
             let mut count = 0u32;
-            for fy in (2 * y)..(2 * y + 2).min(fine.h) {
-                for fx in (2 * x)..(2 * x + 2).min(fine.w) {
-                    let i = fy * fine.w + fx;
-                    let wi = fine.weight[i];
-                    count += 1;
-                    if wi > 0.0 {
-                        sw += wi;
-                        for (acc, c) in sc.iter_mut().zip(fine.color[i]) {
-                            *acc += wi * c;
-                        }
-                    }
+            let mut add = |t: &Texel| {
+                count += 1;
+                sw += t[3];
+                for k in 0..3 {
+                    sc[k] += t[3] * t[k];
+                }
+            };
+            add(&r0[2 * x]);
+            if let Some(x1) = x1 {
+                add(&r0[x1]);
+            }
+            if let Some(r1) = r1 {
+                add(&r1[2 * x]);
+                if let Some(x1) = x1 {
+                    add(&r1[x1]);
                 }
             }
-            let j = y * w + x;
-            weight[j] = sw / count as f32;
-            if sw > 0.0 {
-                color[j] = sc.map(|v| v / sw);
-            }
+            *o = if sw > 0.0 {
+                [sc[0] / sw, sc[1] / sw, sc[2] / sw, sw / count as f32]
+            } else {
+                [0.0, 0.0, 0.0, sw / count as f32]
+            };
         }
-    }
-    Level {
-        w,
-        h,
-        color,
-        weight,
     }
 }
 
-/// Neighbour pair and weight of coarse coordinate `u` on an axis of `n` texels.
-fn axis(u: f32, n: usize, periodic: bool) -> (usize, usize, f32) {
-    let f = u.floor();
-    let t = u - f;
-    let i0 = f as isize;
-    let i1 = i0 + 1;
+/// Neighbour pair and weight of fine texel `x` on an axis of `n` coarse texels: fine `x`
+/// samples coarse coordinate `x/2 − 1/4`, i.e. `(x/2 − 1, 0.75)` for even and
+/// `((x−1)/2, 0.25)` for odd `x` (exactly what `floor` gives).
+#[inline(always)]
+fn axis(x: usize, n: usize, periodic: bool) -> (usize, usize, f32) {
+    let (i0, t) = if x.is_multiple_of(2) {
+        (x as isize / 2 - 1, 0.75)
+    } else {
+        (x as isize / 2, 0.25)
+    };
+    // i ∈ [-1, n]: wrap or clamp with compares (no integer division).
+    let n = n as isize;
     let map = |i: isize| -> usize {
         if periodic {
-            i.rem_euclid(n as isize) as usize
+            (if i < 0 {
+                i + n
+            } else if i >= n {
+                i - n
+            } else {
+                i
+            }) as usize
         } else {
-            i.clamp(0, n as isize - 1) as usize
+            i.clamp(0, n - 1) as usize
         }
     };
-    (map(i0), map(i1), t)
+    (map(i0), map(i0 + 1), t)
 }
 
-fn push(coarse: &Level, fine: &mut Level, periodic: bool) {
-    for y in 0..fine.h {
-        let (y0, y1, ty) = axis(y as f32 * 0.5 - 0.25, coarse.h, periodic);
-        for x in 0..fine.w {
-            let i = y * fine.w + x;
-            if fine.weight[i] > 0.0 {
+/// Pushes the complete `cw × ch` level `coarse` into the weight-0 texels of `fine`.
+fn push(coarse: &[Texel], cw: usize, ch: usize, fine: &mut [Texel], fw: usize, periodic: bool) {
+    for (y, row) in fine.chunks_exact_mut(fw).enumerate() {
+        if row.iter().all(|t| t[3] > 0.0) {
+            continue;
+        }
+        let (y0, y1, ty) = axis(y, ch, periodic);
+        let (c0, c1) = (
+            &coarse[y0 * cw..(y0 + 1) * cw],
+            &coarse[y1 * cw..(y1 + 1) * cw],
+        );
+        for (x, t) in row.iter_mut().enumerate() {
+            if t[3] > 0.0 {
                 continue;
             }
-            let (x0, x1, tx) = axis(x as f32 * 0.5 - 0.25, coarse.w, periodic);
-            let c = |xx: usize, yy: usize| coarse.color[yy * coarse.w + xx];
-            let (c00, c10, c01, c11) = (c(x0, y0), c(x1, y0), c(x0, y1), c(x1, y1));
-            let mut out = [0.0f32; 3];
+            let (x0, x1, tx) = axis(x, cw, periodic);
+            let (c00, c10, c01, c11) = (c0[x0], c0[x1], c1[x0], c1[x1]);
             for k in 0..3 {
                 let top = c00[k] + (c10[k] - c00[k]) * tx;
                 let bottom = c01[k] + (c11[k] - c01[k]) * tx;
-                out[k] = top + (bottom - top) * ty;
+                t[k] = top + (bottom - top) * ty;
             }
-            fine.color[i] = out;
         }
     }
 }
 
 /// Checks sizes, finiteness and that something is defined; returns the number defined.
-fn check(img: &Image, mask: &ImageMask) -> Result<usize, FillError> {
-    img.validate()?;
-    if mask.width() != img.width || mask.height() != img.height {
+fn check(
+    width: usize,
+    height: usize,
+    data: &[[f32; 3]],
+    mask: &ImageMask,
+) -> Result<usize, FillError> {
+    Image {
+        width,
+        height,
+        data: Vec::new(),
+    }
+    .validate()
+    .or_else(|e| match e {
+        ShapeError::Length { .. } => Ok(()),
+        e => Err(e),
+    })?;
+    if data.len() != width * height {
+        return Err(FillError::Image(ShapeError::Length {
+            what: "image data",
+            found: data.len(),
+            expected: width * height,
+        }));
+    }
+    if mask.width() != width || mask.height() != height {
         return Err(FillError::SizeMismatch {
-            width: img.width,
-            height: img.height,
+            width,
+            height,
             mask_width: mask.width(),
             mask_height: mask.height(),
         });
     }
     let defined = mask.count_defined();
     if defined == 0 {
-        return Err(FillError::NoDefinedTexel {
-            width: img.width,
-            height: img.height,
-        });
+        return Err(FillError::NoDefinedTexel { width, height });
     }
-    for (i, p) in img.data.iter().enumerate() {
-        if mask.get_index(i) && !p.iter().all(|v| v.is_finite()) {
+    let bits = mask.bits();
+    for (i, p) in data.iter().enumerate() {
+        if bits[i / 64] >> (i % 64) & 1 == 1 && !p.iter().all(|v| v.is_finite()) {
             return Err(FillError::NonFinite {
-                col: i % img.width,
-                row: i / img.width,
+                col: i % width,
+                row: i / width,
                 value: *p,
             });
         }
@@ -217,62 +274,91 @@ fn check(img: &Image, mask: &ImageMask) -> Result<usize, FillError> {
 
 impl Filler for PushPull {
     fn fill(&self, img: &mut Image, mask: &ImageMask) -> Result<(), FillError> {
-        let defined = check(img, mask)?;
-        let n = img.width * img.height;
+        let (w, h) = (img.width, img.height);
+        self.fill_slice(w, h, &mut img.data, mask)
+    }
+
+    fn fill_slice(
+        &self,
+        width: usize,
+        height: usize,
+        data: &mut [[f32; 3]],
+        mask: &ImageMask,
+    ) -> Result<(), FillError> {
+        let defined = check(width, height, data, mask)?;
+        let n = width * height;
         if defined == n {
             return Ok(());
         }
-        let weight: Vec<f32> = (0..n)
-            .map(|i| if mask.get_index(i) { 1.0 } else { 0.0 })
-            .collect();
-        let color: Vec<[f32; 3]> = img
-            .data
-            .iter()
-            .zip(&weight)
-            .map(|(c, &w)| if w > 0.0 { *c } else { [0.0; 3] })
-            .collect();
-        let mut pyramid = vec![Level {
-            w: img.width,
-            h: img.height,
-            color,
-            weight,
-        }];
+        // Level sizes and offsets in one buffer.
+        let mut dims = vec![(width, height, 0usize)];
+        let mut total = n;
         loop {
-            let last = &pyramid[pyramid.len() - 1];
-            if (last.w == 1 && last.h == 1) || self.levels.is_some_and(|l| pyramid.len() > l) {
+            let (lw, lh, _) = dims[dims.len() - 1];
+            if (lw == 1 && lh == 1) || self.levels.is_some_and(|l| dims.len() > l) {
                 break;
             }
-            let next = pull(last);
-            pyramid.push(next);
+            let (cw, ch) = (lw.div_ceil(2), lh.div_ceil(2));
+            dims.push((cw, ch, total));
+            total += cw * ch;
         }
-        // coarsest level: remaining holes get the mean of the defined texels
-        let coarsest = pyramid.len() - 1;
-        if pyramid[coarsest].weight.iter().any(|&w| w <= 0.0) {
-            let mut mean = [0.0f64; 3];
-            for (p, &w) in pyramid[0].color.iter().zip(&pyramid[0].weight) {
-                if w > 0.0 {
-                    for k in 0..3 {
-                        mean[k] += f64::from(p[k]);
+        PYRAMID.with(|cell| {
+            let mut buf = cell.borrow_mut();
+            if buf.len() < total {
+                buf.resize(total, [0.0; 4]);
+            }
+            let buf = &mut buf[..total];
+            let bits = mask.bits();
+            for (i, (t, c)) in buf[..n].iter_mut().zip(data.iter()).enumerate() {
+                *t = if bits[i / 64] >> (i % 64) & 1 == 1 {
+                    [c[0], c[1], c[2], 1.0]
+                } else {
+                    [0.0; 4]
+                };
+            }
+            for k in 1..dims.len() {
+                let (fw, fh, fo) = dims[k - 1];
+                let (_, _, co) = dims[k];
+                let (fine, coarse) = buf.split_at_mut(co);
+                pull(&fine[fo..fo + fw * fh], fw, fh, coarse);
+            }
+            // Coarsest level: remaining holes get the mean of the defined texels.
+            let (tw, th, to) = dims[dims.len() - 1];
+            if buf[to..to + tw * th].iter().any(|t| t[3] <= 0.0) {
+                let mut mean = [0.0f64; 3];
+                for t in &buf[..n] {
+                    if t[3] > 0.0 {
+                        for k in 0..3 {
+                            mean[k] += f64::from(t[k]);
+                        }
+                    }
+                }
+                let mean = mean.map(|m| (m / defined as f64) as f32);
+                for t in &mut buf[to..to + tw * th] {
+                    if t[3] <= 0.0 {
+                        t[..3].copy_from_slice(&mean);
                     }
                 }
             }
-            let mean = mean.map(|m| (m / defined as f64) as f32);
-            let top = &mut pyramid[coarsest];
-            for (c, w) in top.color.iter_mut().zip(&top.weight) {
-                if *w <= 0.0 {
-                    *c = mean;
+            for k in (0..dims.len() - 1).rev() {
+                let (fw, fh, fo) = dims[k];
+                let (cw, ch, co) = dims[k + 1];
+                let (fine, coarse) = buf.split_at_mut(co);
+                push(
+                    &coarse[..cw * ch],
+                    cw,
+                    ch,
+                    &mut fine[fo..fo + fw * fh],
+                    fw,
+                    self.periodic,
+                );
+            }
+            for (i, (c, t)) in data.iter_mut().zip(&buf[..n]).enumerate() {
+                if bits[i / 64] >> (i % 64) & 1 == 0 {
+                    *c = [t[0], t[1], t[2]];
                 }
             }
-        }
-        for k in (0..coarsest).rev() {
-            let (fine, coarse) = pyramid.split_at_mut(k + 1);
-            push(&coarse[0], &mut fine[k], self.periodic);
-        }
-        for (i, p) in img.data.iter_mut().enumerate() {
-            if !mask.get_index(i) {
-                *p = pyramid[0].color[i];
-            }
-        }
+        });
         Ok(())
     }
 }
@@ -358,6 +444,187 @@ pub fn fill_flat_btf(flat: &mut FlatBtf, filler: &(dyn Filler + Sync)) -> Result
 
 #[cfg(test)]
 mod tests {
+    /// The previous (allocation per level) push-pull, kept as the oracle of the in-place one.
+    mod oracle {
+        use super::super::*;
+        /// One pyramid level: colours and weights, row-major.
+        struct Level {
+            w: usize,
+            h: usize,
+            color: Vec<[f32; 3]>,
+            weight: Vec<f32>,
+        }
+
+        fn pull(fine: &Level) -> Level {
+            let (w, h) = (fine.w.div_ceil(2), fine.h.div_ceil(2));
+            let mut color = vec![[0.0f32; 3]; w * h];
+            let mut weight = vec![0.0f32; w * h];
+            for y in 0..h {
+                for x in 0..w {
+                    let mut sw = 0.0f32;
+                    let mut sc = [0.0f32; 3];
+                    let mut count = 0u32;
+                    for fy in (2 * y)..(2 * y + 2).min(fine.h) {
+                        for fx in (2 * x)..(2 * x + 2).min(fine.w) {
+                            let i = fy * fine.w + fx;
+                            let wi = fine.weight[i];
+                            count += 1;
+                            if wi > 0.0 {
+                                sw += wi;
+                                for (acc, c) in sc.iter_mut().zip(fine.color[i]) {
+                                    *acc += wi * c;
+                                }
+                            }
+                        }
+                    }
+                    let j = y * w + x;
+                    weight[j] = sw / count as f32;
+                    if sw > 0.0 {
+                        color[j] = sc.map(|v| v / sw);
+                    }
+                }
+            }
+            Level {
+                w,
+                h,
+                color,
+                weight,
+            }
+        }
+
+        /// Neighbour pair and weight of coarse coordinate `u` on an axis of `n` texels.
+        fn axis(u: f32, n: usize, periodic: bool) -> (usize, usize, f32) {
+            let f = u.floor();
+            let t = u - f;
+            let i0 = f as isize;
+            let i1 = i0 + 1;
+            let map = |i: isize| -> usize {
+                if periodic {
+                    i.rem_euclid(n as isize) as usize
+                } else {
+                    i.clamp(0, n as isize - 1) as usize
+                }
+            };
+            (map(i0), map(i1), t)
+        }
+
+        fn push(coarse: &Level, fine: &mut Level, periodic: bool) {
+            for y in 0..fine.h {
+                let (y0, y1, ty) = axis(y as f32 * 0.5 - 0.25, coarse.h, periodic);
+                for x in 0..fine.w {
+                    let i = y * fine.w + x;
+                    if fine.weight[i] > 0.0 {
+                        continue;
+                    }
+                    let (x0, x1, tx) = axis(x as f32 * 0.5 - 0.25, coarse.w, periodic);
+                    let c = |xx: usize, yy: usize| coarse.color[yy * coarse.w + xx];
+                    let (c00, c10, c01, c11) = (c(x0, y0), c(x1, y0), c(x0, y1), c(x1, y1));
+                    let mut out = [0.0f32; 3];
+                    for k in 0..3 {
+                        let top = c00[k] + (c10[k] - c00[k]) * tx;
+                        let bottom = c01[k] + (c11[k] - c01[k]) * tx;
+                        out[k] = top + (bottom - top) * ty;
+                    }
+                    fine.color[i] = out;
+                }
+            }
+        }
+
+        pub(super) fn fill(pp: &PushPull, img: &mut Image, mask: &ImageMask) {
+            let defined = mask.count_defined();
+            let n = img.width * img.height;
+            if defined == n {
+                return;
+            }
+            let weight: Vec<f32> = (0..n)
+                .map(|i| if mask.get_index(i) { 1.0 } else { 0.0 })
+                .collect();
+            let color: Vec<[f32; 3]> = img
+                .data
+                .iter()
+                .zip(&weight)
+                .map(|(c, &w)| if w > 0.0 { *c } else { [0.0; 3] })
+                .collect();
+            let mut pyramid = vec![Level {
+                w: img.width,
+                h: img.height,
+                color,
+                weight,
+            }];
+            loop {
+                let last = &pyramid[pyramid.len() - 1];
+                if (last.w == 1 && last.h == 1) || pp.levels.is_some_and(|l| pyramid.len() > l) {
+                    break;
+                }
+                let next = pull(last);
+                pyramid.push(next);
+            }
+            // coarsest level: remaining holes get the mean of the defined texels
+            let coarsest = pyramid.len() - 1;
+            if pyramid[coarsest].weight.iter().any(|&w| w <= 0.0) {
+                let mut mean = [0.0f64; 3];
+                for (p, &w) in pyramid[0].color.iter().zip(&pyramid[0].weight) {
+                    if w > 0.0 {
+                        for k in 0..3 {
+                            mean[k] += f64::from(p[k]);
+                        }
+                    }
+                }
+                let mean = mean.map(|m| (m / defined as f64) as f32);
+                let top = &mut pyramid[coarsest];
+                for (c, w) in top.color.iter_mut().zip(&top.weight) {
+                    if *w <= 0.0 {
+                        *c = mean;
+                    }
+                }
+            }
+            for k in (0..coarsest).rev() {
+                let (fine, coarse) = pyramid.split_at_mut(k + 1);
+                push(&coarse[0], &mut fine[k], pp.periodic);
+            }
+            for (i, p) in img.data.iter_mut().enumerate() {
+                if !mask.get_index(i) {
+                    *p = pyramid[0].color[i];
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn in_place_push_pull_is_bit_identical_to_the_oracle() {
+        for (k, (w, h, p)) in [(64, 64, 0.5), (37, 23, 0.1), (5, 1, 0.4), (256, 8, 0.02)]
+            .into_iter()
+            .enumerate()
+        {
+            for pp in [
+                PushPull::default(),
+                PushPull {
+                    periodic: false,
+                    levels: None,
+                },
+                PushPull {
+                    periodic: true,
+                    levels: Some(2),
+                },
+            ] {
+                let (img, mask) = random_case(w, h, p, 11 + k as u64);
+                if mask.count_defined() == 0 {
+                    continue;
+                }
+                let mut a = img.clone();
+                let mut b = img.clone();
+                pp.fill(&mut a, &mask).unwrap();
+                oracle::fill(&pp, &mut b, &mask);
+                let same = a.data.iter().zip(&b.data).all(|(x, y)| {
+                    x.iter()
+                        .zip(y)
+                        .all(|(u, v)| u.to_bits() == v.to_bits() || (u == v))
+                });
+                assert!(same, "{w}x{h} p {p} {pp:?}");
+            }
+        }
+    }
+
     use super::*;
     use crate::tensor::{Btf, BtfShape, Mask};
 

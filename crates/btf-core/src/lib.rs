@@ -10,9 +10,11 @@
 //!   nearest-direction lookup and interpolation weights.
 //! - [`tensor`]: [`BtfShape`], [`Btf`] (f32 or f16), [`Image`], [`Mask`], [`ImageMask`],
 //!   [`FlatBtf`].
-//! - [`color`]: sRGB transfer, linear RGB → XYZ → CIELAB, ΔE76 and ΔE2000.
+//! - [`color`]: sRGB transfer, linear RGB → XYZ → CIELAB (with the libm-free cube roots
+//!   [`cbrt_fast`] / [`cbrtf_fast`]), ΔE76 and ΔE2000.
 //! - [`stats`]: [`RunningStats`] (Welford, mergeable).
-//! - [`fill`]: the [`Filler`] trait and [`PushPull`] hole filling.
+//! - [`fill`]: the [`Filler`] trait (with the in-place [`Filler::fill_slice`]) and
+//!   [`PushPull`] hole filling (one reused per-thread pyramid buffer, no allocation per level).
 //! - [`io`]: linear EXR and sRGB PNG read/write of images, atomic writes.
 //!
 //! # Conventions (DESIGN §3)
@@ -65,7 +67,8 @@ pub mod stats;
 pub mod tensor;
 
 pub use color::{
-    delta_e76, delta_e2000, linear_rgb_to_xyz, rgb_to_lab, srgb_decode, srgb_encode, xyz_to_lab,
+    cbrt_fast, cbrtf_fast, delta_e76, delta_e2000, linear_rgb_to_xyz, rgb_to_lab, srgb_decode,
+    srgb_encode, xyz_to_lab,
 };
 pub use fill::{FillError, Filler, PushPull, fill_flat_btf};
 pub use io::{

@@ -43,6 +43,29 @@ impl RunningStats {
         self.max = self.max.max(x);
     }
 
+    /// The statistics of a slice, in two passes (sum, then centred squares): the same
+    /// numbers as pushing the values one by one up to rounding, without a division per value.
+    pub fn from_values(values: &[f64]) -> Self {
+        if values.is_empty() {
+            return Self::new();
+        }
+        let (mut sum, mut min, mut max) = (0.0f64, f64::INFINITY, f64::NEG_INFINITY);
+        for &x in values {
+            sum += x;
+            min = min.min(x);
+            max = max.max(x);
+        }
+        let mean = sum / values.len() as f64;
+        let m2 = values.iter().map(|&x| (x - mean) * (x - mean)).sum();
+        RunningStats {
+            count: values.len() as u64,
+            mean,
+            m2,
+            min,
+            max,
+        }
+    }
+
     /// Combines `other` into `self`: the result equals pushing all of `other`'s values.
     pub fn merge(&mut self, other: &RunningStats) {
         if other.count == 0 {
@@ -147,6 +170,19 @@ mod tests {
         let mean = x.iter().sum::<f64>() / n;
         let var = x.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / n;
         (mean, var)
+    }
+
+    #[test]
+    fn from_values_matches_pushing() {
+        let x = data(5000, 7);
+        let pushed: RunningStats = x.iter().copied().collect();
+        let batch = RunningStats::from_values(&x);
+        assert_eq!(batch.count(), 5000);
+        assert!((batch.mean() - pushed.mean()).abs() < 1e-9 * pushed.mean());
+        assert!((batch.variance() - pushed.variance()).abs() < 1e-9 * pushed.variance());
+        assert_eq!(batch.min(), pushed.min());
+        assert_eq!(batch.max(), pushed.max());
+        assert!(RunningStats::from_values(&[]).is_empty());
     }
 
     #[test]

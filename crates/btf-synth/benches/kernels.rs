@@ -1,6 +1,7 @@
 //! Criterion benchmarks of the hot kernels on the button tile (mesh resolution 48, 4608
 //! triangles) at 64 x 64 texels: primary rays of one view, shadow rays of one light,
-//! one Flat-BTF view, one VDIM view, one reconstruction. Small enough for < 1 minute.
+//! one Flat-BTF view, one VDIM view, one reconstruction; one 256² push-pull image, one
+//! rasterized 1024² shadow map, one ΔE comparison. Small enough for about 1 minute.
 
 use btf_core::{Direction, PushPull};
 use btf_meso::{Model, ModelParams};
@@ -99,6 +100,38 @@ fn kernels(c: &mut Criterion) {
     g.bench_function("reconstruction (64x64, 9 lights)", |b| {
         b.iter(|| black_box(reconstruct(&filled, n, &vdim, n, lights.len()).unwrap()))
     });
+    // One 256² push-pull image with 43 % holes (the paper-scale Flat-BTF hole fraction),
+    // in blobs so every pyramid level has work.
+    let big = 256;
+    let mask: Vec<bool> = (0..big * big)
+        .map(|k| {
+            let (x, y) = ((k % big) as f64, (k / big) as f64);
+            ((x * 0.07).sin() * (y * 0.05).cos() + 0.2 * (x * 0.9 + y * 1.3).sin()) > -0.15
+        })
+        .collect();
+    let image: Vec<[f32; 3]> = (0..big * big)
+        .map(|k| [(k % 97) as f32 / 97.0, 0.5, (k % 13) as f32 / 13.0])
+        .collect();
+    let mask_bits = btf_core::ImageMask::from_bools(big, big, &mask).unwrap();
+    g.bench_function("push-pull of one 256x256 image (43% holes)", |b| {
+        b.iter(|| {
+            let mut img = image.clone();
+            btf_core::Filler::fill_slice(&pp, big, big, &mut img, &mask_bits).unwrap();
+            black_box(img)
+        })
+    });
+    g.bench_function("shadow map 1024x1024 by rasterization (one light)", |b| {
+        b.iter(|| black_box(lc.heights(tracer, 1024)))
+    });
+    let other: Vec<[f32; 3]> = image.iter().map(|c| c.map(|x| x * 0.97 + 0.01)).collect();
+    g.bench_function("compare_view dE76 of 65536 values", |b| {
+        b.iter(|| black_box(btf_synth::pipeline::compare_view(&image, &other).unwrap()))
+    });
+    let lab = btf_synth::pipeline::lab_view(&image);
+    g.bench_function(
+        "compare_lab dE76 of 65536 values (cached reference Lab)",
+        |b| b.iter(|| black_box(btf_synth::pipeline::compare_lab(&lab, &other, None).unwrap())),
+    );
     g.finish();
 }
 

@@ -20,7 +20,7 @@ use btf_core::{Direction, PushPull, Sampling};
 use btf_meso::{Model, ModelParams};
 use btf_synth::Scene;
 use btf_synth::flat::FlatBtfBuilder;
-use btf_synth::pipeline::{ViewError, compare_view, reconstruct};
+use btf_synth::pipeline::{ViewError, compare_lab, compare_view, lab_view, reconstruct};
 use btf_synth::reference::{ReferenceParams, Visibility, reference_view};
 use btf_synth::vdim::{VdimParams, vdim_view};
 
@@ -117,16 +117,52 @@ fn peak_rss_mb() -> f64 {
         .map_or(f64::NAN, |kb| kb / 1024.0)
 }
 
+/// Process CPU seconds (user + system, all threads) from /proc/self/stat (clock ticks of
+/// 1/100 s, the Linux USER_HZ).
+fn cpu_seconds() -> f64 {
+    std::fs::read_to_string("/proc/self/stat")
+        .ok()
+        .and_then(|s| {
+            // Fields after the ")" of the command name: state is field 3, utime 14, stime 15.
+            let rest = s.rsplit_once(')')?.1;
+            let f: Vec<&str> = rest.split_whitespace().collect();
+            let u: f64 = f.get(11)?.parse().ok()?;
+            let k: f64 = f.get(12)?.parse().ok()?;
+            Some((u + k) / 100.0)
+        })
+        .unwrap_or(f64::NAN)
+}
+
+/// Wall and CPU seconds of one stage.
+#[derive(Default, Clone, Copy)]
+struct Stage {
+    wall: f64,
+    cpu: f64,
+}
+
+/// A running stopwatch of wall and CPU time.
+struct Watch(Instant, f64);
+
+impl Watch {
+    fn start() -> Self {
+        Watch(Instant::now(), cpu_seconds())
+    }
+    fn add_to(self, s: &mut Stage) {
+        s.wall += self.0.elapsed().as_secs_f64();
+        s.cpu += cpu_seconds() - self.1;
+    }
+}
+
 #[derive(Default)]
 struct Times {
-    setup: f64,
-    reference: f64,
-    shadowmap: f64,
-    flat_setup: f64,
-    flat: f64,
-    fill: f64,
-    vdim: f64,
-    recon: f64,
+    setup: Stage,
+    reference: Stage,
+    shadowmap: Stage,
+    flat_setup: Stage,
+    flat: Stage,
+    fill: Stage,
+    vdim: Stage,
+    recon: Stage,
 }
 
 fn main() -> AnyResult<()> {
@@ -146,7 +182,7 @@ fn main() -> AnyResult<()> {
     let mut json_models = Vec::new();
     for &model in &args.models {
         let mut t = Times::default();
-        let t0 = Instant::now();
+        let t0 = Watch::start();
         let tile = btf_meso::models::build(
             model,
             &ModelParams {
@@ -163,10 +199,10 @@ fn main() -> AnyResult<()> {
             args.gi_supersample,
         )?;
         let scene = Scene::new(&tile.mesh, tile.material.clone())?;
-        t.setup = t0.elapsed().as_secs_f64();
-        let t0 = Instant::now();
+        t0.add_to(&mut t.setup);
+        let t0 = Watch::start();
         let builder = FlatBtfBuilder::new(&scene, &gi, &lights)?;
-        t.flat_setup = t0.elapsed().as_secs_f64();
+        t0.add_to(&mut t.flat_setup);
         let filler = PushPull::default();
         let vparams = VdimParams {
             resolution: n,
@@ -178,12 +214,13 @@ fn main() -> AnyResult<()> {
         let mut invisible = 0usize;
         let mut holes = 0usize;
         for &v in &views {
-            let t0 = Instant::now();
+            let t0 = Watch::start();
             let reference = reference_view(&scene, v, &lights, &params)?;
-            t.reference += t0.elapsed().as_secs_f64();
+            t0.add_to(&mut t.reference);
             invisible += reference.invisible_samples;
+            let mut ref_lab = None;
             if let Some(res) = args.compare_shadowmap {
-                let t0 = Instant::now();
+                let t0 = Watch::start();
                 let sm = reference_view(
                     &scene,
                     v,
@@ -193,24 +230,31 @@ fn main() -> AnyResult<()> {
                         ..params
                     },
                 )?;
-                t.shadowmap += t0.elapsed().as_secs_f64();
-                sm_total.merge(&compare_view(&reference.values, &sm.values)?);
+                t0.add_to(&mut t.shadowmap);
+                let t0 = Watch::start();
+                let lab = lab_view(&reference.values);
+                sm_total.merge(&compare_lab(&lab, &sm.values, None)?);
+                t0.add_to(&mut t.recon);
+                ref_lab = Some(lab);
             }
-            let t0 = Instant::now();
+            let t0 = Watch::start();
             let flat = builder.view(v)?;
-            t.flat += t0.elapsed().as_secs_f64();
+            t0.add_to(&mut t.flat);
             holes += flat.mask.iter().filter(|d| !**d).count();
-            let t0 = Instant::now();
+            let t0 = Watch::start();
             let filled = builder.fill(&flat, &filler);
-            t.fill += t0.elapsed().as_secs_f64();
+            t0.add_to(&mut t.fill);
             drop(flat);
-            let t0 = Instant::now();
+            let t0 = Watch::start();
             let vdim = vdim_view(&scene, &param.uv, v, &vparams)?;
-            t.vdim += t0.elapsed().as_secs_f64();
-            let t0 = Instant::now();
+            t0.add_to(&mut t.vdim);
+            let t0 = Watch::start();
             let recon = reconstruct(&filled, m, &vdim, n, lights.len())?;
-            let err = compare_view(&reference.values, &recon)?;
-            t.recon += t0.elapsed().as_secs_f64();
+            let err = match &ref_lab {
+                Some(lab) => compare_lab(lab, &recon, None)?,
+                None => compare_view(&reference.values, &recon)?,
+            };
+            t0.add_to(&mut t.recon);
             total.merge(&err);
             rings
                 .entry(v.theta.to_degrees().round() as i64)
@@ -219,7 +263,8 @@ fn main() -> AnyResult<()> {
         }
         let s2 = args.spp * args.spp;
         let rays = (views.len() * n * n * s2 * (1 + lights.len())) as f64;
-        let mrays = rays / t.reference / 1e6;
+        let mrays = rays / t.reference.wall / 1e6;
+        let mrays_cpu = rays / t.reference.cpu / 1e6;
         let rss = peak_rss_mb();
         println!(
             "model {} triangles {} N {} M {} views {} lights {} spp {}x{} visibility {:?} vdim-spp {} gi-ss {}",
@@ -236,13 +281,27 @@ fn main() -> AnyResult<()> {
             args.gi_supersample
         );
         println!(
-            "  seconds: setup {:.2} reference {:.2} flat-setup {:.2} flat {:.2} fill {:.2} vdim {:.2} reconstruct+metrics {:.2}",
-            t.setup, t.reference, t.flat_setup, t.flat, t.fill, t.vdim, t.recon
+            "  seconds wall/cpu: setup {:.2}/{:.2} reference {:.2}/{:.2} flat-setup {:.2}/{:.2} flat {:.2}/{:.2} fill {:.2}/{:.2} vdim {:.2}/{:.2} reconstruct+metrics {:.2}/{:.2}",
+            t.setup.wall,
+            t.setup.cpu,
+            t.reference.wall,
+            t.reference.cpu,
+            t.flat_setup.wall,
+            t.flat_setup.cpu,
+            t.flat.wall,
+            t.flat.cpu,
+            t.fill.wall,
+            t.fill.cpu,
+            t.vdim.wall,
+            t.vdim.cpu,
+            t.recon.wall,
+            t.recon.cpu
         );
         println!(
-            "  reference rays {:.3e} (nominal: primaries + 1 shadow per light) {:.2} Mrays/s; invisible samples {}; flat holes {:.2}%",
+            "  reference rays {:.3e} (nominal: primaries + 1 shadow per light) {:.2} Mrays/s wall, {:.2} Mrays per CPU-second; invisible samples {}; flat holes {:.2}%",
             rays,
             mrays,
+            mrays_cpu,
             invisible,
             100.0 * holes as f64 / (views.len() * m * m) as f64
         );
@@ -252,9 +311,10 @@ fn main() -> AnyResult<()> {
         );
         if args.compare_shadowmap.is_some() {
             println!(
-                "  shadowmap {:?}: {:.2} s, dE vs reference mean {:.4} max {:.2} var {:.4}",
+                "  shadowmap {:?}: {:.2} s wall {:.2} s cpu, dE vs reference mean {:.4} max {:.2} var {:.4}",
                 args.compare_shadowmap,
-                t.shadowmap,
+                t.shadowmap.wall,
+                t.shadowmap.cpu,
                 sm_total.de_mean,
                 sm_total.de_max,
                 sm_total.de_var
@@ -279,6 +339,7 @@ fn main() -> AnyResult<()> {
         json_models.push(format!(
             "{{\"model\":\"{model}\",\"triangles\":{},\"resolution\":{n},\"flat_resolution\":{m},\"views\":{},\"lights\":{},\"spp\":{},\"visibility\":\"{:?}\",\"vdim_spp\":{},\"gi_supersample\":{},\
 \"seconds\":{{\"setup\":{},\"reference\":{},\"shadowmap\":{},\"flat_setup\":{},\"flat\":{},\"fill\":{},\"vdim\":{},\"reconstruct_metrics\":{}}},\
+\"cpu_seconds\":{{\"setup\":{},\"reference\":{},\"shadowmap\":{},\"flat_setup\":{},\"flat\":{},\"fill\":{},\"vdim\":{},\"reconstruct_metrics\":{}}},\
 \"rays\":{rays},\"mrays_per_s\":{mrays},\"de_mean\":{},\"de_max\":{},\"de_var\":{},\"count\":{},\"shadowmap_de_mean\":{},\"shadowmap_de_max\":{},\"peak_rss_mb\":{rss},\"rings\":[{}]}}",
             scene.triangle_count(),
             views.len(),
@@ -287,14 +348,22 @@ fn main() -> AnyResult<()> {
             args.visibility,
             args.vdim_spp,
             args.gi_supersample,
-            t.setup,
-            t.reference,
-            t.shadowmap,
-            t.flat_setup,
-            t.flat,
-            t.fill,
-            t.vdim,
-            t.recon,
+            t.setup.wall,
+            t.reference.wall,
+            t.shadowmap.wall,
+            t.flat_setup.wall,
+            t.flat.wall,
+            t.fill.wall,
+            t.vdim.wall,
+            t.recon.wall,
+            t.setup.cpu,
+            t.reference.cpu,
+            t.shadowmap.cpu,
+            t.flat_setup.cpu,
+            t.flat.cpu,
+            t.fill.cpu,
+            t.vdim.cpu,
+            t.recon.cpu,
             total.de_mean,
             total.de_max,
             total.de_var,

@@ -64,38 +64,97 @@ pub fn value(brdf: &Brdf, albedo: Rgb, n: DVec3, v: DVec3, l: DVec3) -> Rgb {
 
 /// `pi * f_r(v, l)` (no cosine), in f64, for unit vectors.
 pub fn pi_f(brdf: &Brdf, albedo: Rgb, n: DVec3, v: DVec3, l: DVec3) -> [f64; 3] {
-    let a = albedo.map(f64::from);
-    match brdf {
-        Brdf::Lambert => a,
-        Brdf::Phong { ks, exponent } => {
-            // r = reflection of l about n; r.v = 2 (n.l)(n.v) - l.v is symmetric in v, l.
-            let rv = (2.0 * n.dot(l) * n.dot(v) - l.dot(v)).clamp(0.0, 1.0);
-            let e = f64::from(exponent.clamp(0.0, MAX_EXPONENT));
-            let lobe = if rv > 0.0 {
-                ((e + 2.0) * 0.5 * rv.powf(e)).min(MAX_LOBE)
-            } else {
-                0.0
-            };
-            [0, 1, 2].map(|c| a[c] + f64::from(ks[c]) * lobe)
-        }
-        Brdf::Lafortune { lobes } => {
-            let (nv, nl) = (n.dot(v), n.dot(l));
-            let tangential = v.dot(l) - nv * nl;
-            let normal = nv * nl;
-            let mut out = a;
-            for lobe in lobes {
-                let base = f64::from(lobe.cxy) * tangential + f64::from(lobe.cz) * normal;
-                if base <= 0.0 {
-                    continue;
-                }
-                let n_exp = f64::from(lobe.n.clamp(0.0, MAX_EXPONENT));
-                let term = (std::f64::consts::PI * base.powf(n_exp)).min(MAX_LOBE);
-                for c in 0..3 {
-                    out[c] += f64::from(lobe.rho[c]) * term;
+    pi_f_dots(brdf, albedo, n.dot(l), n.dot(v), l.dot(v))
+}
+
+/// `pi * f_r(v, l)` from the three dot products `n.l`, `n.v`, `l.v` (all isotropic models
+/// depend on nothing else), so a caller can compute `l.v` once per (view, light) and `n.v`
+/// once per (view, point).
+#[inline]
+pub fn pi_f_dots(brdf: &Brdf, albedo: Rgb, nl: f64, nv: f64, lv: f64) -> [f64; 3] {
+    Shader::exact(brdf).pi_f(albedo, nl, nv, lv)
+}
+
+/// Phong lobe values below this are dropped by [`Shader::new`] (far below the f32 resolution
+/// of the albedo term they are added to): `pow` is skipped where `(e + 2)/2 · rv^e < 1e-9`.
+pub const LOBE_CUTOFF: f64 = 1e-9;
+
+/// A BRDF prepared for many evaluations: the Phong `r.v` below which the lobe is under
+/// [`LOBE_CUTOFF`] is computed once, so most evaluations far from the highlight skip `pow`.
+#[derive(Debug, Clone, Copy)]
+pub struct Shader<'a> {
+    brdf: &'a Brdf,
+    /// Phong: lobe taken as 0 for `r.v <= rv_min` (0 = exact).
+    rv_min: f64,
+}
+
+impl<'a> Shader<'a> {
+    /// The exact evaluator (no cutoff).
+    pub fn exact(brdf: &'a Brdf) -> Self {
+        Self { brdf, rv_min: 0.0 }
+    }
+
+    /// The evaluator with the Phong lobe cutoff [`LOBE_CUTOFF`].
+    pub fn new(brdf: &'a Brdf) -> Self {
+        let rv_min = match brdf {
+            Brdf::Phong { exponent, .. } => {
+                let e = f64::from(exponent.clamp(0.0, MAX_EXPONENT));
+                if e > 0.0 {
+                    (LOBE_CUTOFF / ((e + 2.0) * 0.5)).powf(1.0 / e)
+                } else {
+                    0.0
                 }
             }
-            out
+            _ => 0.0,
+        };
+        Self { brdf, rv_min }
+    }
+
+    /// `pi * f_r` from the dot products `n.l`, `n.v`, `l.v`.
+    #[inline]
+    pub fn pi_f(&self, albedo: Rgb, nl: f64, nv: f64, lv: f64) -> [f64; 3] {
+        let a = albedo.map(f64::from);
+        match self.brdf {
+            Brdf::Lambert => a,
+            Brdf::Phong { ks, exponent } => {
+                // r = reflection of l about n; r.v = 2 (n.l)(n.v) - l.v is symmetric in v, l.
+                let rv = (2.0 * nl * nv - lv).clamp(0.0, 1.0);
+                let lobe = if rv > self.rv_min {
+                    let e = f64::from(exponent.clamp(0.0, MAX_EXPONENT));
+                    ((e + 2.0) * 0.5 * rv.powf(e)).min(MAX_LOBE)
+                } else {
+                    0.0
+                };
+                [0, 1, 2].map(|c| a[c] + f64::from(ks[c]) * lobe)
+            }
+            Brdf::Lafortune { lobes } => {
+                let tangential = lv - nv * nl;
+                let normal = nv * nl;
+                let mut out = a;
+                for lobe in lobes {
+                    let base = f64::from(lobe.cxy) * tangential + f64::from(lobe.cz) * normal;
+                    if base <= 0.0 {
+                        continue;
+                    }
+                    let n_exp = f64::from(lobe.n.clamp(0.0, MAX_EXPONENT));
+                    let term = (std::f64::consts::PI * base.powf(n_exp)).min(MAX_LOBE);
+                    for c in 0..3 {
+                        out[c] += f64::from(lobe.rho[c]) * term;
+                    }
+                }
+                out
+            }
         }
+    }
+
+    /// `pi f_r max(0, n.l)` from the dot products (0 when `n.l <= 0`), as [`value`] does.
+    #[inline]
+    pub fn value(&self, albedo: Rgb, nl: f64, nv: f64, lv: f64) -> Rgb {
+        let cos_l = nl.min(1.0);
+        if cos_l <= 0.0 {
+            return [0.0; 3];
+        }
+        self.pi_f(albedo, nl, nv, lv).map(|c| (c * cos_l) as f32)
     }
 }
 
@@ -186,6 +245,30 @@ mod tests {
         e *= std::f64::consts::FRAC_PI_2 / m as f64 * std::f64::consts::TAU / m as f64;
         // Closed form for l = n: ks (e + 2) / (e + 2) ... = ks * (e+2)/(e+2) = ks.
         assert!((e - 0.3).abs() < 0.01, "directional albedo {e}");
+    }
+
+    #[test]
+    fn shader_with_cutoff_matches_exact_values() {
+        let brdf = Brdf::Phong {
+            ks: [0.25; 3],
+            exponent: 40.0,
+        };
+        let sh = Shader::new(&brdf);
+        assert!(sh.rv_min > 0.3 && sh.rv_min < 0.9, "{}", sh.rv_min);
+        let mut worst = 0.0f64;
+        for i in 0..40 {
+            for j in 0..40 {
+                let v = dir(i as f64 * 2.2, j as f64 * 9.0);
+                let l = dir(j as f64 * 2.2, 180.0 + i as f64 * 7.0);
+                let n = dir(10.0, 30.0);
+                let a = value(&brdf, [0.2, 0.3, 0.4], n, v, l);
+                let b = sh.value([0.2, 0.3, 0.4], n.dot(l), n.dot(v), l.dot(v));
+                for c in 0..3 {
+                    worst = worst.max(f64::from((a[c] - b[c]).abs()));
+                }
+            }
+        }
+        assert!(worst <= 1e-8, "cutoff changed a value by {worst}");
     }
 
     #[test]

@@ -7,12 +7,13 @@
 
 use btf_core::Direction;
 use btf_core::fill::Filler;
-use btf_core::tensor::{Image, ImageMask};
+use btf_core::tensor::ImageMask;
 use btf_meso::Rgb;
 use btf_param::GeometryImage;
 use glam::DVec3;
 use rayon::prelude::*;
 
+use crate::brdf::Shader;
 use crate::error::{Result, SynthError, check_direction};
 use crate::parallel::ParallelCaster;
 use crate::scene::{Scene, SurfacePoint};
@@ -26,14 +27,16 @@ pub type HoleFiller<'a> = &'a (dyn Fn(&mut [Rgb], &[bool], usize) + Sync);
 /// `flat_btf(.., Some(&|v, d, m| fill_with(&PushPull::default(), v, d, m)), ..)`.
 /// If the filler fails (e.g. no texel is defined) the image is left unchanged (holes stay 0).
 pub fn fill_with(filler: &(dyn Filler + Sync), values: &mut [Rgb], defined: &[bool], m: usize) {
-    let (Ok(mut img), Ok(mask)) = (
-        Image::from_data(m, m, values.to_vec()),
-        ImageMask::from_bools(m, m, defined),
-    ) else {
+    let Ok(mask) = ImageMask::from_bools(m, m, defined) else {
         return;
     };
-    if filler.fill(&mut img, &mask).is_ok() && img.data.len() == values.len() {
-        values.copy_from_slice(&img.data);
+    if values.len() != m * m {
+        return;
+    }
+    // On failure the slice may be partly written: restore it.
+    let backup = values.to_vec();
+    if filler.fill_slice(m, m, values, &mask).is_err() {
+        values.copy_from_slice(&backup);
     }
 }
 
@@ -192,6 +195,43 @@ impl<'a> FlatBtfBuilder<'a> {
         self.lights.len()
     }
 
+    /// The Flat-BTF of one texel `k` (index `row * M + col`) in view `v`: whether its point is
+    /// visible from `v` (defined), and its value under every light (0 when undefined). Costs
+    /// one visibility ray plus one shading per light, instead of a whole view: for experiments
+    /// that follow a few texels (report Table 3).
+    pub fn texel(&self, v: Direction, k: usize) -> Result<(bool, Vec<Rgb>)> {
+        check_direction("view", v)?;
+        let lights = self.lights.len();
+        let Some(Some(p)) = self.points.get(k) else {
+            return Ok((false, vec![[0.0; 3]; lights]));
+        };
+        let vv = DVec3::from_array(v.to_vec());
+        if !(self.scene.faces(p, vv) && self.scene.sees(p, vv)) {
+            return Ok((false, vec![[0.0; 3]; lights]));
+        }
+        let vkey = crate::reference::view_key(v);
+        let indirect = self.scene.indirect().bounces > 0;
+        let values = self
+            .lights
+            .iter()
+            .zip(&self.lit)
+            .enumerate()
+            .map(|(li, (&l, lit))| {
+                let mut d = self.scene.direct(p, vv, l, lit[k]);
+                if indirect {
+                    // The same sample sequence as `view`, so both give identical values.
+                    let key = (vkey ^ ((li as u64) << 24)) ^ k as u64;
+                    let ind = self.scene.indirect_light(p, vv, l, key);
+                    for c in 0..3 {
+                        d[c] += ind[c];
+                    }
+                }
+                d
+            })
+            .collect();
+        Ok((true, values))
+    }
+
     /// The Flat-BTF of view `v`: values (0 outside the mask) and the visibility mask.
     pub fn view(&self, v: Direction) -> Result<FlatViewData> {
         check_direction("view", v)?;
@@ -205,6 +245,12 @@ impl<'a> FlatBtfBuilder<'a> {
         let caster = ParallelCaster::new(scene.tracer(), v);
         let mask = seen_mask(scene, &self.points, v, &caster);
         let indirect = scene.indirect().bounces > 0;
+        let shader = Shader::new(&scene.material().brdf);
+        let nv: Vec<f64> = self
+            .points
+            .iter()
+            .map(|p| p.as_ref().map_or(0.0, |p| p.shading_normal.dot(v)))
+            .collect();
         let mut values = vec![[0.0f32; 3]; self.lights.len() * m * m];
         // Tasks of one row of one light image: enough work per task, many tasks.
         values
@@ -214,13 +260,18 @@ impl<'a> FlatBtfBuilder<'a> {
                 let li = chunk / m;
                 let row = chunk % m;
                 let l = self.lights[li];
+                let lv = l.dot(v);
                 let lit = &self.lit[li];
                 for (col, out) in out_row.iter_mut().enumerate() {
                     let k = row * m + col;
                     let (Some(p), true) = (&self.points[k], mask[k]) else {
                         continue;
                     };
-                    let mut d = scene.direct(p, v, l, lit[k]);
+                    let mut d = if lit[k] {
+                        shader.value(p.albedo, p.shading_normal.dot(l), nv[k], lv)
+                    } else {
+                        [0.0; 3]
+                    };
                     if indirect {
                         let key = (vkey ^ ((li as u64) << 24)) ^ k as u64;
                         let ind = scene.indirect_light(p, v, l, key);
@@ -251,14 +302,14 @@ impl<'a> FlatBtfBuilder<'a> {
         let Ok(mask) = mask else {
             return out;
         };
-        out.par_chunks_mut(m * m).for_each(|image| {
-            if let Ok(mut img) = Image::from_data(m, m, image.to_vec())
-                && filler.fill(&mut img, &mask).is_ok()
-                && img.data.len() == image.len()
-            {
-                image.copy_from_slice(&img.data);
-            }
-        });
+        // Image by image, in place; an image the filler rejects gets its unfilled values back.
+        out.par_chunks_mut(m * m)
+            .zip(data.values.par_chunks(m * m))
+            .for_each(|(image, original)| {
+                if filler.fill_slice(m, m, image, &mask).is_err() {
+                    image.copy_from_slice(original);
+                }
+            });
         out
     }
 }

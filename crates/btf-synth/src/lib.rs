@@ -13,9 +13,11 @@
 //!
 //! From them:
 //!
-//! - [`reference`]: the reference BTF, orthographic images per (view, light), S x S
+//! - [`reference`](mod@reference): the reference BTF, orthographic images per (view, light), S x S
 //!   subsamples per texel: [`reference::reference_view`] (one view) and the streaming
-//!   [`reference::reference_btf`]; exact shadow rays or per-light [`shadow_map`]s;
+//!   [`reference::reference_btf`]; exact shadow rays or, the FAST mode, per-light
+//!   [`shadow_map`]s rasterized from the projected triangles
+//!   ([`parallel::ParallelCaster::heights`]) and looked up once per (point, light);
 //! - [`flat`]: the Flat-BTF on a [`btf_param::GeometryImage`]: [`flat::FlatBtfBuilder`]
 //!   (texel points and per-light shadows once, then one view at a time, push-pull fill), and
 //!   the streaming [`flat::flat_btf`];
@@ -23,7 +25,12 @@
 //!   and its interpolation at any direction; [`packed`]: the GPU texture of Figure 7;
 //! - [`reconstruct`]: `BTF = FBTF ∘ VDIM` with periodic bilinear filtering;
 //! - [`pipeline`]: the per-view chain for the runner: [`pipeline::reconstruct`] and the CIELAB
-//!   ΔE76 statistics [`pipeline::compare_view`] (mergeable over views).
+//!   ΔE76 statistics [`pipeline::compare_view`] (mergeable over views), or
+//!   [`pipeline::compare_lab`] against a reference converted once with [`pipeline::lab_view`].
+//!
+//! Shading evaluates the BRDF from the dot products `n.l`, `n.v`, `l.v` ([`brdf::Shader`]):
+//! `l.v` once per (view, light), `n.v` once per (view, point); Phong lobes below
+//! [`brdf::LOBE_CUTOFF`] skip `pow`.
 //!
 //! Values are `pi f_r max(0, n.l) visibility` ([`brdf`]): a white Lambertian lit from the
 //! zenith is 1.0.
@@ -81,6 +88,8 @@ pub mod vdim;
 mod test_scenes;
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_fast;
 #[cfg(test)]
 mod tests_pipeline;
 

@@ -75,7 +75,7 @@ const ENTRIES_PER_TRIANGLE: f64 = 12.0;
 
 /// `floor` without a libm call (the baseline x86-64 target has no SSE4.1 `roundsd`).
 #[inline(always)]
-fn fast_floor(x: f64) -> f64 {
+pub(crate) fn fast_floor(x: f64) -> f64 {
     let t = x as i64 as f64;
     if t > x { t - 1.0 } else { t }
 }
@@ -242,6 +242,86 @@ impl ParallelCaster {
     /// Number of grid entries (triangle copies binned), a measure of the memory and work.
     pub fn entry_count(&self) -> usize {
         self.entries.len()
+    }
+
+    /// The height field of the first surface met along `-dir` at the centres of an `m x m`
+    /// grid of feet over the unit square (row-major, `-inf` where the line misses), i.e.
+    /// `first_hit(x, y).z` at `x = (a + 0.5) / m`, `y = (b + 0.5) / m`, computed by
+    /// RASTERIZING the projected triangles (keeping the highest) instead of one query per
+    /// texel: O(triangles + covered texels) instead of O(m² · candidates).
+    pub fn heights(&self, tracer: &PeriodicTracer, m: usize) -> Vec<f32> {
+        let m = m.max(1);
+        let mut out = vec![f64::NEG_INFINITY; m * m];
+        let (positions, triangles) = tracer.mesh_data();
+        let mf = m as f64;
+        let mi = m as i64;
+        for (ti, t) in triangles.iter().enumerate() {
+            let p = t.map(|i| positions[i as usize]);
+            let q = p.map(|v| [v.x - v.z * self.slope[0], v.y - v.z * self.slope[1]]);
+            let e1 = [q[1][0] - q[0][0], q[1][1] - q[0][1]];
+            let e2 = [q[2][0] - q[0][0], q[2][1] - q[0][1]];
+            let det = e1[0] * e2[1] - e1[1] * e2[0];
+            if !(det.abs() > MIN_DET && det.is_finite()) {
+                continue;
+            }
+            let tri = &self.tris[ti];
+            let lo = [0, 1].map(|c| q[0][c].min(q[1][c]).min(q[2][c]) - SLACK);
+            let hi = [0, 1].map(|c| q[0][c].max(q[1][c]).max(q[2][c]) + SLACK);
+            let a0 = (lo[0] * mf - 0.5).ceil() as i64;
+            let a1 = (hi[0] * mf - 0.5).floor() as i64;
+            let b0 = (lo[1] * mf - 0.5).ceil() as i64;
+            let b1 = (hi[1] * mf - 0.5).floor() as i64;
+            for b in b0..=b1 {
+                let y = (b as f64 + 0.5) / mf;
+                let row = b.rem_euclid(mi) as usize * m;
+                // Scanline: the x-range where the row crosses the triangle (the exact test
+                // below decides; this only skips the bounding box's empty corners).
+                let (mut xl, mut xr) = (f64::INFINITY, f64::NEG_INFINITY);
+                for (p0, p1) in [(q[0], q[1]), (q[1], q[2]), (q[2], q[0])] {
+                    let (ylo, yhi) = (p0[1].min(p1[1]), p0[1].max(p1[1]));
+                    if y < ylo - SLACK || y > yhi + SLACK {
+                        continue;
+                    }
+                    let dy = p1[1] - p0[1];
+                    let x = if dy.abs() > 1e-300 {
+                        p0[0] + ((y - p0[1]) / dy).clamp(0.0, 1.0) * (p1[0] - p0[0])
+                    } else {
+                        xl = xl.min(p0[0].min(p1[0]));
+                        xr = xr.max(p0[0].max(p1[0]));
+                        continue;
+                    };
+                    xl = xl.min(x);
+                    xr = xr.max(x);
+                }
+                if xl > xr {
+                    continue;
+                }
+                // Generous margin for the barycentric slack and rounding (half a texel).
+                let a_lo = a0.max(((xl - 0.5 / mf) * mf - 0.5).ceil() as i64);
+                let a_hi = a1.min(((xr + 0.5 / mf) * mf - 0.5).floor() as i64);
+                if a_lo > a_hi {
+                    continue;
+                }
+                // Wrapped column, advanced incrementally (no integer division per texel).
+                let mut col = a_lo.rem_euclid(mi) as usize;
+                let inv = 1.0 / mf;
+                for a in a_lo..=a_hi {
+                    let x = (a as f64 + 0.5) * inv;
+                    if let Some((w1, w2)) = tri.locate(x, y) {
+                        let z = tri.height(w1, w2);
+                        let cell = &mut out[row + col];
+                        if z > *cell {
+                            *cell = z;
+                        }
+                    }
+                    col += 1;
+                    if col == m {
+                        col = 0;
+                    }
+                }
+            }
+        }
+        out.into_iter().map(|z| z as f32).collect()
     }
 
     /// Wraps a foot point into [0, 1)²: (wrapped point, floor offset, cell entries).

@@ -3,7 +3,9 @@
 //!
 //! One view at a time: `reference::reference_view` → `flat::FlatBtfBuilder::view` →
 //! `FlatBtfBuilder::fill` → `vdim::vdim_view` → [`reconstruct`] → [`compare_view`]; the
-//! [`ViewError`]s of all views merge into the error of the whole BTF.
+//! [`ViewError`]s of all views merge into the error of the whole BTF. A reference compared
+//! with several reconstructions is converted to CIELAB once ([`lab_view`], [`compare_lab`]).
+//! CIELAB uses btf-core's libm-free cube root (`btf_core::cbrt_fast`).
 
 use btf_core::color::{delta_e76, rgb_to_lab};
 use btf_core::stats::RunningStats;
@@ -84,20 +86,77 @@ pub fn compare_masked(
             expected: reference.len(),
         });
     }
+    compare_inner(Reference::Rgb(reference), recon, defined)
+}
+
+/// The CIELAB values of a view (e.g. a reference view compared with several reconstructions:
+/// convert it once, then call [`compare_lab`] per reconstruction), rayon-parallel.
+pub fn lab_view(values: &[Rgb]) -> Vec<[f64; 3]> {
+    values.par_iter().map(|&c| rgb_to_lab(c)).collect()
+}
+
+/// [`compare_masked`] against a reference given by its CIELAB values ([`lab_view`]): the same
+/// statistics, without converting the reference again.
+///
+/// Errors: different lengths.
+pub fn compare_lab(
+    reference_lab: &[[f64; 3]],
+    recon: &[Rgb],
+    defined: Option<&[bool]>,
+) -> Result<ViewError> {
+    if reference_lab.len() != recon.len() {
+        return Err(SynthError::Length {
+            what: "reconstructed view",
+            found: recon.len(),
+            expected: reference_lab.len(),
+        });
+    }
+    if let Some(d) = defined
+        && d.len() != reference_lab.len()
+    {
+        return Err(SynthError::Length {
+            what: "comparison mask",
+            found: d.len(),
+            expected: reference_lab.len(),
+        });
+    }
+    compare_inner(Reference::Lab(reference_lab), recon, defined)
+}
+
+/// The reference of a comparison: linear RGB or its precomputed CIELAB.
+#[derive(Clone, Copy)]
+enum Reference<'a> {
+    Rgb(&'a [Rgb]),
+    Lab(&'a [[f64; 3]]),
+}
+
+/// ΔE76 statistics in chunks: the chunk's ΔE values in a stack buffer, then two-pass
+/// statistics per chunk, merged (no division per value).
+fn compare_inner(
+    reference: Reference<'_>,
+    recon: &[Rgb],
+    defined: Option<&[bool]>,
+) -> Result<ViewError> {
     const CHUNK: usize = 4096;
-    let stats = reference
+    let stats = recon
         .par_chunks(CHUNK)
-        .zip(recon.par_chunks(CHUNK))
         .enumerate()
-        .map(|(c, (a, b))| {
-            let mut s = RunningStats::new();
-            for (k, (x, y)) in a.iter().zip(b).enumerate() {
-                if defined.is_some_and(|d| !d[c * CHUNK + k]) {
+        .map(|(c, b)| {
+            let base = c * CHUNK;
+            let mut de = [0.0f64; CHUNK];
+            let mut k = 0;
+            for (i, y) in b.iter().enumerate() {
+                if defined.is_some_and(|d| !d[base + i]) {
                     continue;
                 }
-                s.push(delta_e76(rgb_to_lab(*x), rgb_to_lab(*y)));
+                let x = match reference {
+                    Reference::Rgb(r) => rgb_to_lab(r[base + i]),
+                    Reference::Lab(l) => l[base + i],
+                };
+                de[k] = delta_e76(x, rgb_to_lab(*y));
+                k += 1;
             }
-            s
+            RunningStats::from_values(&de[..k])
         })
         .reduce(RunningStats::new, RunningStats::merged);
     Ok(ViewError::from_stats(stats))

@@ -11,7 +11,11 @@ use crate::error::{Result, SynthError};
 pub fn sample_periodic(image: &[Rgb], m: usize, s: f64, t: f64) -> Rgb {
     let x = s * m as f64 - 0.5;
     let y = t * m as f64 - 0.5;
-    let (x0, y0) = (x.floor(), y.floor());
+    // libm-free floor (the baseline x86-64 target has no SSE4.1 `roundsd`).
+    let (x0, y0) = (
+        crate::parallel::fast_floor(x),
+        crate::parallel::fast_floor(y),
+    );
     let (fx, fy) = ((x - x0) as f32, (y - y0) as f32);
     let mi = m as i64;
     let xi = (x0 as i64).rem_euclid(mi) as usize;

@@ -11,6 +11,7 @@ use rayon::prelude::*;
 
 use std::sync::Arc;
 
+use crate::brdf::Shader;
 use crate::error::{Result, SynthError, check_direction};
 use crate::parallel::ParallelCaster;
 use crate::scene::{Scene, SurfacePoint};
@@ -22,7 +23,10 @@ pub enum Visibility {
     /// One exact shadow ray per shading point and light.
     #[default]
     Exact,
-    /// Per-light orthographic depth maps of the periodic tile (fast, approximate near edges).
+    /// The FAST mode: per-light orthographic depth maps of the periodic tile, built by
+    /// rasterizing the projected triangles (about 10 ms per 1024² map) and looked up once per
+    /// (point, light) with a slope-scaled bias ([`crate::shadow_map`]). Approximate within
+    /// about one map texel of shadow edges; 1024 is the resolution measured at paper scale.
     ShadowMap {
         /// Map resolution (texels per side).
         resolution: usize,
@@ -146,7 +150,7 @@ impl LightVisibility {
             Visibility::Exact => Self::Exact(scene.casters(lights)),
             Visibility::ShadowMap { resolution } => Self::Maps(
                 lights
-                    .iter()
+                    .par_iter()
                     .map(|&l| scene.shadow_map(l, resolution))
                     .collect(),
             ),
@@ -224,6 +228,13 @@ fn render_view(
     let per_texel = s * s;
     let inv = 1.0 / per_texel as f64;
     let indirect = scene.indirect().bounces > 0;
+    // Per-view and per-light dot products, computed once (the BRDF needs only n.l, n.v, l.v).
+    let shader = Shader::new(&scene.material().brdf);
+    let lv: Vec<f64> = lights.iter().map(|l| l.dot(v)).collect();
+    let nv: Vec<f64> = prim
+        .iter()
+        .map(|p| p.as_ref().map_or(0.0, |p| p.shading_normal.dot(v)))
+        .collect();
     let mut values = vec![[0.0f32; 3]; lights.len() * n * n];
     values
         .par_chunks_mut(n)
@@ -236,13 +247,16 @@ fn render_view(
                 let texel = row * n + col;
                 let mut acc = [0.0f64; 3];
                 for k in 0..per_texel {
-                    let Some(p) = &prim[texel * per_texel + k] else {
+                    let idx = texel * per_texel + k;
+                    let Some(p) = &prim[idx] else {
                         continue;
                     };
-                    // Early-out: a point facing away from the light gets no ray.
-                    let lit = scene.faces(p, l) && vis.lit(li, p);
+                    // Early-out: a point facing away from the light gets no ray
+                    // (the test of `Scene::faces`).
+                    let nl = p.shading_normal.dot(l);
+                    let lit = nl > 0.0 && p.geometric_normal.dot(l) > 0.0 && vis.lit(li, p);
                     if lit {
-                        let d = scene.direct(p, v, l, true);
+                        let d = shader.value(p.albedo, nl, nv[idx], lv[li]);
                         for c in 0..3 {
                             acc[c] += f64::from(d[c]);
                         }

@@ -3,12 +3,17 @@
 //! All shadow rays of a directional light are parallel, so a point `p` is lit when no surface
 //! lies above it along `l`. The map is indexed by the foot `q = p_xy - (p_z / l_z) l_xy`
 //! (mod 1) of the light line through `p` on the plane z = 0, and stores the height of the first
-//! surface met by the light coming down that line (one reference ray per map texel, traced with
-//! the exact parallel caster). Lookup: nearest texel, slope-scaled bias.
+//! surface met by the light coming down that line, built by rasterizing the triangles projected along `l`
+//! (equal to one exact reference ray per texel). Lookup: nearest texel, slope-scaled bias.
+//!
+//! Approximation (the FAST visibility mode, [`crate::reference::Visibility::ShadowMap`]):
+//! a point is compared with the depth at the nearest texel of its foot, minus a bias of
+//! `(1 + 2 tan θ_ng) / m` tile units, so shadow edges are blurred to about one map texel and
+//! surfaces within the bias under an occluder count as lit (no acne on the lit side).
 
 use glam::DVec3;
-use rayon::prelude::*;
 
+use crate::parallel::fast_floor;
 use crate::scene::{Scene, SurfacePoint};
 
 /// The depth map of one light.
@@ -21,22 +26,13 @@ pub struct ShadowMap {
 }
 
 impl ShadowMap {
-    /// Builds the `resolution x resolution` map of light `l` (unit, z > 0).
+    /// Builds the `resolution x resolution` map of light `l` (unit, z > 0) by rasterizing the
+    /// triangles projected along `l` ([`crate::parallel::ParallelCaster::heights`]: the same heights as one
+    /// exact reference ray per texel, at a fraction of the cost).
     pub fn new(scene: &Scene, l: DVec3, resolution: usize) -> Self {
         let m = resolution.max(1);
         let caster = scene.caster(l);
-        let tracer = scene.tracer();
-        let depth = (0..m * m)
-            .into_par_iter()
-            .map(|k| {
-                let (a, b) = (k % m, k / m);
-                let qx = (a as f64 + 0.5) / m as f64;
-                let qy = (b as f64 + 0.5) / m as f64;
-                caster
-                    .first_hit(tracer, qx, qy)
-                    .map_or(f32::NEG_INFINITY, |h| h.local_position[2] as f32)
-            })
-            .collect();
+        let depth = caster.heights(scene.tracer(), m);
         Self {
             resolution: m,
             light: l,
@@ -57,8 +53,9 @@ impl ShadowMap {
         }
         let m = self.resolution as f64;
         let s = p.position.z / l.z;
-        let qx = (p.position.x - s * l.x).rem_euclid(1.0);
-        let qy = (p.position.y - s * l.y).rem_euclid(1.0);
+        let qx = p.position.x - s * l.x;
+        let qy = p.position.y - s * l.y;
+        let (qx, qy) = (qx - fast_floor(qx), qy - fast_floor(qy));
         let a = ((qx * m) as usize).min(self.resolution - 1);
         let b = ((qy * m) as usize).min(self.resolution - 1);
         let cos = p.geometric_normal.dot(l).clamp(1e-3, 1.0);

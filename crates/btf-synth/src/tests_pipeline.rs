@@ -259,3 +259,50 @@ fn reconstruct_on_a_flat_plane_reproduces_the_reference() {
         Err(SynthError::Length { .. })
     ));
 }
+
+/// The one-texel path of the Flat-BTF builder gives the values of the whole-view path
+/// (Button at mesh resolution 24: overhangs, Phong, cast shadows).
+#[test]
+fn flat_builder_texel_matches_the_view() {
+    let tile = btf_meso::models::build(
+        Model::Button,
+        &ModelParams {
+            resolution: 24,
+            seed: 3,
+        },
+    )
+    .unwrap();
+    let scene = Scene::new(&tile.mesh, tile.material.clone()).unwrap();
+    let param = btf_param::mvc::mean_value(&tile.mesh).unwrap();
+    let m = 32;
+    let gi =
+        btf_param::geometry_image::geometry_image(&tile.mesh, &param, &tile.material.albedo, m, 1)
+            .unwrap();
+    let lights = [deg(0.0, 0.0), deg(60.0, 30.0), deg(75.0, 200.0)];
+    let builder = FlatBtfBuilder::new(&scene, &gi, &lights).unwrap();
+    let (mut agree, mut total, mut defined) = (0, 0, 0);
+    for v in [deg(0.0, 0.0), deg(45.0, 120.0), deg(75.0, 300.0)] {
+        let data = builder.view(v).unwrap();
+        for k in 0..m * m {
+            let (d, values) = builder.texel(v, k).unwrap();
+            total += 1;
+            if d == data.mask[k] {
+                agree += 1;
+            }
+            if d && data.mask[k] {
+                defined += 1;
+                for (li, val) in values.iter().enumerate() {
+                    let w = data.values[li * m * m + k];
+                    for c in 0..3 {
+                        assert!(
+                            (val[c] - w[c]).abs() <= 1e-5 * (1.0 + w[c].abs()),
+                            "{val:?} {w:?}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+    assert!(agree as f64 >= 0.995 * total as f64, "{agree}/{total}");
+    assert!(defined > total / 2, "{defined}/{total}");
+}

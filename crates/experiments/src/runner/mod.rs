@@ -5,10 +5,14 @@
 //! leaves no output behind. Outputs are written atomically, and the CSV depends only on the
 //! plan (and its seed), never on whether the run was resumed.
 
+mod fig10;
+mod figures;
 pub mod jobs;
 pub mod rows;
 pub mod schema;
 mod setup;
+mod table1;
+mod table2;
 mod table3;
 
 use anyhow::{Context, Result};
@@ -57,6 +61,9 @@ pub trait Experiment {
 
 fn experiment(table: &str) -> Box<dyn Experiment> {
     match table {
+        "table1" => Box::new(table1::Table1),
+        "table2" => Box::new(table2::Table2),
+        "fig10" => Box::new(fig10::Fig10),
         _ => Box::new(table3::Table3),
     }
 }
@@ -141,4 +148,28 @@ pub fn run(args: &RunArgs) -> Result<()> {
     println!("{md}");
     println!("wrote {} and {}", csv_path.display(), md_path.display());
     Ok(())
+}
+
+/// Test aid: runs an experiment file of `experiments/` at quick scale into a fresh temporary
+/// folder and returns the folder and its rows.
+#[cfg(test)]
+pub(crate) fn run_quick(file: &str) -> (PathBuf, Vec<Row>) {
+    let out = std::env::temp_dir().join(format!(
+        "flatbtf-{}-{}",
+        file.replace('.', "_"),
+        std::process::id()
+    ));
+    let _ = std::fs::remove_dir_all(&out);
+    let args = RunArgs {
+        file: Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../experiments")
+            .join(file),
+        out: out.clone(),
+        resume: false,
+        scale: Scale::Quick,
+    };
+    run(&args).expect("quick run");
+    let stem = file.trim_end_matches(".toml");
+    let text = std::fs::read_to_string(out.join(format!("{stem}.csv"))).expect("csv");
+    (out, rows::from_csv(&text).expect("rows"))
 }

@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use toml::Spanned;
 
 /// The experiment kinds the runner knows.
-pub const TABLES: [&str; 1] = ["table3"];
+pub const TABLES: [&str; 4] = ["table1", "table2", "table3", "fig10"];
 
 /// How large a run is: the file's own values, or small values for tests (the file's `[quick]`
 /// table, else built-in defaults: 32 × 32 texels, mesh resolution 32, `grid:3x6@60` views and
@@ -34,6 +34,10 @@ struct RawOverrides {
     views: Option<Spanned<String>>,
     lights: Option<Spanned<String>>,
     spp: Option<Spanned<i64>>,
+    vdim_spp: Option<Spanned<i64>>,
+    flat_resolution: Option<Spanned<i64>>,
+    samplings: Option<Spanned<Vec<Spanned<String>>>>,
+    test_views: Option<Spanned<String>>,
 }
 
 /// The file as written.
@@ -50,6 +54,10 @@ struct RawExperiment {
     spp: Option<Spanned<i64>>,
     texel1: Option<Spanned<[f64; 2]>>,
     texel2: Option<Spanned<[f64; 2]>>,
+    vdim_spp: Option<Spanned<i64>>,
+    flat_resolution: Option<Spanned<i64>>,
+    samplings: Option<Spanned<Vec<Spanned<String>>>>,
+    test_views: Option<Spanned<String>>,
     quick: Option<RawOverrides>,
 }
 
@@ -80,6 +88,17 @@ pub struct Plan {
     pub texel1: [f64; 2],
     /// Texel 2 of Table 3, as a fraction of the image (x, y) in [0, 1).
     pub texel2: [f64; 2],
+    /// Samples per axis of the VDIMs (S x S unwrapped coordinates averaged per texel; report
+    /// Table 1 and Figure 10 oversample: default 2, quick 1).
+    pub vdim_spp: usize,
+    /// Flat-BTF (geometry image) resolution M (M × M texels); defaults to `resolution`.
+    pub flat_resolution: usize,
+    /// The view samplings whose VDIM interpolation Figure 10 measures (default `grid:8x32`,
+    /// `grid:16x16`, `ubo81`; quick `grid:3x8@80`, `grid:5x4@80`).
+    pub samplings: Vec<Sampling>,
+    /// Figure 10's test views: a `grid:PxA@T` whose directions are offset by half a step in
+    /// both angles from the grid's own (default `grid:24x48@80`, quick `grid:4x6@80`).
+    pub test_views: Sampling,
     /// The scale this plan was built for.
     pub scale: Scale,
 }
@@ -196,10 +215,26 @@ pub fn parse(text: &str, path: &Path, scale: Scale) -> Result<Plan, PlanError> {
         file: path.display().to_string(),
         text,
     };
-    let raw: RawExperiment = toml::from_str(text).map_err(|e| PlanError {
-        file: ctx.file.clone(),
-        line: e.span().map(|s| ctx.line(&s)).unwrap_or(0),
-        message: e.message().trim().replace('\n', " "),
+    let raw: RawExperiment = toml::from_str(text).map_err(|e| {
+        let message = e.message().trim().replace('\n', " ");
+        // Name the key of the offending line when the parser's message does not.
+        let key = e.span().and_then(|span| {
+            let start = text[..span.start.min(text.len())]
+                .rfind('\n')
+                .map_or(0, |i| i + 1);
+            let line = text[start..].lines().next()?;
+            let (key, _) = line.split_once('=')?;
+            let key = key.trim().trim_matches('"');
+            (!key.is_empty() && !message.contains(key)).then(|| key.to_string())
+        });
+        PlanError {
+            file: ctx.file.clone(),
+            line: e.span().map(|s| ctx.line(&s)).unwrap_or(0),
+            message: match key {
+                Some(k) => format!("key '{k}': {message}"),
+                None => message,
+            },
+        }
     })?;
     let table = raw.table.get_ref().clone();
     if !TABLES.contains(&table.as_str()) {
@@ -281,6 +316,67 @@ pub fn parse(text: &str, path: &Path, scale: Scale) -> Result<Plan, PlanError> {
         )),
         None => Ok(default),
     };
+    let vdim_spp = pick_int(&q.vdim_spp, &raw.vdim_spp, "vdim_spp", 1..=16, 2, 1)?;
+    let flat_resolution = pick_int(
+        &q.flat_resolution,
+        &raw.flat_resolution,
+        "flat_resolution",
+        8..=4096,
+        resolution,
+        resolution,
+    )?;
+    let samplings = match if quick {
+        q.samplings.as_ref()
+    } else {
+        raw.samplings.as_ref()
+    } {
+        Some(list) if list.get_ref().is_empty() => {
+            return Err(ctx.err(
+                &list.span(),
+                "key 'samplings': empty list (expected at least one sampling, e.g. 'grid:16x16')"
+                    .into(),
+            ));
+        }
+        Some(list) => list
+            .get_ref()
+            .iter()
+            .map(|v| ctx.sampling(v, "samplings"))
+            .collect::<Result<Vec<_>, _>>()?,
+        None => {
+            let names: &[&str] = if quick {
+                &["grid:3x8@80", "grid:5x4@80"]
+            } else {
+                &["grid:8x32", "grid:16x16", "ubo81"]
+            };
+            names
+                .iter()
+                .map(|n| n.parse::<Sampling>())
+                .collect::<Result<Vec<_>, _>>()
+                .map_err(|e| ctx.err(&(0..0), format!("built-in samplings: {e}")))?
+        }
+    };
+    let test_views = match if quick {
+        q.test_views.as_ref()
+    } else {
+        raw.test_views.as_ref()
+    } {
+        Some(v) => match ctx.sampling(v, "test_views")? {
+            g @ Sampling::Grid { .. } => g,
+            other => {
+                return Err(ctx.err(
+                    &v.span(),
+                    format!(
+                        "key 'test_views': invalid value {other} (expected a grid, e.g. 'grid:24x48@80')"
+                    ),
+                ));
+            }
+        },
+        None => Sampling::Grid {
+            polar: if quick { 4 } else { 24 },
+            azimuth: if quick { 6 } else { 48 },
+            theta_max_deg: 80.0,
+        },
+    };
     let name = path
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
@@ -298,6 +394,10 @@ pub fn parse(text: &str, path: &Path, scale: Scale) -> Result<Plan, PlanError> {
         spp,
         texel1: texel(&raw.texel1, "texel1", [0.3, 0.6])?,
         texel2: texel(&raw.texel2, "texel2", [0.7, 0.25])?,
+        vdim_spp,
+        flat_resolution,
+        samplings,
+        test_views,
         scale,
     })
 }
@@ -338,7 +438,12 @@ mod tests {
         let e = check("table = 'table3'\nmodels = ['isba']\ncolour = 3\n");
         assert!(e.starts_with("x.toml:3:") && e.contains("colour"), "{e}");
         let e = check("table = 'table3'\nmodels = ['isba']\nresolution = 'big'\n");
-        assert!(e.starts_with("x.toml:3:") && e.contains("integer"), "{e}");
+        assert!(
+            e.starts_with("x.toml:3:")
+                && e.contains("key 'resolution'")
+                && e.contains("expected i64"),
+            "{e}"
+        );
         let e = check("table = 'table3'\nmodels = ['isba', 'velvet']\n");
         assert!(
             e.starts_with("x.toml:2:") && e.contains("velvet") && e.contains("sponge"),

@@ -21,7 +21,7 @@ pub struct ModelSetup {
     pub tile: MesoTile,
     /// Its mean value parameterization.
     pub param: Parameterization,
-    /// Geometry images at the plan's resolution.
+    /// Geometry images at the plan's Flat-BTF resolution.
     pub gi: GeometryImage,
     /// The ray-tracing scene.
     pub scene: Scene,
@@ -57,7 +57,7 @@ pub fn setup(plan: &Plan, model: Model, rows: &mut Vec<Row>) -> Result<ModelSetu
         &tile.mesh,
         &param,
         &tile.material.albedo,
-        plan.resolution,
+        plan.flat_resolution,
         GI_SUPERSAMPLE,
     )?;
     stage("geometry_image", clock);

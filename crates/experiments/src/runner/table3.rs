@@ -6,8 +6,9 @@
 //! - Texel 2 is the same image texel: (i₂, j₂) in both the BTF and the Flat-BTF.
 //!
 //! Only what the table needs is computed: the BTF ABRDF of a texel takes one primary ray per
-//! view and one shadow ray per (view, light); the Flat-BTF is computed view by view and its
-//! push-pull filling only for the views in which a chosen texel is undefined.
+//! view and one shadow ray per (view, light); the Flat-BTF of a texel takes one visibility ray
+//! per view (shadows come from the builder's per-light masks), and whole Flat-BTF views with
+//! their push-pull filling are computed only for the views in which a chosen texel is undefined.
 //!
 //! ABRDF image layout: row = view (sampling order), column = light (sampling order); values
 //! tone-mapped by clamping the linear reflectance factor to [0, 1] and sRGB-encoding to 8 bits.
@@ -176,9 +177,10 @@ impl Experiment for Table3 {
         let ref1 = texel_of(plan.texel1, n);
         let ref2 = texel_of(plan.texel2, n);
         let st = r.coords[ref1.1 * n + ref1.0];
-        let wrap = |x: f64| ((x.rem_euclid(1.0) * n as f64).floor() as usize).min(n - 1);
+        let m = s.gi.resolution;
+        let wrap = |x: f64| ((x.rem_euclid(1.0) * m as f64).floor() as usize).min(m - 1);
         let flat1 = (wrap(st[0]), wrap(st[1]));
-        let flat2 = ref2;
+        let flat2 = texel_of(plan.texel2, m);
         let btf = [
             btf_abrdf(&s.scene, n, ref1, &views, &lights),
             btf_abrdf(&s.scene, n, ref2, &views, &lights),
@@ -189,29 +191,29 @@ impl Experiment for Table3 {
         bar.set_length(views.len() as u64);
         bar.set_message("Flat-BTF views");
         let builder = FlatBtfBuilder::new(&s.scene, &s.gi, &lights)?;
-        let m = s.gi.resolution;
         let mut fbtf: [Abrdf; 2] = std::array::from_fn(|_| Abrdf {
             values: Vec::new(),
             defined: Vec::new(),
         });
         let filler = PushPull::default();
+        let ks = [flat1.1 * m + flat1.0, flat2.1 * m + flat2.0];
         for v in &views {
-            let data = builder.view(*v)?;
-            let ks = [flat1.1 * m + flat1.0, flat2.1 * m + flat2.0];
-            let filled = if ks.iter().any(|&k| !data.mask[k]) {
+            let texels = [builder.texel(*v, ks[0])?, builder.texel(*v, ks[1])?];
+            // Push-pull needs the whole view: computed only where a chosen texel is undefined.
+            let filled = if texels.iter().any(|(d, _)| !d) {
+                let data = builder.view(*v)?;
                 Some(builder.fill(&data, &filler))
             } else {
                 None
             };
-            for (a, &k) in fbtf.iter_mut().zip(&ks) {
-                let src = if data.mask[k] {
-                    &data.values
-                } else {
-                    filled.as_ref().unwrap_or(&data.values)
-                };
-                a.defined.push(data.mask[k]);
-                a.values
-                    .extend((0..lights.len()).map(|l| src[l * m * m + k]));
+            for ((a, &k), (d, values)) in fbtf.iter_mut().zip(&ks).zip(texels) {
+                a.defined.push(d);
+                match (&filled, d) {
+                    (Some(f), false) => {
+                        a.values.extend((0..lights.len()).map(|l| f[l * m * m + k]))
+                    }
+                    _ => a.values.extend(values),
+                }
             }
             bar.inc(1);
         }

@@ -1,0 +1,407 @@
+//! Report Table 1: the CIELAB ΔE76 between the reference BTF and its reconstruction
+//! Flat-BTF ∘ VDIM over every (view, light, texel), and report Figures 4, 6 and 9.
+//!
+//! Setup of the report's §4.1: the VDIMs are oversampled (`vdim_spp` × `vdim_spp` unwrapped
+//! coordinates averaged per texel, default 2) and the push-pull filled Flat-BTF is looked up
+//! with periodic bilinear filtering. Streamed view by view: reference view, Flat-BTF view,
+//! fill, VDIM, reconstruction, ΔE statistics merged over views (never the 6D tensor).
+
+use super::figures::{
+    coords_image, delta_image, difference_image, linear_image, magnify, side_by_side, zoom_for,
+};
+use super::rows::Row;
+use super::schema::Plan;
+use super::setup::setup;
+use super::{Experiment, Job};
+use anyhow::Result;
+use btf_core::{Direction, PushPull, Sampling};
+use btf_meso::Rgb;
+use btf_synth::flat::FlatBtfBuilder;
+use btf_synth::pipeline::{ViewError, compare_view, reconstruct};
+use btf_synth::reference::{ReferenceParams, Visibility, reference_view};
+use btf_synth::vdim::{VdimParams, VdimView, vdim_view};
+use indicatif::ProgressBar;
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::Path;
+use std::time::Instant;
+
+/// The Table 1 experiment.
+pub struct Table1;
+
+/// The report's Table 1: (model, average, max, variance) of ΔE.
+const REPORT: [(&str, f64, f64, f64); 4] = [
+    ("sponge", 10.23, 15.10, 0.63),
+    ("button", 3.0, 8.17, 0.46),
+    ("isba", 2.91, 9.56, 2.41),
+    ("pulli", 5.46, 9.12, 0.30),
+];
+
+/// The (view, light) pair of Figures 4 and 9: the sampled directions nearest to these.
+pub const FIGURE_VIEW_DEG: (f64, f64) = (45.0, 230.0);
+/// The light of Figures 4 and 9 (nearest sampled light).
+pub const FIGURE_LIGHT_DEG: (f64, f64) = (45.0, 90.0);
+/// The views of Figure 6's displacement maps (nearest sampled views), as in the report.
+pub const DELTA_VIEWS_DEG: [(f64, f64); 3] = [(45.0, 230.0), (75.0, 230.0), (75.0, 60.0)];
+
+fn nearest(s: &Sampling, (t, p): (f64, f64)) -> usize {
+    s.nearest(Direction::from_degrees(t, p))
+}
+
+fn degrees(d: Direction) -> String {
+    let (t, p) = d.to_degrees();
+    format!("theta={};phi={}", round2(t), round2(p))
+}
+
+fn round2(x: f64) -> f64 {
+    (x * 100.0).round() / 100.0
+}
+
+/// What the figures need from the figure view.
+struct FigureView {
+    flat: Vec<Rgb>,
+    mask: Vec<bool>,
+    filled: Vec<Rgb>,
+    vdim: VdimView,
+    recon: Vec<Rgb>,
+    reference: Vec<Rgb>,
+}
+
+impl Experiment for Table1 {
+    fn jobs(&self, plan: &Plan) -> Vec<Job> {
+        plan.models
+            .iter()
+            .map(|&m| Job {
+                id: format!("{}/{m}", plan.name),
+                model: m,
+            })
+            .collect()
+    }
+
+    fn run(&self, plan: &Plan, job: &Job, figures: &Path, bar: &ProgressBar) -> Result<Vec<Row>> {
+        let mut rows = Vec::new();
+        let s = setup(plan, job.model, &mut rows)?;
+        let model = job.model.to_string();
+        let n = plan.resolution;
+        let views = plan.views.directions();
+        let lights = plan.lights.directions();
+        let nl = lights.len();
+        let vparams = VdimParams {
+            resolution: n,
+            samples_per_axis: plan.vdim_spp,
+        };
+        let rparams = ReferenceParams {
+            resolution: n,
+            samples_per_axis: plan.spp,
+            visibility: Visibility::Exact,
+        };
+        let mut secs: BTreeMap<&str, f64> = BTreeMap::new();
+        let mut timed = |name: &'static str, clock: Instant| {
+            *secs.entry(name).or_default() += clock.elapsed().as_secs_f64();
+        };
+
+        let clock = Instant::now();
+        let builder = FlatBtfBuilder::new(&s.scene, &s.gi, &lights)?;
+        timed("flat_setup", clock);
+        let m = builder.resolution();
+        let clock = Instant::now();
+        let r = vdim_view(
+            &s.scene,
+            &s.param.uv,
+            Direction::from_degrees(0.0, 0.0),
+            &vparams,
+        )?;
+        timed("vdim", clock);
+
+        let fig_view = nearest(&plan.views, FIGURE_VIEW_DEG);
+        let fig_light = nearest(&plan.lights, FIGURE_LIGHT_DEG);
+        let delta_views: Vec<usize> = DELTA_VIEWS_DEG
+            .iter()
+            .map(|&d| nearest(&plan.views, d))
+            .collect();
+        let mut fig: Option<FigureView> = None;
+        let mut deltas: Vec<(usize, Vec<[f64; 2]>)> = Vec::new();
+
+        let filler = PushPull::default();
+        let mut total = ViewError::empty();
+        let mut per_ring: BTreeMap<i64, (f64, ViewError)> = BTreeMap::new();
+        bar.set_length(views.len() as u64);
+        bar.set_message("views");
+        for (vi, &v) in views.iter().enumerate() {
+            let clock = Instant::now();
+            let reference = reference_view(&s.scene, v, &lights, &rparams)?;
+            timed("reference", clock);
+            let clock = Instant::now();
+            let data = builder.view(v)?;
+            timed("flat", clock);
+            let clock = Instant::now();
+            let filled = builder.fill(&data, &filler);
+            timed("fill", clock);
+            let clock = Instant::now();
+            let vdim = vdim_view(&s.scene, &s.param.uv, v, &vparams)?;
+            timed("vdim", clock);
+            let clock = Instant::now();
+            let recon = reconstruct(&filled, m, &vdim, n, nl)?;
+            timed("reconstruct", clock);
+            let clock = Instant::now();
+            let err = compare_view(&reference.values, &recon)?;
+            timed("compare", clock);
+            total.merge(&err);
+            let ring_key = (v.theta.to_degrees() * 100.0).round() as i64;
+            per_ring
+                .entry(ring_key)
+                .or_insert((v.theta.to_degrees(), ViewError::empty()))
+                .1
+                .merge(&err);
+            if delta_views.contains(&vi) && !deltas.iter().any(|d| d.0 == vi) {
+                let d = vdim
+                    .coords
+                    .iter()
+                    .zip(&r.coords)
+                    .map(|(a, b)| [a[0] - b[0], a[1] - b[1]])
+                    .collect();
+                deltas.push((vi, d));
+            }
+            if vi == fig_view {
+                let img =
+                    |x: &[Rgb], size: usize| x[fig_light * size..(fig_light + 1) * size].to_vec();
+                fig = Some(FigureView {
+                    flat: img(&data.values, m * m),
+                    mask: data.mask.clone(),
+                    filled: img(&filled, m * m),
+                    vdim,
+                    recon: img(&recon, n * n),
+                    reference: img(&reference.values, n * n),
+                });
+            }
+            bar.inc(1);
+        }
+
+        let row = |setting: String, metric: &str, value: f64| Row {
+            table: plan.table.clone(),
+            model: model.clone(),
+            representation: "fbtf-vdim".into(),
+            codec: String::new(),
+            setting,
+            metric: metric.into(),
+            value,
+        };
+        let setting = format!(
+            "vdim_spp={};flat_resolution={m};filter=bilinear",
+            plan.vdim_spp
+        );
+        rows.push(row(setting.clone(), "de_mean", total.de_mean));
+        rows.push(row(setting.clone(), "de_max", total.de_max));
+        rows.push(row(setting.clone(), "de_var", total.de_var));
+        rows.push(row(setting, "values", total.count as f64));
+        for (theta, e) in per_ring.values() {
+            let st = format!(
+                "vdim_spp={};flat_resolution={m};theta={}",
+                plan.vdim_spp,
+                round2(*theta)
+            );
+            rows.push(row(st.clone(), "de_mean", e.de_mean));
+            rows.push(row(st, "de_max", e.de_max));
+        }
+        for (name, value) in &secs {
+            rows.push(row(format!("stage={name}"), "seconds", *value));
+        }
+
+        let clock = Instant::now();
+        let zoom = zoom_for(n);
+        if let Some(f) = &fig {
+            let z = |c| magnify(&c, zoom);
+            // Figure 4: the Flat-BTF slice with its holes in blue, then filled by push-pull.
+            side_by_side(
+                &[
+                    z(linear_image(&f.flat, m, Some(&f.mask))),
+                    z(linear_image(&f.filled, m, None)),
+                ],
+                8,
+            )
+            .save(&figures.join(format!("{model}_fig4.png")))?;
+            // Figure 9: Flat-BTF, VDIM, reconstruction, reference, |difference| x 4.
+            side_by_side(
+                &[
+                    z(linear_image(&f.filled, m, None)),
+                    z(coords_image(&f.vdim.coords, &f.vdim.hit, n)),
+                    z(linear_image(&f.recon, n, None)),
+                    z(linear_image(&f.reference, n, None)),
+                    z(difference_image(&f.recon, &f.reference, n, 4.0)),
+                ],
+                8,
+            )
+            .save(&figures.join(format!("{model}_fig9.png")))?;
+        }
+        // Figure 6: R as (frac s, frac t) colours, then the displacements Δ of three views.
+        deltas.sort_by_key(|d| delta_views.iter().position(|&x| x == d.0));
+        let scale = deltas
+            .iter()
+            .flat_map(|d| d.1.iter().map(|v| v[0].abs().max(v[1].abs())))
+            .fold(0.0f64, f64::max);
+        let mut panels = vec![magnify(&coords_image(&r.coords, &r.hit, n), zoom)];
+        panels.extend(
+            deltas
+                .iter()
+                .map(|d| magnify(&delta_image(&d.1, n, scale), zoom)),
+        );
+        side_by_side(&panels, 8).save(&figures.join(format!("{model}_fig6.png")))?;
+        rows.push(row(
+            "stage=figures".into(),
+            "seconds",
+            clock.elapsed().as_secs_f64(),
+        ));
+        rows.push(Row {
+            representation: String::new(),
+            ..row("figure=6".into(), "delta_scale", scale)
+        });
+        Ok(rows)
+    }
+
+    fn report(&self, plan: &Plan, rows: &[Row]) -> String {
+        let get = |model: &str, setting_prefix: &str, metric: &str| {
+            rows.iter()
+                .find(|r| {
+                    r.model == model
+                        && r.metric == metric
+                        && r.setting.starts_with(setting_prefix)
+                        && r.setting.contains("filter=")
+                })
+                .map(|r| r.value)
+        };
+        let views = plan.views.directions();
+        let lights = plan.lights.directions();
+        let fv = views[nearest(&plan.views, FIGURE_VIEW_DEG)];
+        let fl = lights[nearest(&plan.lights, FIGURE_LIGHT_DEG)];
+        let mut out = format!(
+            "# Table 1: reconstruction error of Flat-BTF ∘ VDIM\n\n\
+             CIELAB ΔE76 between the reference BTF and the BTF reconstructed from the push-pull \
+             filled Flat-BTF and the VDIMs, over every (view, light, texel): {} views ({}) × {} \
+             lights ({}) × {}×{} texels, reference {}×{} sample(s) per texel with exact shadow \
+             rays, VDIM oversampled {}×{} per texel, periodic bilinear lookup of the Flat-BTF \
+             (report §4.1). Report values in parentheses.\n\n\
+             | model | ΔE mean (report) | ΔE max (report) | ΔE variance (report) | seconds |\n\
+             | --- | ---: | ---: | ---: | ---: |\n",
+            views.len(),
+            plan.views,
+            lights.len(),
+            plan.lights,
+            plan.resolution,
+            plan.resolution,
+            plan.spp,
+            plan.spp,
+            plan.vdim_spp,
+            plan.vdim_spp
+        );
+        for m in &plan.models {
+            let model = m.to_string();
+            let rep = REPORT.iter().find(|r| r.0 == model);
+            let cell = |v: Option<f64>, r: Option<f64>| {
+                format!(
+                    "{}{}",
+                    v.map(|x| format!("{x:.2}")).unwrap_or_default(),
+                    r.map(|x| format!(" ({x})")).unwrap_or_default()
+                )
+            };
+            let secs = rows
+                .iter()
+                .find(|r| r.model == model && r.setting == "stage=job")
+                .map(|r| format!("{:.1}", r.value))
+                .unwrap_or_default();
+            let _ = writeln!(
+                out,
+                "| {model} | {} | {} | {} | {secs} |",
+                cell(get(&model, "vdim_spp", "de_mean"), rep.map(|r| r.1)),
+                cell(get(&model, "vdim_spp", "de_max"), rep.map(|r| r.2)),
+                cell(get(&model, "vdim_spp", "de_var"), rep.map(|r| r.3)),
+            );
+        }
+        out.push_str("\nMean ΔE per view ring (polar angle θ of the view):\n\n| model |");
+        let mut thetas: Vec<String> = Vec::new();
+        for r in rows {
+            if r.metric == "de_mean"
+                && let Some(t) = r.setting.split(';').find_map(|p| p.strip_prefix("theta="))
+                && !thetas.iter().any(|x| x == t)
+            {
+                thetas.push(t.to_string());
+            }
+        }
+        for t in &thetas {
+            let _ = write!(out, " θ={t}° |");
+        }
+        out.push_str("\n| --- |");
+        for _ in &thetas {
+            out.push_str(" ---: |");
+        }
+        out.push('\n');
+        for m in &plan.models {
+            let model = m.to_string();
+            let _ = write!(out, "| {model} |");
+            for t in &thetas {
+                let v = rows.iter().find(|r| {
+                    r.model == model
+                        && r.metric == "de_mean"
+                        && r.setting.ends_with(&format!(";theta={t}"))
+                });
+                let _ = write!(
+                    out,
+                    " {} |",
+                    v.map(|r| format!("{:.2}", r.value)).unwrap_or_default()
+                );
+            }
+            out.push('\n');
+        }
+        let _ = write!(
+            out,
+            "\nSeconds per stage (summed over views) are in the CSV (`stage=reference`, `flat`, \
+             `fill`, `vdim`, `reconstruct`, `compare`).\n\n\
+             Figures under `{name}/` for view ({}) and light ({}) (the sampled directions \
+             nearest to θ, φ = {:?} and {:?}):\n\n\
+             - `MODEL_fig4.png` (report Fig. 4): the Flat-BTF slice with its undefined texels in \
+             blue, then filled by push-pull.\n\
+             - `MODEL_fig6.png` (report Fig. 6): the reference indirection R = VDIM of the normal \
+             view as colour (red = frac s, green = frac t, black = no hit), then the displacement \
+             Δ_v = VDIM_v − R for the views nearest to {:?} (red = ½ + Δs/2D, green = ½ + Δt/2D, \
+             grey = 0; D, the largest |Δ| component of the three, is the CSV's `delta_scale`).\n\
+             - `MODEL_fig9.png` (report Fig. 9): filled Flat-BTF, VDIM (as in Fig. 6), \
+             reconstructed BTF slice, reference BTF slice, |difference| × 4.\n",
+            degrees(fv).replace(';', ", "),
+            degrees(fl).replace(';', ", "),
+            FIGURE_VIEW_DEG,
+            FIGURE_LIGHT_DEG,
+            DELTA_VIEWS_DEG,
+            name = plan.name,
+        );
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn quick_run_measures_every_model_and_writes_the_figures() {
+        let (out, rows) = super::super::run_quick("table1.toml");
+        for model in ["sponge", "button", "isba", "pulli"] {
+            let get = |metric: &str| {
+                rows.iter()
+                    .find(|r| {
+                        r.model == model && r.metric == metric && r.setting.contains("filter=")
+                    })
+                    .map(|r| r.value)
+                    .unwrap()
+            };
+            let (mean, max, var) = (get("de_mean"), get("de_max"), get("de_var"));
+            // ΔE statistics: 0 < mean <= max, variance >= 0, every value of 18 x 18 x 32 x 32.
+            assert!(
+                mean > 0.0 && mean <= max && var >= 0.0,
+                "{model}: {mean} {max} {var}"
+            );
+            assert_eq!(get("values"), (18 * 18 * 32 * 32) as f64);
+            for fig in ["fig4", "fig6", "fig9"] {
+                let p = out.join("table1").join(format!("{model}_{fig}.png"));
+                assert!(p.exists(), "{}", p.display());
+            }
+        }
+        let _ = std::fs::remove_dir_all(out);
+    }
+}
