@@ -96,12 +96,12 @@ def main():
         result["mitsuba"] = {"seconds": info["seconds"], "per_slice_ms": info["per_slice_ms"],
                              "variant": info["variant"]}
         example = ROOT / "target/release/examples/paper_scale"
-        for mode in ["exact", "shadowmap"]:
-            js = work / f"ours-{mode}.json"
-            run([str(example), "--models", a.model, "--mesh-resolution", str(a.mesh_resolution),
-                 "--resolution", str(a.res), "--views", "ubo81", "--lights", "ubo81",
-                 "--visibility", mode, "--json", str(js)])
-            result[f"flatbtf_{mode}"] = json.loads(js.read_text())
+        # One run: the exact reference, then the fast (shadow-map) one compared against it.
+        js = work / "ours.json"
+        run([str(example), "--models", a.model, "--mesh-resolution", str(a.mesh_resolution),
+             "--resolution", str(a.res), "--views", "ubo81", "--lights", "ubo81",
+             "--visibility", "exact", "--compare-shadowmap", "1024", "--json", str(js)])
+        result["flatbtf"] = json.loads(js.read_text())
     print(json.dumps(result, indent=1))
 
 
