@@ -75,16 +75,6 @@ fn round2(x: f64) -> f64 {
 }
 
 impl Experiment for Fig10 {
-    fn jobs(&self, plan: &Plan) -> Vec<Job> {
-        plan.models
-            .iter()
-            .map(|&m| Job {
-                id: format!("{}/{m}", plan.name),
-                model: m,
-            })
-            .collect()
-    }
-
     fn run(&self, plan: &Plan, job: &Job, figures: &Path, bar: &ProgressBar) -> Result<Vec<Row>> {
         let mut rows = Vec::new();
         let s = setup(plan, job.model, &mut rows)?;

@@ -49,8 +49,16 @@ pub struct Job {
 
 /// What an experiment kind provides.
 pub trait Experiment {
-    /// The jobs of a plan, in output order.
-    fn jobs(&self, plan: &Plan) -> Vec<Job>;
+    /// The jobs of a plan, in output order: one per model unless an experiment says otherwise.
+    fn jobs(&self, plan: &Plan) -> Vec<Job> {
+        plan.models
+            .iter()
+            .map(|&m| Job {
+                id: format!("{}/{m}", plan.name),
+                model: m,
+            })
+            .collect()
+    }
     /// Runs one job; `out` is the figure folder (staged), `bar` shows progress.
     fn run(&self, plan: &Plan, job: &Job, figures: &Path, bar: &ProgressBar) -> Result<Vec<Row>>;
     /// The Markdown report of the finished rows.

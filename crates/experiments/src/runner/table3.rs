@@ -147,16 +147,6 @@ fn figure(path: &Path, images: &[(&Abrdf, bool)], views: usize, lights: usize) -
 }
 
 impl Experiment for Table3 {
-    fn jobs(&self, plan: &Plan) -> Vec<Job> {
-        plan.models
-            .iter()
-            .map(|&m| Job {
-                id: format!("{}/{m}", plan.name),
-                model: m,
-            })
-            .collect()
-    }
-
     fn run(&self, plan: &Plan, job: &Job, figures: &Path, bar: &ProgressBar) -> Result<Vec<Row>> {
         let mut rows = Vec::new();
         let s = setup(plan, job.model, &mut rows)?;
