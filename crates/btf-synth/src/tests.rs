@@ -793,4 +793,3 @@ fn bad_inputs_give_typed_errors() {
     .unwrap();
     assert!(VdimEncoding::encode(&v, std::slice::from_ref(&v)).is_err());
 }
-
