@@ -44,8 +44,44 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", one_line(&e));
             ExitCode::from(2)
         }
+    }
+}
+
+/// The error and its causes on one line, leaving out a cause whose text the line already
+/// holds (library errors often print their source in their own message).
+fn one_line(e: &anyhow::Error) -> String {
+    let mut line = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if line.contains(&text) {
+            continue;
+        }
+        if !line.is_empty() {
+            line.push_str(": ");
+        }
+        line.push_str(&text);
+    }
+    line.replace('\n', " ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::one_line;
+    use anyhow::Context;
+
+    #[test]
+    fn causes_already_in_the_message_are_not_repeated() {
+        let io = std::io::Error::new(std::io::ErrorKind::NotFound, "no such file");
+        let e = Err::<(), _>(anyhow::Error::new(io))
+            .context("x.obj: no such file")
+            .unwrap_err();
+        assert_eq!(one_line(&e), "x.obj: no such file");
+        let e = Err::<(), _>(anyhow::anyhow!("disk full"))
+            .context("cannot write y.png")
+            .unwrap_err();
+        assert_eq!(one_line(&e), "cannot write y.png: disk full");
     }
 }
