@@ -1,0 +1,457 @@
+//! The conformance kit every codec crate runs on itself (DESIGN §5):
+//!
+//! ```ignore
+//! #[test]
+//! fn conformance() {
+//!     let report = btf_codec::conformance::Kit::<MyCodec>::new(Params::default())
+//!         .promise(Promise::RelativeRmse(0.05))
+//!         .bad_params(&[("components = 0", "components")])
+//!         .run();
+//!     println!("{report}");
+//! }
+//! ```
+//!
+//! What [`Kit::run`] checks (it panics with a message naming the check on the first failure):
+//!
+//! 1. parameters: the defaults construct; typed → TOML → typed round-trips; an unknown key is
+//!    rejected naming the key; each bad parameter given is rejected naming what was asked;
+//! 2. round trip on [`fixtures::smooth`]: the decoded shape, every value finite, the error within
+//!    the codec's [`Promise`]; the registry path (create by name, open by header) gives the same
+//!    bytes and values;
+//! 3. determinism: two encodings with the same seed are byte-identical;
+//! 4. masks: undefined values are "don't care": with garbage (1e3) at undefined texels the error
+//!    over the defined ones still holds the promise;
+//! 5. extremes: all-black, constant, a texel defined in one view only, values 1e-6..1e4 encode,
+//!    decode to finite values, and their errors are reported;
+//! 6. corrupt streams: every truncation (or 300 spread ones) and 64 flipped bytes of the
+//!    container are errors; truncated or extended payloads are errors; payloads with flipped
+//!    bytes (the checksum bypassed) never panic and decode to finite values or to an error.
+
+use crate::codec::{Codec, Decoded, decode_all, decode_view_checked, view_len};
+use crate::erased::{Registry, codec_from_toml, params_to_toml};
+use crate::fixtures::{self, Fixture};
+use crate::input::EncodeInput;
+use crate::metrics::{ErrorStats, compare};
+use crate::stream::read_container;
+use btf_core::{Btf, BtfShape};
+use std::fmt;
+use std::marker::PhantomData;
+use std::panic::{AssertUnwindSafe, catch_unwind};
+
+/// The error a codec promises on the kit's smooth fixture, over defined values.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Promise {
+    /// `|decoded − input| ≤ abs + rel · |input|` for every defined value.
+    Bounded {
+        /// Absolute part.
+        abs: f64,
+        /// Relative part.
+        rel: f64,
+    },
+    /// RMSE ≤ this fraction of the RMS of the input.
+    RelativeRmse(f64),
+    /// Only finite output is promised.
+    Finite,
+}
+
+/// The measured outcome of one fixture.
+#[derive(Debug, Clone)]
+pub struct CaseReport {
+    /// The fixture.
+    pub fixture: &'static str,
+    /// Encoded size in bytes.
+    pub bytes: usize,
+    /// Errors over defined values.
+    pub error: ErrorStats,
+}
+
+/// Everything the kit measured.
+#[derive(Debug, Clone)]
+pub struct Report {
+    /// The codec.
+    pub codec: &'static str,
+    /// One entry per fixture.
+    pub cases: Vec<CaseReport>,
+    /// Corrupted streams tried (all rejected or decoded without panic).
+    pub corrupt_streams: usize,
+}
+
+impl fmt::Display for Report {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(f, "conformance of `{}`:", self.codec)?;
+        for c in &self.cases {
+            writeln!(
+                f,
+                "  {:<18} {:>8} B  max_abs {:.3e}  max_rel {:.3e}  rmse {:.3e} (rms {:.3e})",
+                c.fixture,
+                c.bytes,
+                c.error.max_abs,
+                c.error.max_rel,
+                c.error.rmse,
+                c.error.rms_reference
+            )?;
+        }
+        write!(f, "  {} corrupt streams handled", self.corrupt_streams)
+    }
+}
+
+/// The kit for codec `C` with the parameters under test.
+pub struct Kit<C: Codec> {
+    params: C::Params,
+    promise: Promise,
+    shape: BtfShape,
+    bad: Vec<(String, String)>,
+    _codec: PhantomData<C>,
+}
+
+impl<C: Codec> Kit<C> {
+    /// A kit for `params` with [`Promise::Finite`] on a 3 views × 4 lights × 6 × 5 fixture.
+    pub fn new(params: C::Params) -> Self {
+        Kit {
+            params,
+            promise: Promise::Finite,
+            shape: BtfShape::new(3, 4, 6, 5).expect("kit shape"),
+            bad: Vec::new(),
+            _codec: PhantomData,
+        }
+    }
+
+    /// The error promised on the smooth fixture.
+    pub fn promise(mut self, p: Promise) -> Self {
+        self.promise = p;
+        self
+    }
+
+    /// Another fixture shape (views, lights, rows, cols).
+    pub fn shape(mut self, views: usize, lights: usize, rows: usize, cols: usize) -> Self {
+        self.shape = BtfShape::new(views, lights, rows, cols).expect("kit shape");
+        self
+    }
+
+    /// Bad parameter sets: `(toml, text the error must contain)`, merged over the defaults.
+    pub fn bad_params(mut self, bad: &[(&str, &str)]) -> Self {
+        self.bad = bad
+            .iter()
+            .map(|(a, b)| (a.to_string(), b.to_string()))
+            .collect();
+        self
+    }
+
+    fn codec(&self) -> C {
+        match C::new(self.params.clone()) {
+            Ok(c) => c,
+            Err(e) => panic!("[{}] parameters under test rejected: {e}", C::NAME),
+        }
+    }
+
+    /// Runs every check; panics on the first failure with a message naming it.
+    pub fn run(&self) -> Report {
+        let name = C::NAME;
+        assert!(
+            !name.is_empty()
+                && name.len() <= 64
+                && name
+                    .bytes()
+                    .all(|b| b.is_ascii_lowercase() || b.is_ascii_digit() || b == b'-'),
+            "[{name}] codec names are [a-z0-9-], 1..=64 bytes"
+        );
+        self.check_params();
+        let codec = self.codec();
+        let mut cases = Vec::new();
+
+        // 2. round trip + promise + registry path.
+        let smooth = fixtures::smooth(self.shape);
+        let (stream, case) = self.round_trip(&codec, &smooth, true);
+        cases.push(case);
+        let mut reg = Registry::new();
+        reg.register::<C>();
+        let dynamic = reg
+            .create(name, params_to_toml::<C>(&self.params))
+            .unwrap_or_else(|e| panic!("[{name}] registry create: {e}"));
+        let input = input_of(&smooth);
+        let stream2 = dynamic
+            .encode(&input)
+            .unwrap_or_else(|e| panic!("[{name}] registry encode: {e}"));
+        assert_eq!(
+            stream, stream2,
+            "[{name}] registry path encodes differently"
+        );
+        let a = decode_all(
+            reg.open(&stream)
+                .unwrap_or_else(|e| panic!("[{name}] registry open: {e}"))
+                .as_ref(),
+        )
+        .unwrap_or_else(|e| panic!("[{name}] registry decode: {e}"));
+        assert_eq!(
+            a,
+            C::decode(&stream).unwrap(),
+            "[{name}] registry path decodes differently"
+        );
+
+        // 3. determinism.
+        let again = codec.encode(&input).unwrap();
+        assert_eq!(
+            stream, again,
+            "[{name}] two encodings of the same input differ"
+        );
+
+        // 4. masks: garbage at undefined texels.
+        let masked = fixtures::one_view_texel(self.shape, 1e3);
+        let (_, case) = self.round_trip(&codec, &masked, false);
+        cases.push(case);
+
+        // 5. extremes.
+        for f in [
+            fixtures::black(self.shape),
+            fixtures::constant(self.shape, 0.37),
+            fixtures::extreme_range(self.shape, 7),
+        ] {
+            let (_, case) = self.round_trip(&codec, &f, false);
+            cases.push(case);
+        }
+        let r = fixtures::rank_k(self.shape, 2, 3);
+        let (_, case) = self.round_trip(&codec, &r, false);
+        cases.push(case);
+
+        // 6. corrupt streams.
+        let corrupt_streams = self.check_corruption(&stream);
+        Report {
+            codec: name,
+            cases,
+            corrupt_streams,
+        }
+    }
+
+    fn check_params(&self) {
+        let name = C::NAME;
+        C::new(C::Params::default())
+            .unwrap_or_else(|e| panic!("[{name}] default parameters rejected: {e}"));
+        let table = params_to_toml::<C>(&self.params);
+        let text = toml::to_string(&table).expect("TOML text of a table");
+        let back: toml::Table = text
+            .parse()
+            .unwrap_or_else(|e| panic!("[{name}] params TOML: {e}"));
+        let c = codec_from_toml::<C>(back)
+            .unwrap_or_else(|e| panic!("[{name}] params do not round-trip: {e}\n{text}"));
+        assert_eq!(
+            c.params(),
+            &self.params,
+            "[{name}] params round trip changed them"
+        );
+        let mut unknown = table.clone();
+        unknown.insert("no_such_key".into(), toml::Value::Integer(1));
+        match codec_from_toml::<C>(unknown) {
+            Ok(_) => panic!("[{name}] an unknown parameter key was accepted"),
+            Err(e) => assert!(
+                e.to_string().contains("no_such_key"),
+                "[{name}] unknown-key error does not name the key: {e}"
+            ),
+        }
+        for (bad, expect) in &self.bad {
+            let mut t = table.clone();
+            let over: toml::Table = bad
+                .parse()
+                .unwrap_or_else(|e| panic!("[{name}] bad-params fixture `{bad}` is not TOML: {e}"));
+            t.extend(over);
+            match codec_from_toml::<C>(t) {
+                Ok(_) => panic!("[{name}] bad parameters `{bad}` were accepted"),
+                Err(e) => assert!(
+                    e.to_string().contains(expect.as_str()),
+                    "[{name}] error for `{bad}` does not mention `{expect}`: {e}"
+                ),
+            }
+        }
+    }
+
+    fn round_trip(&self, codec: &C, f: &Fixture, promised: bool) -> (Vec<u8>, CaseReport) {
+        let name = C::NAME;
+        let mut input = input_of(f);
+        if let Some(m) = &f.mask {
+            input = input.with_mask(m).unwrap();
+        }
+        let stream = codec
+            .encode(&input)
+            .unwrap_or_else(|e| panic!("[{name}] encoding `{}` failed: {e}", f.name));
+        let (header, _) = read_container(&stream).unwrap();
+        assert_eq!(header.shape, f.values.shape(), "[{name}] header shape");
+        let decoded: Btf = C::decode(&stream)
+            .unwrap_or_else(|e| panic!("[{name}] decoding `{}` failed: {e}", f.name));
+        assert_eq!(decoded.shape(), f.values.shape(), "[{name}] decoded shape");
+        let error = compare(&f.values, &decoded, f.mask.as_ref());
+        assert!(
+            error.rmse.is_finite() && error.max_abs.is_finite(),
+            "[{name}] `{}`: non-finite error",
+            f.name
+        );
+        if promised || f.mask.is_some() {
+            self.check_promise(f, &decoded, &error);
+        }
+        (
+            stream.clone(),
+            CaseReport {
+                fixture: f.name,
+                bytes: stream.len(),
+                error,
+            },
+        )
+    }
+
+    fn check_promise(&self, f: &Fixture, decoded: &Btf, e: &ErrorStats) {
+        let name = C::NAME;
+        match self.promise {
+            Promise::Finite => {}
+            Promise::RelativeRmse(x) => assert!(
+                e.rmse <= x * e.rms_reference + 1e-12,
+                "[{name}] `{}`: rmse {:.3e} above the promised {x} × rms {:.3e}",
+                f.name,
+                e.rmse,
+                e.rms_reference
+            ),
+            Promise::Bounded { abs, rel } => {
+                let s = f.values.shape();
+                for v in 0..s.views {
+                    for l in 0..s.lights {
+                        for r in 0..s.rows {
+                            for c in 0..s.cols {
+                                if f.mask.as_ref().is_some_and(|m| !m.get(v, r, c)) {
+                                    continue;
+                                }
+                                let (a, b) = (f.values.get(v, l, r, c), decoded.get(v, l, r, c));
+                                for k in 0..3 {
+                                    let d = f64::from((a[k] - b[k]).abs());
+                                    assert!(
+                                        d <= abs + rel * f64::from(a[k].abs()),
+                                        "[{name}] `{}`: value ({v},{l},{r},{c}) {} decoded as {} (promised |error| <= {abs} + {rel}·|x|)",
+                                        f.name,
+                                        a[k],
+                                        b[k]
+                                    );
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    fn check_corruption(&self, stream: &[u8]) -> usize {
+        let name = C::NAME;
+        let mut tried = 0;
+        let cuts: Vec<usize> = if stream.len() <= 2048 {
+            (0..stream.len()).collect()
+        } else {
+            (0..300).map(|i| i * (stream.len() - 1) / 299).collect()
+        };
+        for &n in &cuts {
+            let r = catch_unwind(AssertUnwindSafe(|| C::open(&stream[..n]).map(|_| ())));
+            match r {
+                Err(_) => panic!("[{name}] panicked opening a stream truncated to {n} bytes"),
+                Ok(Ok(())) => panic!(
+                    "[{name}] accepted a stream truncated to {n} of {} bytes",
+                    stream.len()
+                ),
+                Ok(Err(_)) => tried += 1,
+            }
+        }
+        for i in 0..64 {
+            let mut s = stream.to_vec();
+            let at = (i * 7919) % s.len();
+            s[at] ^= 1 << (i % 8);
+            let r = catch_unwind(AssertUnwindSafe(|| C::open(&s).map(|_| ())));
+            match r {
+                Err(_) => panic!("[{name}] panicked on a flipped byte at {at}"),
+                Ok(Ok(())) => panic!("[{name}] accepted a stream with a flipped byte at {at}"),
+                Ok(Err(_)) => tried += 1,
+            }
+        }
+        let (header, payload) = read_container(stream).unwrap();
+        let shape = header.shape;
+        let pcuts: Vec<usize> = if payload.len() <= 2048 {
+            (0..payload.len()).collect()
+        } else {
+            (0..200).map(|i| i * (payload.len() - 1) / 199).collect()
+        };
+        for &n in &pcuts {
+            let r = catch_unwind(AssertUnwindSafe(|| {
+                C::decode_payload(shape, &payload[..n]).map(|_| ())
+            }));
+            match r {
+                Err(_) => {
+                    panic!("[{name}] decode_payload panicked on a payload truncated to {n} bytes")
+                }
+                Ok(Ok(())) => panic!(
+                    "[{name}] decode_payload accepted a payload truncated to {n} of {} bytes",
+                    payload.len()
+                ),
+                Ok(Err(_)) => tried += 1,
+            }
+        }
+        let mut longer = payload.to_vec();
+        longer.extend_from_slice(&[0, 1, 2, 3]);
+        assert!(
+            C::decode_payload(shape, &longer).is_err(),
+            "[{name}] decode_payload accepted 4 trailing bytes"
+        );
+        for i in 0..64 {
+            let mut p = payload.to_vec();
+            if p.is_empty() {
+                break;
+            }
+            let at = (i * 104_729) % p.len();
+            p[at] = p[at].wrapping_add(1 + (i as u8 % 255)) ^ 0x5A;
+            let r = catch_unwind(AssertUnwindSafe(|| -> Result<(), crate::CodecError> {
+                let d = C::decode_payload(shape, &p)?;
+                decode_every_view(name, d.as_ref(), shape)
+            }));
+            assert!(
+                r.is_ok(),
+                "[{name}] panicked on a payload with a changed byte at {at}"
+            );
+            tried += 1;
+        }
+        tried
+    }
+}
+
+fn input_of(f: &Fixture) -> EncodeInput<'_> {
+    EncodeInput::new(&f.values, &f.views, &f.lights)
+        .unwrap_or_else(|e| panic!("fixture input: {e}"))
+}
+
+/// Decodes every view through [`decode_view_checked`] (finite values or an error).
+pub fn decode_every_view(
+    codec: &str,
+    d: &dyn Decoded,
+    shape: BtfShape,
+) -> Result<(), crate::CodecError> {
+    let mut out = vec![0.0f32; view_len(shape)];
+    for v in 0..shape.views {
+        decode_view_checked(codec, d, shape, v, &mut out)?;
+    }
+    Ok(())
+}
+
+/// For fuzz targets: parses `data` as a payload of codec `C` for a small fixed shape and, if it
+/// parses, decodes every view. Returns whether it parsed; never panics on any input unless the
+/// codec has a bug.
+pub fn fuzz_payload<C: Codec>(data: &[u8]) -> bool {
+    let Some((&dims, rest)) = data.split_first() else {
+        return false;
+    };
+    // First byte picks a small shape so the fuzzer explores several.
+    let shape = BtfShape::new(
+        1 + (dims & 3) as usize,
+        1 + ((dims >> 2) & 3) as usize,
+        1 + ((dims >> 4) & 3) as usize,
+        1 + ((dims >> 6) & 3) as usize,
+    )
+    .expect("small shape");
+    match C::decode_payload(shape, rest) {
+        Ok(d) => {
+            let _ = decode_every_view(C::NAME, d.as_ref(), shape);
+            true
+        }
+        Err(_) => false,
+    }
+}

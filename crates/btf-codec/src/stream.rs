@@ -1,0 +1,390 @@
+//! Byte streams: a little-endian [`ByteWriter`] / bounds-checked [`ByteReader`] pair for payloads,
+//! and the container every codec stream is wrapped in.
+//!
+//! # Container (version 1, little endian)
+//!
+//! | bytes | field |
+//! | --- | --- |
+//! | 4 | magic `FBTC` |
+//! | 2 | container version (1) |
+//! | 1 + n | codec name length n (1..=64), then its ASCII name |
+//! | 4 × 4 | shape: views, lights, rows, cols (u32 each) |
+//! | 8 | payload length (u64) |
+//! | 4 | CRC-32 (IEEE) of the header bytes before it and the payload |
+//! | … | payload (the codec's own format) |
+//!
+//! The size of an encoded BTF is the length of the whole container, header included.
+//! Architecture invariant: a reader never indexes past its buffer and never allocates more than
+//! the bytes it has been given justify; every failure is a [`CodecError`], never a panic.
+
+use crate::error::{CodecError, Result};
+use btf_core::BtfShape;
+use half::f16;
+
+/// Magic bytes at the start of every stream.
+pub const MAGIC: [u8; 4] = *b"FBTC";
+/// Container version written and accepted.
+pub const VERSION: u16 = 1;
+/// Longest codec name.
+pub const MAX_NAME: usize = 64;
+/// Largest dimension of a shape accepted from a stream.
+pub const MAX_DIM: u32 = 1 << 16;
+
+/// A growable little-endian byte buffer.
+#[derive(Debug, Default, Clone)]
+pub struct ByteWriter {
+    bytes: Vec<u8>,
+}
+
+impl ByteWriter {
+    /// An empty writer.
+    pub fn new() -> Self {
+        Self::default()
+    }
+    /// Bytes written so far.
+    pub fn len(&self) -> usize {
+        self.bytes.len()
+    }
+    /// Whether nothing was written.
+    pub fn is_empty(&self) -> bool {
+        self.bytes.is_empty()
+    }
+    /// The bytes.
+    pub fn into_bytes(self) -> Vec<u8> {
+        self.bytes
+    }
+    /// Appends raw bytes.
+    pub fn bytes(&mut self, b: &[u8]) {
+        self.bytes.extend_from_slice(b);
+    }
+    /// Appends a u8.
+    pub fn u8(&mut self, x: u8) {
+        self.bytes.push(x);
+    }
+    /// Appends a u16.
+    pub fn u16(&mut self, x: u16) {
+        self.bytes.extend_from_slice(&x.to_le_bytes());
+    }
+    /// Appends a u32.
+    pub fn u32(&mut self, x: u32) {
+        self.bytes.extend_from_slice(&x.to_le_bytes());
+    }
+    /// Appends a u64.
+    pub fn u64(&mut self, x: u64) {
+        self.bytes.extend_from_slice(&x.to_le_bytes());
+    }
+    /// Appends an f32.
+    pub fn f32(&mut self, x: f32) {
+        self.bytes.extend_from_slice(&x.to_le_bytes());
+    }
+    /// Appends f32 values.
+    pub fn f32s(&mut self, xs: &[f32]) {
+        self.bytes.reserve(4 * xs.len());
+        for &x in xs {
+            self.f32(x);
+        }
+    }
+    /// Appends values rounded to f16.
+    pub fn f16s(&mut self, xs: &[f32]) {
+        self.bytes.reserve(2 * xs.len());
+        for &x in xs {
+            self.u16(f16::from_f32(x).to_bits());
+        }
+    }
+    /// Appends a length-prefixed (u32) byte block.
+    pub fn block(&mut self, b: &[u8]) {
+        self.u32(b.len() as u32);
+        self.bytes(b);
+    }
+}
+
+/// A bounds-checked little-endian reader over a byte slice.
+#[derive(Debug, Clone)]
+pub struct ByteReader<'a> {
+    bytes: &'a [u8],
+    pos: usize,
+}
+
+impl<'a> ByteReader<'a> {
+    /// A reader at the start of `bytes`.
+    pub fn new(bytes: &'a [u8]) -> Self {
+        Self { bytes, pos: 0 }
+    }
+    /// Bytes not yet read.
+    pub fn remaining(&self) -> usize {
+        self.bytes.len() - self.pos
+    }
+    /// The next `n` bytes, or [`CodecError::Truncated`] naming `what`.
+    pub fn take(&mut self, n: usize, what: &'static str) -> Result<&'a [u8]> {
+        if n > self.remaining() {
+            return Err(CodecError::Truncated {
+                what,
+                needed: n,
+                available: self.remaining(),
+            });
+        }
+        let s = &self.bytes[self.pos..self.pos + n];
+        self.pos += n;
+        Ok(s)
+    }
+    fn array<const N: usize>(&mut self, what: &'static str) -> Result<[u8; N]> {
+        let s = self.take(N, what)?;
+        let mut a = [0u8; N];
+        a.copy_from_slice(s);
+        Ok(a)
+    }
+    /// A u8.
+    pub fn u8(&mut self, what: &'static str) -> Result<u8> {
+        Ok(self.array::<1>(what)?[0])
+    }
+    /// A u16.
+    pub fn u16(&mut self, what: &'static str) -> Result<u16> {
+        Ok(u16::from_le_bytes(self.array(what)?))
+    }
+    /// A u32.
+    pub fn u32(&mut self, what: &'static str) -> Result<u32> {
+        Ok(u32::from_le_bytes(self.array(what)?))
+    }
+    /// A u64.
+    pub fn u64(&mut self, what: &'static str) -> Result<u64> {
+        Ok(u64::from_le_bytes(self.array(what)?))
+    }
+    /// A u32 that must lie in `range` (a count or an index read from the stream).
+    pub fn u32_in(
+        &mut self,
+        what: &'static str,
+        range: std::ops::RangeInclusive<u32>,
+    ) -> Result<u32> {
+        let x = self.u32(what)?;
+        if !range.contains(&x) {
+            return Err(CodecError::corrupt(
+                what,
+                x,
+                format!("{}..={}", range.start(), range.end()),
+            ));
+        }
+        Ok(x)
+    }
+    /// An f32 that must be finite.
+    pub fn f32(&mut self, what: &'static str) -> Result<f32> {
+        let x = f32::from_le_bytes(self.array(what)?);
+        if !x.is_finite() {
+            return Err(CodecError::corrupt(what, x, "a finite number"));
+        }
+        Ok(x)
+    }
+    /// `n` finite f32 values (the length is checked before anything is allocated).
+    pub fn f32s(&mut self, n: usize, what: &'static str) -> Result<Vec<f32>> {
+        let bytes = self.take(n.saturating_mul(4), what)?;
+        let v: Vec<f32> = bytes
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+            .collect();
+        if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+            return Err(CodecError::corrupt(what, x, "finite numbers"));
+        }
+        Ok(v)
+    }
+    /// `n` finite f16 values, widened to f32.
+    pub fn f16s(&mut self, n: usize, what: &'static str) -> Result<Vec<f32>> {
+        let bytes = self.take(n.saturating_mul(2), what)?;
+        let v: Vec<f32> = bytes
+            .chunks_exact(2)
+            .map(|c| f16::from_bits(u16::from_le_bytes([c[0], c[1]])).to_f32())
+            .collect();
+        if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+            return Err(CodecError::corrupt(what, x, "finite numbers"));
+        }
+        Ok(v)
+    }
+    /// A length-prefixed (u32) byte block.
+    pub fn block(&mut self, what: &'static str) -> Result<&'a [u8]> {
+        let n = self.u32(what)? as usize;
+        self.take(n, what)
+    }
+    /// Checks that every byte was read.
+    pub fn finish(&self, what: &'static str) -> Result<()> {
+        if self.remaining() != 0 {
+            return Err(CodecError::corrupt(
+                what,
+                format!("{} trailing bytes", self.remaining()),
+                "the end of the stream",
+            ));
+        }
+        Ok(())
+    }
+}
+
+const fn crc_table() -> [u32; 256] {
+    let mut table = [0u32; 256];
+    let mut i = 0;
+    while i < 256 {
+        let mut c = i as u32;
+        let mut k = 0;
+        while k < 8 {
+            c = if c & 1 != 0 {
+                0xEDB8_8320 ^ (c >> 1)
+            } else {
+                c >> 1
+            };
+            k += 1;
+        }
+        table[i] = c;
+        i += 1;
+    }
+    table
+}
+
+static CRC_TABLE: [u32; 256] = crc_table();
+
+/// CRC-32 (IEEE 802.3, as in PNG and zip) of `bytes`.
+pub fn crc32(bytes: &[u8]) -> u32 {
+    crc32_parts(&[bytes])
+}
+
+/// CRC-32 of the concatenation of `parts`.
+pub fn crc32_parts(parts: &[&[u8]]) -> u32 {
+    let mut c = 0xFFFF_FFFFu32;
+    for part in parts {
+        for &b in *part {
+            c = CRC_TABLE[((c ^ u32::from(b)) & 0xFF) as usize] ^ (c >> 8);
+        }
+    }
+    c ^ 0xFFFF_FFFF
+}
+
+/// The header of a container.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Header {
+    /// The codec that wrote the payload.
+    pub codec: String,
+    /// The shape of the encoded BTF.
+    pub shape: BtfShape,
+}
+
+/// Wraps `payload` into a container.
+pub fn write_container(codec: &str, shape: BtfShape, payload: &[u8]) -> Vec<u8> {
+    assert!(
+        !codec.is_empty() && codec.len() <= MAX_NAME && codec.is_ascii(),
+        "codec names are 1..=64 ASCII bytes"
+    );
+    let mut w = ByteWriter::new();
+    w.bytes(&MAGIC);
+    w.u16(VERSION);
+    w.u8(codec.len() as u8);
+    w.bytes(codec.as_bytes());
+    for d in [shape.views, shape.lights, shape.rows, shape.cols] {
+        w.u32(d as u32);
+    }
+    w.u64(payload.len() as u64);
+    let crc = crc32_parts(&[w.bytes.as_slice(), payload]);
+    w.u32(crc);
+    w.bytes(payload);
+    w.into_bytes()
+}
+
+/// Reads a container: its header and its payload, checksum verified.
+pub fn read_container(stream: &[u8]) -> Result<(Header, &[u8])> {
+    let mut r = ByteReader::new(stream);
+    let magic = r.take(4, "magic")?;
+    if magic != MAGIC {
+        return Err(CodecError::corrupt(
+            "magic",
+            format!("{magic:?}"),
+            "b\"FBTC\"",
+        ));
+    }
+    let version = r.u16("container version")?;
+    if version != VERSION {
+        return Err(CodecError::corrupt("container version", version, VERSION));
+    }
+    let n = r.u8("codec name length")? as usize;
+    if n == 0 || n > MAX_NAME {
+        return Err(CodecError::corrupt("codec name length", n, "1..=64"));
+    }
+    let name = r.take(n, "codec name")?;
+    let codec = std::str::from_utf8(name)
+        .ok()
+        .filter(|s| s.is_ascii())
+        .ok_or_else(|| CodecError::corrupt("codec name", format!("{name:?}"), "ASCII"))?
+        .to_string();
+    let mut dims = [0usize; 4];
+    for (d, what) in dims.iter_mut().zip(["views", "lights", "rows", "cols"]) {
+        let _ = what;
+        *d = r.u32_in("shape dimension", 1..=MAX_DIM)? as usize;
+    }
+    let shape = BtfShape::new(dims[0], dims[1], dims[2], dims[3])?;
+    let len = r.u64("payload length")?;
+    let header_bytes = &stream[..r.pos];
+    let crc = r.u32("checksum")?;
+    if len != r.remaining() as u64 {
+        return Err(CodecError::corrupt(
+            "payload length",
+            len,
+            format!("{} (the bytes after the header)", r.remaining()),
+        ));
+    }
+    let payload = r.take(len as usize, "payload")?;
+    let found = crc32_parts(&[header_bytes, payload]);
+    if found != crc {
+        return Err(CodecError::Checksum {
+            expected: crc,
+            found,
+        });
+    }
+    Ok((Header { codec, shape }, payload))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn crc32_matches_the_published_check_value() {
+        // The CRC-32/ISO-HDLC check value of "123456789".
+        assert_eq!(crc32(b"123456789"), 0xCBF4_3926);
+        assert_eq!(crc32(b""), 0);
+    }
+
+    #[test]
+    fn container_round_trips_and_rejects_damage() {
+        let shape = BtfShape::new(2, 3, 4, 5).unwrap();
+        let s = write_container("raw", shape, &[1, 2, 3, 4]);
+        let (h, p) = read_container(&s).unwrap();
+        assert_eq!(h.codec, "raw");
+        assert_eq!(h.shape, shape);
+        assert_eq!(p, &[1, 2, 3, 4]);
+        for n in 0..s.len() {
+            assert!(read_container(&s[..n]).is_err(), "truncated at {n}");
+        }
+        for i in 0..s.len() {
+            let mut t = s.clone();
+            t[i] ^= 0x10;
+            assert!(read_container(&t).is_err(), "flip at {i}");
+        }
+    }
+
+    #[test]
+    fn reader_checks_bounds_and_values() {
+        let mut w = ByteWriter::new();
+        w.f32(1.5);
+        w.f32(f32::NAN);
+        w.u32(7);
+        let b = w.into_bytes();
+        let mut r = ByteReader::new(&b);
+        assert_eq!(r.f32("a").unwrap(), 1.5);
+        assert!(matches!(
+            r.f32("b"),
+            Err(CodecError::Corrupt { what: "b", .. })
+        ));
+        assert!(r.u32_in("k", 1..=5).is_err());
+        let e = r.take(1, "tail").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "corrupt stream: truncated while reading tail (1 bytes needed, 0 left)"
+        );
+        let mut r = ByteReader::new(&b);
+        assert!(r.f32s(usize::MAX, "huge").is_err());
+        assert!(r.finish("x").is_err());
+    }
+}
