@@ -72,6 +72,16 @@ pub enum SynthError {
         /// Azimuth, degrees.
         phi_deg: f64,
     },
+    /// A stored VDIM stream is damaged or not a VDIM stream.
+    #[error("corrupt VDIM stream: {what} = {found} (expected {expected})")]
+    Corrupt {
+        /// The field.
+        what: &'static str,
+        /// The value read.
+        found: String,
+        /// What a valid stream holds.
+        expected: String,
+    },
     /// The consumer callback of a streamed computation asked to stop.
     #[error("stopped by the consumer at view {view}: {message}")]
     Consumer {

@@ -83,6 +83,7 @@ pub mod scene;
 pub mod shadow_map;
 pub mod trace;
 pub mod vdim;
+pub mod vdim_store;
 
 #[cfg(test)]
 mod test_scenes;

@@ -258,6 +258,59 @@ impl VdimEncoding {
         })
     }
 
+    /// An encoding from its parts (e.g. read back from storage), checked: `reference` has N²
+    /// entries, `distance` and `delta` `views · N²`, every value finite, `d >= 0`.
+    pub fn from_parts(
+        resolution: usize,
+        reference: Vec<[f64; 2]>,
+        directions: Vec<Direction>,
+        distance: Vec<f32>,
+        delta: Vec<[f32; 2]>,
+    ) -> Result<Self> {
+        let nn = resolution * resolution;
+        if resolution == 0 || reference.len() != nn {
+            return Err(SynthError::Length {
+                what: "VDIM reference map",
+                found: reference.len(),
+                expected: nn,
+            });
+        }
+        if directions.is_empty() {
+            return Err(SynthError::Parameter {
+                name: "VDIM view count",
+                value: "0".into(),
+                expected: ">= 1",
+            });
+        }
+        for (what, len) in [("VDIM distances", distance.len()), ("VDIM directions δ", delta.len())] {
+            if len != directions.len() * nn {
+                return Err(SynthError::Length {
+                    what,
+                    found: len,
+                    expected: directions.len() * nn,
+                });
+            }
+        }
+        let finite = reference.iter().all(|r| r[0].is_finite() && r[1].is_finite())
+            && distance.iter().all(|d| d.is_finite() && *d >= 0.0)
+            && delta.iter().all(|d| d[0].is_finite() && d[1].is_finite());
+        if !finite {
+            return Err(SynthError::Parameter {
+                name: "VDIM values",
+                value: "non-finite or negative distance".into(),
+                expected: "finite values, d >= 0",
+            });
+        }
+        Ok(Self {
+            resolution,
+            reference,
+            rings: rings_of(&directions),
+            directions,
+            distance,
+            delta,
+        })
+    }
+
     /// The stored sample of view `view` at `texel` (row-major index): `R + d δ`.
     pub fn sample(&self, view: usize, texel: usize) -> [f64; 2] {
         let k = view * self.resolution * self.resolution + texel;

@@ -11,6 +11,7 @@ pub mod jobs;
 pub mod rows;
 pub mod schema;
 mod setup;
+mod rd;
 mod table1;
 mod table2;
 mod table3;
@@ -72,6 +73,7 @@ fn experiment(table: &str) -> Box<dyn Experiment> {
         "table1" => Box::new(table1::Table1),
         "table2" => Box::new(table2::Table2),
         "fig10" => Box::new(fig10::Fig10),
+        "rd" => Box::new(rd::Rd),
         _ => Box::new(table3::Table3),
     }
 }

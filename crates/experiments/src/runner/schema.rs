@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use toml::Spanned;
 
 /// The experiment kinds the runner knows.
-pub const TABLES: [&str; 4] = ["table1", "table2", "table3", "fig10"];
+pub const TABLES: [&str; 5] = ["table1", "table2", "table3", "fig10", "rd"];
 
 /// How large a run is: the file's own values, or small values for tests (the file's `[quick]`
 /// table, else built-in defaults: 32 × 32 texels, mesh resolution 32, `grid:3x6@60` views and
@@ -58,7 +58,50 @@ struct RawExperiment {
     flat_resolution: Option<Spanned<i64>>,
     samplings: Option<Spanned<Vec<Spanned<String>>>>,
     test_views: Option<Spanned<String>>,
+    vdim_reference: Option<Spanned<String>>,
+    vdim_bits: Option<Spanned<i64>>,
+    codecs: Option<Spanned<Vec<RawCodec>>>,
     quick: Option<RawOverrides>,
+}
+
+/// One `[[codecs]]` entry of a rate–distortion experiment, as written.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawCodec {
+    name: Spanned<String>,
+    params: Option<Spanned<toml::Table>>,
+    sweep: Option<Spanned<toml::Table>>,
+    representations: Option<Spanned<Vec<Spanned<String>>>>,
+}
+
+/// The input a codec is given in a rate–distortion experiment.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Representation {
+    /// The reference BTF itself.
+    Btf,
+    /// The push-pull filled Flat-BTF with its mask; the stored VDIM is added to its size.
+    FbtfVdim,
+}
+
+impl Representation {
+    /// The name in files and CSV.
+    pub fn name(self) -> &'static str {
+        match self {
+            Representation::Btf => "btf",
+            Representation::FbtfVdim => "fbtf-vdim",
+        }
+    }
+}
+
+/// A validated `[[codecs]]` entry: every setting of its sweep, each already accepted by the codec.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CodecSpec {
+    /// The registry name.
+    pub name: String,
+    /// The parameter tables of the sweep, in file order.
+    pub settings: Vec<toml::Table>,
+    /// The inputs to encode.
+    pub representations: Vec<Representation>,
 }
 
 /// A validated experiment: every value checked, ready to run.
@@ -101,6 +144,10 @@ pub struct Plan {
     pub test_views: Sampling,
     /// The scale this plan was built for.
     pub scale: Scale,
+    /// How a rate–distortion run stores its VDIMs (`vdim_reference`, `vdim_bits`).
+    pub vdim: btf_synth::vdim_store::VdimStorage,
+    /// The codecs of a rate–distortion run (`[[codecs]]`).
+    pub codecs: Vec<CodecSpec>,
 }
 
 /// A bad experiment file.
@@ -377,6 +424,36 @@ pub fn parse(text: &str, path: &Path, scale: Scale) -> Result<Plan, PlanError> {
             theta_max_deg: 80.0,
         },
     };
+    let mut vdim = btf_synth::vdim_store::VdimStorage::default();
+    if let Some(v) = &raw.vdim_reference {
+        vdim.reference = match v.get_ref().as_str() {
+            "f16" => btf_synth::vdim_store::ReferencePrecision::F16,
+            "u16" => btf_synth::vdim_store::ReferencePrecision::U16,
+            other => {
+                return Err(ctx.err(
+                    &v.span(),
+                    format!("key 'vdim_reference': invalid value {other:?} (expected \"f16\" or \"u16\")"),
+                ));
+            }
+        };
+    }
+    if let Some(v) = &raw.vdim_bits {
+        vdim.delta_bits = ctx.int(v, "vdim_bits", 8..=16)? as u8;
+    }
+    let codecs = match &raw.codecs {
+        Some(list) => list
+            .get_ref()
+            .iter()
+            .map(|c| codec_spec(&ctx, c, quick))
+            .collect::<Result<Vec<_>, _>>()?,
+        None => Vec::new(),
+    };
+    if table == "rd" && codecs.is_empty() {
+        return Err(ctx.err(
+            &raw.table.span(),
+            "experiment 'rd' has no [[codecs]] entry (expected at least one, e.g. [[codecs]] name = \"pca-view\")".into(),
+        ));
+    }
     let name = path
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
@@ -399,6 +476,81 @@ pub fn parse(text: &str, path: &Path, scale: Scale) -> Result<Plan, PlanError> {
         samplings,
         test_views,
         scale,
+        vdim,
+        codecs,
+    })
+}
+
+/// Validates one `[[codecs]]` entry: the codec exists, `sweep` has one key with a non-empty
+/// array, and every setting is accepted by the codec. Quick scale keeps the sweep's first and
+/// last values.
+fn codec_spec(ctx: &Ctx<'_>, c: &RawCodec, quick: bool) -> Result<CodecSpec, PlanError> {
+    let registry = crate::codecs::registry();
+    let name = c.name.get_ref().clone();
+    let span = c.name.span();
+    if !registry.names().contains(&name.as_str()) {
+        return Err(ctx.err(
+            &span,
+            format!(
+                "key 'name': unknown codec {name:?} (expected one of {})",
+                registry.names().join(", ")
+            ),
+        ));
+    }
+    let base = c.params.as_ref().map(|p| p.get_ref().clone()).unwrap_or_default();
+    let mut settings = Vec::new();
+    match &c.sweep {
+        None => settings.push(base.clone()),
+        Some(sw) => {
+            let t = sw.get_ref();
+            let (key, values) = match (t.len(), t.iter().next()) {
+                (1, Some((k, toml::Value::Array(a)))) if !a.is_empty() => (k.clone(), a.clone()),
+                _ => {
+                    return Err(ctx.err(
+                        &sw.span(),
+                        format!(
+                            "codec {name:?}: key 'sweep': invalid value {t} (expected one parameter with a non-empty list, e.g. {{ components = [1, 2, 4] }})"
+                        ),
+                    ));
+                }
+            };
+            let picked: Vec<toml::Value> = if quick && values.len() > 2 {
+                vec![values[0].clone(), values[values.len() - 1].clone()]
+            } else {
+                values
+            };
+            for v in picked {
+                let mut s = base.clone();
+                s.insert(key.clone(), v);
+                settings.push(s);
+            }
+        }
+    }
+    for s in &settings {
+        registry.create(&name, s.clone()).map_err(|e| {
+            let at = c.sweep.as_ref().map(|x| x.span()).or(c.params.as_ref().map(|x| x.span()));
+            ctx.err(&at.unwrap_or(span.clone()), format!("codec {name:?}: {e}"))
+        })?;
+    }
+    let representations = match &c.representations {
+        None => vec![Representation::Btf, Representation::FbtfVdim],
+        Some(list) => list
+            .get_ref()
+            .iter()
+            .map(|r| match r.get_ref().as_str() {
+                "btf" => Ok(Representation::Btf),
+                "fbtf-vdim" => Ok(Representation::FbtfVdim),
+                other => Err(ctx.err(
+                    &r.span(),
+                    format!("key 'representations': invalid value {other:?} (expected \"btf\" or \"fbtf-vdim\")"),
+                )),
+            })
+            .collect::<Result<Vec<_>, _>>()?,
+    };
+    Ok(CodecSpec {
+        name,
+        settings,
+        representations,
     })
 }
 

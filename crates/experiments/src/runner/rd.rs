@@ -1,0 +1,600 @@
+//! `rd`: rate–distortion of every codec on BTF input against Flat-BTF + VDIM input (the step
+//! the report leaves open: "feed this improved dataset to some standard BTF compression
+//! techniques").
+//!
+//! Per model: the reference BTF (f16), the push-pull filled Flat-BTF (f16) with its mask and
+//! the VDIMs of every sampled view, stored by [`btf_synth::vdim_store`] at the plan's precision
+//! and read back (so reconstruction sees the quantized maps). Then for every codec setting and
+//! representation: encode (timed), decode view by view (timed), reconstruct through the stored
+//! VDIM for `fbtf-vdim`, and compare with the reference in CIELAB, streamed over views.
+//!
+//! Sizes: `bytes` is the codec stream plus, for `fbtf-vdim`, the stored VDIM and mask
+//! (`vdim_bytes`, of which `mask_bytes` is the mask); `codec_bytes` is the codec's part. Masked
+//! values are "don't care" for codecs, so the decoding side re-fills each decoded Flat-BTF
+//! slice's holes by push-pull from the stored mask (timed as decoding) before the VDIM lookup. The baseline `raw8_bytes` is views · lights · N² · 3 (8-bit RGB).
+
+use super::figures::Canvas;
+use super::rows::Row;
+use super::schema::{Plan, Representation};
+use super::setup::setup;
+use super::{Experiment, Job};
+use anyhow::{Context, Result};
+use btf_codec::{DynCodec, EncodeInput, view_len};
+use btf_core::{Btf, BtfShape, Direction, Image, ImageMask, Mask, PushPull, Storage};
+use btf_meso::Rgb;
+use btf_synth::flat::FlatBtfBuilder;
+use btf_synth::pipeline::{ViewError, compare_view};
+use btf_synth::reconstruct::reconstruct_view;
+use btf_synth::reference::{ReferenceParams, Visibility, reference_view};
+use btf_synth::vdim::{VdimEncoding, VdimParams, vdim_view};
+use btf_synth::vdim_store;
+use btf_core::Filler;
+use indicatif::ProgressBar;
+use rayon::prelude::*;
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::Path;
+use std::time::Instant;
+
+/// The rate–distortion experiment.
+pub struct Rd;
+
+/// What every codec is evaluated against, for one model.
+struct Data {
+    views: Vec<Direction>,
+    lights: Vec<Direction>,
+    btf: Btf,
+    fbtf: Btf,
+    mask: Mask,
+    /// Unwrapped (s, t) per reference texel of every view, from the stored VDIM.
+    coords: Vec<Vec<[f64; 2]>>,
+    /// The mask read back from its stored form, per view (what a decoder re-fills with).
+    view_masks: Vec<ImageMask>,
+    /// Stored VDIM plus stored mask.
+    vdim_bytes: usize,
+    mask_bytes: usize,
+    n: usize,
+    m: usize,
+}
+
+/// One evaluated point.
+struct Point {
+    codec_bytes: usize,
+    encode_s: f64,
+    decode_s: f64,
+    error: ViewError,
+    mse: f64,
+}
+
+fn view_rgb(b: &Btf, v: usize) -> Vec<Rgb> {
+    let s = b.shape();
+    let len = view_len(s);
+    let start = v * len;
+    match b.storage() {
+        Storage::F32(d) => d[start..start + len]
+            .chunks_exact(3)
+            .map(|c| [c[0], c[1], c[2]])
+            .collect(),
+        Storage::F16(d) => d[start..start + len]
+            .chunks_exact(3)
+            .map(|c| [c[0].to_f32(), c[1].to_f32(), c[2].to_f32()])
+            .collect(),
+    }
+}
+
+fn set_view(b: &mut Btf, v: usize, values: &[Rgb], size: usize) -> Result<()> {
+    for l in 0..b.shape().lights {
+        let img = Image::from_data(size, size, values[l * size * size..(l + 1) * size * size].to_vec())?;
+        b.set_slice(v, l, &img)?;
+    }
+    Ok(())
+}
+
+fn build(plan: &Plan, job: &Job, rows: &mut Vec<Row>, bar: &ProgressBar) -> Result<Data> {
+    let s = setup(plan, job.model, rows)?;
+    let n = plan.resolution;
+    let views = plan.views.directions();
+    let lights = plan.lights.directions();
+    let builder = FlatBtfBuilder::new(&s.scene, &s.gi, &lights)?;
+    let m = builder.resolution();
+    let mut btf = Btf::zeros_f16(BtfShape::new(views.len(), lights.len(), n, n)?)?;
+    let mut fbtf = Btf::zeros_f16(BtfShape::new(views.len(), lights.len(), m, m)?)?;
+    let mut mask = Mask::new(views.len(), m, m, false)?;
+    let vparams = VdimParams {
+        resolution: n,
+        samples_per_axis: plan.vdim_spp,
+    };
+    let rparams = ReferenceParams {
+        resolution: n,
+        samples_per_axis: plan.spp,
+        visibility: Visibility::Exact,
+    };
+    let r = vdim_view(&s.scene, &s.param.uv, Direction::from_degrees(0.0, 0.0), &vparams)?;
+    let filler = PushPull::default();
+    let mut maps = Vec::with_capacity(views.len());
+    bar.set_length(views.len() as u64);
+    bar.set_message("reference, Flat-BTF, VDIM");
+    let clock = Instant::now();
+    for (vi, &v) in views.iter().enumerate() {
+        let reference = reference_view(&s.scene, v, &lights, &rparams)?;
+        set_view(&mut btf, vi, &reference.values, n)?;
+        let data = builder.view(v)?;
+        let filled = builder.fill(&data, &filler);
+        set_view(&mut fbtf, vi, &filled, m)?;
+        mask.set_view_mask(vi, &ImageMask::from_bools(m, m, &data.mask)?)?;
+        maps.push(vdim_view(&s.scene, &s.param.uv, v, &vparams)?);
+        bar.inc(1);
+    }
+    let enc = VdimEncoding::encode(&r, &maps)?;
+    drop(maps);
+    let stored = vdim_store::store(&enc, plan.vdim)?;
+    let back = vdim_store::load(&stored)?;
+    let coords = (0..views.len())
+        .map(|v| (0..n * n).map(|t| back.sample(v, t)).collect())
+        .collect();
+    let stored_mask = vdim_store::store_mask(&mask);
+    let mask_back = vdim_store::load_mask(&stored_mask)?;
+    let view_masks = (0..views.len()).map(|v| mask_back.view_mask(v)).collect();
+    let t = clock.elapsed().as_secs_f64();
+    rows.push(row(plan, job, "", "", "stage=synthesis".into(), "seconds", t));
+    Ok(Data {
+        views,
+        lights,
+        btf,
+        fbtf,
+        mask,
+        coords,
+        view_masks,
+        vdim_bytes: stored.len() + stored_mask.len(),
+        mask_bytes: stored_mask.len(),
+        n,
+        m,
+    })
+}
+
+fn row(plan: &Plan, job: &Job, representation: &str, codec: &str, setting: String, metric: &str, value: f64) -> Row {
+    Row {
+        table: plan.table.clone(),
+        model: job.model.to_string(),
+        representation: representation.into(),
+        codec: codec.into(),
+        setting,
+        metric: metric.into(),
+        value,
+    }
+}
+
+/// Decodes `decode(v)` for every view, reconstructs through the VDIM for Flat-BTF input, and
+/// compares with the reference.
+fn measure(
+    d: &Data,
+    rep: Representation,
+    mut decode: impl FnMut(usize, &mut [f32]) -> Result<()>,
+) -> Result<(f64, ViewError, f64)> {
+    let shape = match rep {
+        Representation::Btf => d.btf.shape(),
+        Representation::FbtfVdim => d.fbtf.shape(),
+    };
+    let mut buf = vec![0.0f32; view_len(shape)];
+    let (mut decode_s, mut total, mut se, mut count) = (0.0, ViewError::empty(), 0.0f64, 0usize);
+    let nl = d.lights.len();
+    for v in 0..d.views.len() {
+        let clock = Instant::now();
+        decode(v, &mut buf)?;
+        let mut decoded: Vec<Rgb> = buf.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+        if rep == Representation::FbtfVdim {
+            // Masked values are "don't care" for codecs: the decoder side re-fills the holes
+            // from the stored mask before the bilinear lookups (push-pull, as at encode time).
+            let filler = PushPull::default();
+            let mask = &d.view_masks[v];
+            decoded.par_chunks_mut(d.m * d.m).for_each(|slice| {
+                let _ = filler.fill_slice(d.m, d.m, slice, mask);
+            });
+        }
+        decode_s += clock.elapsed().as_secs_f64();
+        let recon = match rep {
+            Representation::Btf => decoded,
+            Representation::FbtfVdim => {
+                let mm = d.m * d.m;
+                let mut out = Vec::with_capacity(nl * d.n * d.n);
+                for l in 0..nl {
+                    out.extend(reconstruct_view(&decoded[l * mm..(l + 1) * mm], d.m, &d.coords[v], d.n)?);
+                }
+                out
+            }
+        };
+        let reference = view_rgb(&d.btf, v);
+        total.merge(&compare_view(&reference, &recon)?);
+        for (a, b) in reference.iter().zip(&recon) {
+            for k in 0..3 {
+                let e = f64::from(a[k] - b[k]);
+                se += e * e;
+            }
+        }
+        count += 3 * reference.len();
+    }
+    Ok((decode_s, total, se / count.max(1) as f64))
+}
+
+fn evaluate(d: &Data, codec: &dyn DynCodec, rep: Representation, seed: u64) -> Result<Point> {
+    let input = match rep {
+        Representation::Btf => EncodeInput::new(&d.btf, &d.views, &d.lights)?,
+        Representation::FbtfVdim => EncodeInput::new(&d.fbtf, &d.views, &d.lights)?.with_mask(&d.mask)?,
+    }
+    .with_seed(seed);
+    let clock = Instant::now();
+    let stream = codec.encode(&input)?;
+    let encode_s = clock.elapsed().as_secs_f64();
+    let clock = Instant::now();
+    let decoded = codec.open(&stream)?;
+    let open_s = clock.elapsed().as_secs_f64();
+    let (decode_s, error, mse) = measure(d, rep, |v, out| Ok(decoded.decode_view(v, out)?))?;
+    Ok(Point {
+        codec_bytes: stream.len(),
+        encode_s,
+        decode_s: open_s + decode_s,
+        error,
+        mse,
+    })
+}
+
+fn psnr(mse: f64) -> f64 {
+    if mse > 0.0 { -10.0 * mse.log10() } else { f64::INFINITY }
+}
+
+impl Experiment for Rd {
+    fn run(&self, plan: &Plan, job: &Job, figures: &Path, bar: &ProgressBar) -> Result<Vec<Row>> {
+        let mut rows = Vec::new();
+        let d = build(plan, job, &mut rows, bar)?;
+        let raw8 = (d.views.len() * d.lights.len() * d.n * d.n * 3) as f64;
+        rows.push(row(plan, job, "btf", "", String::new(), "raw8_bytes", raw8));
+        rows.push(row(plan, job, "fbtf-vdim", "", String::new(), "vdim_bytes", d.vdim_bytes as f64));
+        rows.push(row(plan, job, "fbtf-vdim", "", String::new(), "mask_bytes", d.mask_bytes as f64));
+        // The preconditioning alone: the uncompressed (f16) Flat-BTF through the stored VDIM.
+        let fb = &d.fbtf;
+        let (_, floor, mse) = measure(&d, Representation::FbtfVdim, |v, out| {
+            let vals = view_rgb(fb, v);
+            for (o, x) in out.chunks_exact_mut(3).zip(vals) {
+                o.copy_from_slice(&x);
+            }
+            Ok(())
+        })?;
+        for (metric, value) in [
+            ("de_mean", floor.de_mean),
+            ("de_max", floor.de_max),
+            ("de_var", floor.de_var),
+            ("psnr", psnr(mse)),
+        ] {
+            rows.push(row(plan, job, "fbtf-vdim", "none", String::new(), metric, value));
+        }
+        let registry = crate::codecs::registry();
+        let total: usize = plan
+            .codecs
+            .iter()
+            .map(|c| c.settings.len() * c.representations.len())
+            .sum();
+        bar.set_length(total as u64);
+        bar.set_position(0);
+        for spec in &plan.codecs {
+            for setting in &spec.settings {
+                let codec = registry
+                    .create(&spec.name, setting.clone())
+                    .with_context(|| format!("codec {}", spec.name))?;
+                let key = codec.setting();
+                for &rep in &spec.representations {
+                    bar.set_message(format!("{} {} {key}", spec.name, rep.name()));
+                    let p = evaluate(&d, codec.as_ref(), rep, plan.seed)
+                        .with_context(|| format!("codec {} ({key}) on {}", spec.name, rep.name()))?;
+                    let vdim = if rep == Representation::FbtfVdim { d.vdim_bytes } else { 0 };
+                    for (metric, value) in [
+                        ("bytes", (p.codec_bytes + vdim) as f64),
+                        ("codec_bytes", p.codec_bytes as f64),
+                        ("encode_seconds", p.encode_s),
+                        ("decode_seconds", p.decode_s),
+                        ("de_mean", p.error.de_mean),
+                        ("de_max", p.error.de_max),
+                        ("de_var", p.error.de_var),
+                        ("psnr", psnr(p.mse)),
+                    ] {
+                        rows.push(row(plan, job, rep.name(), &spec.name, key.clone(), metric, value));
+                    }
+                    bar.inc(1);
+                }
+            }
+        }
+        let curves = curves_of(&rows);
+        plot(&figures.join(format!("{}.png", job.model)), &curves)?;
+        Ok(rows)
+    }
+
+    fn report(&self, plan: &Plan, rows: &[Row]) -> String {
+        report(plan, rows)
+    }
+}
+
+/// (model, codec, representation) → points (bytes, de_mean, setting), sorted by bytes.
+type Curves = BTreeMap<(String, String, String), Vec<(f64, f64, String)>>;
+
+fn curves_of(rows: &[Row]) -> Curves {
+    let mut by: BTreeMap<(String, String, String, String), (f64, f64)> = BTreeMap::new();
+    for r in rows.iter().filter(|r| !r.codec.is_empty() && r.codec != "none") {
+        let e = by
+            .entry((r.model.clone(), r.codec.clone(), r.representation.clone(), r.setting.clone()))
+            .or_insert((f64::NAN, f64::NAN));
+        match r.metric.as_str() {
+            "bytes" => e.0 = r.value,
+            "de_mean" => e.1 = r.value,
+            _ => {}
+        }
+    }
+    let mut curves: Curves = BTreeMap::new();
+    for ((model, codec, rep, setting), (b, e)) in by {
+        if b.is_finite() && e.is_finite() {
+            curves.entry((model, codec, rep)).or_default().push((b, e, setting));
+        }
+    }
+    for c in curves.values_mut() {
+        c.sort_by(|a, b| a.0.total_cmp(&b.0));
+    }
+    curves
+}
+
+/// The de_mean of a curve at `bytes`, linear in log(bytes) between its points (None outside).
+fn at_bytes(curve: &[(f64, f64, String)], bytes: f64) -> Option<f64> {
+    let lb = bytes.ln();
+    curve.windows(2).find_map(|w| {
+        let (a, b) = (w[0].0.ln(), w[1].0.ln());
+        (lb >= a && lb <= b).then(|| {
+            let t = if b > a { (lb - a) / (b - a) } else { 0.0 };
+            w[0].1 + t * (w[1].1 - w[0].1)
+        })
+    })
+}
+
+/// The palette of codecs in plots (by order of appearance).
+const COLORS: [[u8; 3]; 8] = [
+    [214, 39, 40],
+    [31, 119, 180],
+    [44, 160, 44],
+    [148, 103, 189],
+    [255, 127, 14],
+    [23, 190, 207],
+    [140, 86, 75],
+    [127, 127, 127],
+];
+
+/// de_mean against bytes (log axis), one colour per codec; Flat-BTF solid with filled dots,
+/// BTF dashed with hollow squares.
+fn plot(path: &Path, curves: &Curves) -> Result<()> {
+    const W: usize = 760;
+    const H: usize = 460;
+    const LEFT: f64 = 60.0;
+    const RIGHT: f64 = 190.0;
+    const TOP: f64 = 20.0;
+    const BOTTOM: f64 = 40.0;
+    let pts: Vec<&(f64, f64, String)> = curves.values().flatten().collect();
+    let mut c = Canvas::new(W, H, [255; 3]);
+    if pts.is_empty() {
+        return c.save(path);
+    }
+    let lo = pts.iter().map(|p| p.0).fold(f64::INFINITY, f64::min).log10().floor();
+    let hi = pts.iter().map(|p| p.0).fold(0.0, f64::max).log10().ceil().max(lo + 1.0);
+    let ymax_data = pts.iter().map(|p| p.1).fold(0.0, f64::max);
+    let (ymax, ystep) = super::figures::nice_max(ymax_data);
+    let px = |b: f64| LEFT + (b.log10() - lo) / (hi - lo) * (W as f64 - LEFT - RIGHT);
+    let py = |y: f64| H as f64 - BOTTOM - y.min(ymax) / ymax * (H as f64 - TOP - BOTTOM);
+    let (grey, black) = ([220; 3], [0; 3]);
+    let mut y = 0.0;
+    while y <= ymax * (1.0 + 1e-9) {
+        c.line((LEFT, py(y)), (W as f64 - RIGHT, py(y)), grey, 1);
+        let label = super::figures::tick_label(y);
+        c.text(LEFT as i64 - 8 - Canvas::text_width(&label, 2), py(y) as i64 - 5, &label, 2, black);
+        y += ystep;
+    }
+    for e in lo as i64..=hi as i64 {
+        let x = px(10f64.powi(e as i32));
+        c.line((x, py(0.0)), (x, py(ymax)), grey, 1);
+        let label = format!("1e{e}");
+        c.text(x as i64 - Canvas::text_width(&label, 2) / 2, H as i64 - BOTTOM as i64 + 8, &label, 2, black);
+    }
+    c.line((LEFT, py(0.0)), (W as f64 - RIGHT, py(0.0)), black, 2);
+    c.line((LEFT, py(0.0)), (LEFT, py(ymax)), black, 2);
+    let mut codecs: Vec<&String> = curves.keys().map(|k| &k.1).collect();
+    codecs.dedup();
+    let mut legend_y = TOP as i64;
+    for ((_, codec, rep), pts) in curves {
+        let color = COLORS[codecs.iter().position(|c| *c == codec).unwrap_or(0) % COLORS.len()];
+        let flat = rep == "fbtf-vdim";
+        let p: Vec<(f64, f64)> = pts.iter().map(|q| (px(q.0), py(q.1))).collect();
+        for w in p.windows(2) {
+            if flat {
+                c.line(w[0], w[1], color, 2);
+            } else {
+                dashed(&mut c, w[0], w[1], color);
+            }
+        }
+        for &q in &p {
+            if flat {
+                c.dot(q, 3, color);
+            } else {
+                square(&mut c, q, color);
+            }
+        }
+        let lx = W as i64 - RIGHT as i64 + 12;
+        if flat {
+            c.line((lx as f64, legend_y as f64 + 4.0), (lx as f64 + 20.0, legend_y as f64 + 4.0), color, 2);
+        } else {
+            dashed(&mut c, (lx as f64, legend_y as f64 + 4.0), (lx as f64 + 20.0, legend_y as f64 + 4.0), color);
+        }
+        c.text(lx + 26, legend_y, &format!("{codec} {rep}"), 2, black);
+        legend_y += 16;
+    }
+    c.save(path)
+}
+
+fn dashed(c: &mut Canvas, a: (f64, f64), b: (f64, f64), color: [u8; 3]) {
+    let len = ((b.0 - a.0).powi(2) + (b.1 - a.1).powi(2)).sqrt();
+    let steps = (len / 6.0).ceil().max(1.0) as usize;
+    for k in (0..steps).step_by(2) {
+        let t0 = k as f64 / steps as f64;
+        let t1 = ((k + 1) as f64 / steps as f64).min(1.0);
+        let p = |t: f64| (a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1));
+        c.line(p(t0), p(t1), color, 2);
+    }
+}
+
+fn square(c: &mut Canvas, (x, y): (f64, f64), color: [u8; 3]) {
+    let r = 3.0;
+    for (a, b) in [((-r, -r), (r, -r)), ((r, -r), (r, r)), ((r, r), (-r, r)), ((-r, r), (-r, -r))] {
+        c.line((x + a.0, y + a.1), (x + b.0, y + b.1), color, 1);
+    }
+}
+
+fn value(rows: &[Row], model: &str, rep: &str, codec: &str, setting: &str, metric: &str) -> Option<f64> {
+    rows.iter()
+        .find(|r| {
+            r.model == model
+                && r.representation == rep
+                && r.codec == codec
+                && r.setting == setting
+                && r.metric == metric
+        })
+        .map(|r| r.value)
+}
+
+fn report(plan: &Plan, rows: &[Row]) -> String {
+    let curves = curves_of(rows);
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "# Rate–distortion: codecs on BTF vs Flat-BTF + VDIM input\n\n\
+         {} × {} texels (Flat-BTF {} × {}), {} views × {} lights. Error: CIELAB ΔE76 against the \
+         reference BTF after decoding (and, for `fbtf-vdim`, reconstruction through the stored \
+         VDIM). `bytes` of `fbtf-vdim` include the stored VDIM. Plots: `{}/MODEL.png` (de_mean \
+         against bytes, log axis; solid = Flat-BTF + VDIM, dashed = BTF).\n",
+        plan.resolution,
+        plan.resolution,
+        plan.flat_resolution,
+        plan.flat_resolution,
+        plan.views.len(),
+        plan.lights.len(),
+        plan.name
+    );
+    let mut models: Vec<&String> = rows.iter().map(|r| &r.model).collect();
+    models.sort();
+    models.dedup();
+    let _ = writeln!(md, "## Preconditioning alone\n\n| model | raw 8-bit bytes | VDIM bytes | ΔE mean of uncompressed Flat-BTF ∘ VDIM | ΔE max |\n| --- | ---: | ---: | ---: | ---: |");
+    for m in &models {
+        let g = |rep: &str, codec: &str, metric: &str| value(rows, m, rep, codec, "", metric).unwrap_or(f64::NAN);
+        let _ = writeln!(
+            md,
+            "| {m} | {:.0} | {:.0} | {:.3} | {:.2} |",
+            g("btf", "", "raw8_bytes"),
+            g("fbtf-vdim", "", "vdim_bytes"),
+            g("fbtf-vdim", "none", "de_mean"),
+            g("fbtf-vdim", "none", "de_max")
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\n## Every point\n\n| model | codec | setting | input | bytes | ratio vs raw 8-bit | ΔE mean | ΔE max | PSNR dB | encode s | decode s |\n| --- | --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"
+    );
+    for ((m, codec, rep), pts) in &curves {
+        let raw8 = value(rows, m, "btf", "", "", "raw8_bytes").unwrap_or(f64::NAN);
+        for (b, e, setting) in pts {
+            let g = |metric: &str| value(rows, m, rep, codec, setting, metric).unwrap_or(f64::NAN);
+            let _ = writeln!(
+                md,
+                "| {m} | {codec} | {setting} | {rep} | {b:.0} | {:.1} | {e:.3} | {:.2} | {:.2} | {:.2} | {:.2} |",
+                raw8 / b,
+                g("de_max"),
+                g("psnr"),
+                g("encode_seconds"),
+                g("decode_seconds")
+            );
+        }
+    }
+    let _ = writeln!(
+        md,
+        "\n## Flat-BTF + VDIM against BTF at equal bytes\n\nFor each Flat-BTF point, the BTF curve's ΔE mean at the same size (linear in log bytes between BTF points; `—` outside the BTF curve's range) and the ratio fbtf / btf (< 1: the preconditioning wins). The crossover is the first size from which BTF input has the lower error.\n\n| model | codec | setting | bytes | ΔE fbtf-vdim | ΔE btf at equal bytes | ratio |\n| --- | --- | --- | ---: | ---: | ---: | ---: |"
+    );
+    let mut crossovers = Vec::new();
+    for ((m, codec, rep), pts) in &curves {
+        if rep != "fbtf-vdim" {
+            continue;
+        }
+        let Some(btf) = curves.get(&(m.clone(), codec.clone(), "btf".to_string())) else {
+            continue;
+        };
+        let mut cross: Option<f64> = None;
+        for (b, e, setting) in pts {
+            match at_bytes(btf, *b) {
+                Some(eb) => {
+                    let _ = writeln!(md, "| {m} | {codec} | {setting} | {b:.0} | {e:.3} | {eb:.3} | {:.2} |", e / eb);
+                    if cross.is_none() && eb < *e {
+                        cross = Some(*b);
+                    }
+                }
+                None => {
+                    let _ = writeln!(md, "| {m} | {codec} | {setting} | {b:.0} | {e:.3} | — | — |");
+                }
+            }
+        }
+        crossovers.push((m.clone(), codec.clone(), cross));
+    }
+    let _ = writeln!(md, "\n## Crossover (size from which BTF input wins)\n\n| model | codec | crossover bytes |\n| --- | --- | ---: |");
+    for (m, codec, cross) in crossovers {
+        let _ = writeln!(
+            md,
+            "| {m} | {codec} | {} |",
+            cross.map_or("none in the measured range".to_string(), |b| format!("{b:.0}"))
+        );
+    }
+    md
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quick_run_measures_every_codec_on_both_inputs() {
+        let (out, rows) = crate::runner::run_quick("rd.toml");
+        let get = |rep: &str, codec: &str, setting: &str, metric: &str| {
+            value(&rows, "pulli", rep, codec, setting, metric)
+                .unwrap_or_else(|| panic!("no row {rep} {codec} {setting} {metric}"))
+        };
+        // f16 raw storage of the BTF itself: only f16 rounding (ΔE far below 1).
+        assert!(get("btf", "raw", "precision=f16", "de_mean") < 0.05);
+        // Flat-BTF bytes include the stored VDIM.
+        let vdim = get("fbtf-vdim", "", "", "vdim_bytes");
+        assert!(vdim > 0.0);
+        assert_eq!(
+            get("fbtf-vdim", "raw", "precision=f16", "bytes"),
+            get("fbtf-vdim", "raw", "precision=f16", "codec_bytes") + vdim
+        );
+        // Raw f16 of the Flat-BTF is no better than the preconditioning floor (within f16).
+        let floor = get("fbtf-vdim", "none", "", "de_mean");
+        let f16 = get("fbtf-vdim", "raw", "precision=f16", "de_mean");
+        assert!((f16 - floor).abs() < 0.05 + 0.05 * floor, "{f16} vs {floor}");
+        // More PCA components: more bytes, less error, on both inputs.
+        for rep in ["btf", "fbtf-vdim"] {
+            let s1 = "components=1;mask=weighted;precision=f16";
+            let s32 = "components=32;mask=weighted;precision=f16";
+            assert!(get(rep, "pca-view", s32, "bytes") > get(rep, "pca-view", s1, "bytes"));
+            assert!(get(rep, "pca-view", s32, "de_mean") < get(rep, "pca-view", s1, "de_mean"));
+        }
+        assert!(out.join("rd").join("pulli.png").exists());
+        let md = std::fs::read_to_string(out.join("rd.md")).unwrap();
+        assert!(md.contains("at equal bytes") && md.contains("| pulli | pca-view |"));
+        let _ = std::fs::remove_dir_all(out);
+    }
+
+    #[test]
+    fn equal_bytes_interpolates_in_log_size() {
+        let c = vec![(100.0, 4.0, String::new()), (10000.0, 2.0, String::new())];
+        assert!((at_bytes(&c, 1000.0).unwrap() - 3.0).abs() < 1e-12);
+        assert_eq!(at_bytes(&c, 50.0), None);
+        assert_eq!(at_bytes(&c, 100.0), Some(4.0));
+    }
+}
