@@ -3,6 +3,7 @@
 //! Exit codes: 0 on success, 2 on any error (bad input, bad files, failed stages); the error is
 //! printed on one line with the thing, the value and what was expected.
 
+mod codecs;
 mod export;
 mod inspect;
 mod preview;
