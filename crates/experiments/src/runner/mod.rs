@@ -11,6 +11,7 @@ pub mod jobs;
 pub mod rows;
 pub mod schema;
 mod setup;
+mod gpu;
 mod rd;
 mod table1;
 mod table2;
@@ -74,6 +75,7 @@ fn experiment(table: &str) -> Box<dyn Experiment> {
         "table2" => Box::new(table2::Table2),
         "fig10" => Box::new(fig10::Fig10),
         "rd" => Box::new(rd::Rd),
+        "gpu" => Box::new(gpu::Gpu),
         _ => Box::new(table3::Table3),
     }
 }

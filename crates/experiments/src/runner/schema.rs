@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use toml::Spanned;
 
 /// The experiment kinds the runner knows.
-pub const TABLES: [&str; 5] = ["table1", "table2", "table3", "fig10", "rd"];
+pub const TABLES: [&str; 6] = ["table1", "table2", "table3", "fig10", "rd", "gpu"];
 
 /// How large a run is: the file's own values, or small values for tests (the file's `[quick]`
 /// table, else built-in defaults: 32 × 32 texels, mesh resolution 32, `grid:3x6@60` views and
@@ -38,6 +38,9 @@ struct RawOverrides {
     flat_resolution: Option<Spanned<i64>>,
     samplings: Option<Spanned<Vec<Spanned<String>>>>,
     test_views: Option<Spanned<String>>,
+    frames: Option<Spanned<i64>>,
+    image_size: Option<Spanned<i64>>,
+    packed: Option<Spanned<String>>,
 }
 
 /// The file as written.
@@ -61,6 +64,9 @@ struct RawExperiment {
     vdim_reference: Option<Spanned<String>>,
     vdim_bits: Option<Spanned<i64>>,
     codecs: Option<Spanned<Vec<RawCodec>>>,
+    frames: Option<Spanned<i64>>,
+    image_size: Option<Spanned<i64>>,
+    packed: Option<Spanned<String>>,
     quick: Option<RawOverrides>,
 }
 
@@ -148,6 +154,13 @@ pub struct Plan {
     pub vdim: btf_synth::vdim_store::VdimStorage,
     /// The codecs of a rate–distortion run (`[[codecs]]`).
     pub codecs: Vec<CodecSpec>,
+    /// GPU runs: frames per frames-per-second measurement (default 200, quick 5).
+    pub frames: usize,
+    /// GPU runs: image width and height in pixels (default 800, quick 128).
+    pub image_size: usize,
+    /// GPU runs: the `grid:PxA@T` view sampling of the packed VDIM (default `grid:8x16@80`,
+    /// quick `grid:3x6@80`).
+    pub packed: Sampling,
 }
 
 /// A bad experiment file.
@@ -454,6 +467,24 @@ pub fn parse(text: &str, path: &Path, scale: Scale) -> Result<Plan, PlanError> {
             "experiment 'rd' has no [[codecs]] entry (expected at least one, e.g. [[codecs]] name = \"pca-view\")".into(),
         ));
     }
+    let frames = pick_int(&q.frames, &raw.frames, "frames", 1..=100_000, 200, 5)?;
+    let image_size = pick_int(&q.image_size, &raw.image_size, "image_size", 16..=8192, 800, 128)?;
+    let packed = match if quick { q.packed.as_ref() } else { raw.packed.as_ref() } {
+        Some(v) => match ctx.sampling(v, "packed")? {
+            g @ Sampling::Grid { .. } => g,
+            other => {
+                return Err(ctx.err(
+                    &v.span(),
+                    format!("key 'packed': invalid value {other} (expected a grid, e.g. 'grid:8x16@80')"),
+                ));
+            }
+        },
+        None => Sampling::Grid {
+            polar: if quick { 3 } else { 8 },
+            azimuth: if quick { 6 } else { 16 },
+            theta_max_deg: 80.0,
+        },
+    };
     let name = path
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
@@ -478,6 +509,9 @@ pub fn parse(text: &str, path: &Path, scale: Scale) -> Result<Plan, PlanError> {
         scale,
         vdim,
         codecs,
+        frames,
+        image_size,
+        packed,
     })
 }
 

@@ -1,0 +1,362 @@
+//! Tests that need a wgpu adapter (a GPU, or lavapipe from mesa-vulkan-drivers on CPU-only
+//! machines). None is skipped: without an adapter they fail with the install hint.
+
+use std::path::PathBuf;
+
+use btf_gpu::{
+    Camera, FlatMaterial, Light, Mesh, RenderSettings, Renderer, RgbaImage, VdimFormat,
+    VdimTexture, render_cpu,
+};
+
+fn renderer() -> Renderer {
+    match Renderer::new() {
+        Ok(r) => r,
+        Err(e) => panic!(
+            "{e}\nThe GPU tests need a wgpu adapter; on a CPU-only machine run \
+             `apt-get install -y mesa-vulkan-drivers` (lavapipe)."
+        ),
+    }
+}
+
+fn out_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("btf-gpu")
+}
+
+fn material() -> FlatMaterial {
+    FlatMaterial::bumpy_checker(64, 0.012, 3, 8, [[0.75, 0.35, 0.2], [0.85, 0.85, 0.8]])
+}
+
+fn golden_settings(size: u32) -> RenderSettings {
+    RenderSettings {
+        width: size,
+        height: size,
+        camera: Camera {
+            azimuth_deg: 25.0,
+            elevation_deg: 20.0,
+            distance: 3.0,
+            fov_deg: 45.0,
+        },
+        light: Light {
+            theta_deg: 45.0,
+            phi_deg: 40.0,
+            intensity: 1.0,
+        },
+        repeat: [8.0, 4.0],
+        ..Default::default()
+    }
+}
+
+fn save_failure(name: &str, actual: &RgbaImage, expected: &RgbaImage) -> String {
+    let dir = out_dir();
+    let a = dir.join(format!("{name}-actual.png"));
+    let e = dir.join(format!("{name}-expected.png"));
+    let d = dir.join(format!("{name}-difference.png"));
+    let _ = actual.save_png(&a);
+    let _ = expected.save_png(&e);
+    if let Ok(diff) = actual.difference_image(expected, 25.0) {
+        let _ = diff.save_png(&d);
+    }
+    format!("{}, {}, {}", a.display(), e.display(), d.display())
+}
+
+#[test]
+fn golden_gpu_matches_cpu_reference() {
+    let r = renderer();
+    let mat = material();
+    let vdim = VdimTexture::analytic_plane(64, 8, 16, 80.0, 0.05, VdimFormat::Rgba16Float).unwrap();
+    let mesh = Mesh::sphere(1.0, 96, 48);
+    let s = golden_settings(256);
+    let gm = r.upload_material(&mat, &vdim).unwrap();
+    let gpu = r.render(&r.upload_mesh(&mesh), &gm, &s).unwrap();
+    let cpu = render_cpu(&mesh, &mat, &vdim, &s).unwrap().image;
+    let d = gpu.compare(&cpu).unwrap();
+    println!(
+        "golden: adapter {} ({}), {} px compared, coverage mismatch {}, ΔE76 mean {:.4} p99 {:.4} max {:.3}",
+        r.adapter_info().name,
+        r.adapter_info().backend,
+        d.compared,
+        d.coverage_mismatch,
+        d.mean,
+        d.p99,
+        d.max
+    );
+    let ok = d.compared > 20_000
+        && d.mean < 1.0
+        && d.p99 < 5.0
+        && d.coverage_mismatch < d.compared / 100;
+    if !ok {
+        panic!(
+            "golden test failed: {d:?}; images: {}",
+            save_failure("golden", &gpu, &cpu)
+        );
+    }
+}
+
+#[test]
+fn every_wgsl_file_validates_with_naga() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shaders");
+    let mut count = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().and_then(|e| e.to_str()) != Some("wgsl") {
+            continue;
+        }
+        let src = std::fs::read_to_string(&path).unwrap();
+        let module = naga::front::wgsl::parse_str(&src)
+            .unwrap_or_else(|e| panic!("{}: {}", path.display(), e.emit_to_string(&src)));
+        naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::empty(),
+        )
+        .validate(&module)
+        .unwrap_or_else(|e| panic!("{}: {}", path.display(), e.emit_to_string(&src)));
+        assert!(module.entry_points.len() >= 2, "{}", path.display());
+        count += 1;
+    }
+    assert!(count >= 1, "no WGSL file in {}", dir.display());
+    assert_eq!(
+        btf_gpu::SHADER_SOURCE,
+        std::fs::read_to_string(dir.join("flat_btf.wgsl")).unwrap()
+    );
+}
+
+fn luminance(p: [f32; 3]) -> f32 {
+    0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2]
+}
+
+#[test]
+fn grazing_views_have_no_speckles_or_cracks() {
+    let r = renderer();
+    let mat = FlatMaterial::bumpy_checker(64, 0.004, 4, 8, [[0.25, 0.3, 0.35], [0.75, 0.7, 0.6]]);
+    let vdim = VdimTexture::analytic_plane(64, 8, 16, 80.0, 0.05, VdimFormat::Rgba16Float).unwrap();
+    let mesh = Mesh::sphere(1.0, 96, 48);
+    let s = RenderSettings {
+        width: 200,
+        height: 200,
+        camera: Camera {
+            azimuth_deg: 0.0,
+            elevation_deg: 10.0,
+            distance: 2.4,
+            fov_deg: 55.0,
+        },
+        light: Light {
+            theta_deg: 90.0,
+            phi_deg: 90.0,
+            intensity: 1.0,
+        },
+        ..Default::default()
+    };
+    let gm = r.upload_material(&mat, &vdim).unwrap();
+    let img = r.render(&r.upload_mesh(&mesh), &gm, &s).unwrap();
+    let cpu = render_cpu(&mesh, &mat, &vdim, &s).unwrap();
+    let (w, h) = (s.width as i64, s.height as i64);
+    let cov = img.coverage();
+    assert!(
+        cov as f64 > 0.4 * (w * h) as f64,
+        "sphere covers only {cov} px"
+    );
+    let (mut speckles, mut cracks, mut lit) = (0, 0, 0);
+    for y in 1..h - 1 {
+        for x in 1..w - 1 {
+            let (xu, yu) = (x as u32, y as u32);
+            let nb4 = [(1, 0), (-1, 0), (0, 1), (0, -1)]
+                .iter()
+                .all(|(dx, dy)| img.covered((x + dx) as u32, (y + dy) as u32));
+            if !img.covered(xu, yu) {
+                if nb4 {
+                    cracks += 1;
+                }
+                continue;
+            }
+            let k = (y * w + x) as usize;
+            if cpu.geometric_nl[k] <= 0.2 || !cpu.image.covered(xu, yu) {
+                continue;
+            }
+            lit += 1;
+            let mut nb: Vec<f32> = Vec::new();
+            for dy in -1..=1 {
+                for dx in -1..=1 {
+                    if img.covered((x + dx) as u32, (y + dy) as u32) {
+                        nb.push(luminance(img.linear((x + dx) as u32, (y + dy) as u32)));
+                    }
+                }
+            }
+            nb.sort_by(f32::total_cmp);
+            let median = nb[nb.len() / 2];
+            if luminance(img.linear(xu, yu)) < 0.01 * median {
+                speckles += 1;
+            }
+        }
+    }
+    println!("grazing: {cov} covered, {lit} lit checked, {speckles} speckles, {cracks} cracks");
+    assert!(lit > 3000, "too few lit pixels checked: {lit}");
+    if speckles > 0 || cracks > 0 {
+        panic!(
+            "{speckles} speckles, {cracks} cracks; images: {}",
+            save_failure("grazing", &img, &cpu.image)
+        );
+    }
+    // and the CPU reference agrees at grazing angles too
+    let d = img.compare(&cpu.image).unwrap();
+    assert!(d.mean < 1.0 && d.p99 < 5.0, "grazing GPU vs CPU {d:?}");
+}
+
+/// A far, narrow camera over a large plane: the view direction is nearly constant, so
+/// the VDIM of a plane at height h shifts the texture by h tan θ (cos φ, sin φ).
+fn plane_settings(theta_deg: f32, phi_deg: f32) -> RenderSettings {
+    RenderSettings {
+        width: 160,
+        height: 160,
+        camera: Camera {
+            azimuth_deg: phi_deg,
+            elevation_deg: 90.0 - theta_deg,
+            distance: 100.0,
+            fov_deg: 1.0,
+        },
+        light: Light {
+            theta_deg: 30.0,
+            phi_deg: 200.0,
+            intensity: 1.0,
+        },
+        repeat: [6.0, 6.0],
+        ..Default::default()
+    }
+}
+
+#[test]
+fn vdim_on_off_shift_and_identity() {
+    let r = renderer();
+    let mat = material();
+    let mesh = r.upload_mesh(&Mesh::plane(6.0, 4));
+    let theta = 4.0 * 80.0 / 7.0; // a sampled polar angle of grid:8x16@80
+    let phi = 45.0;
+    let h = 0.05f32;
+    let on = plane_settings(theta, phi);
+    let off = RenderSettings { vdim: false, ..on };
+    let raised = r
+        .upload_material(
+            &mat,
+            &VdimTexture::analytic_plane(64, 8, 16, 80.0, h.into(), VdimFormat::Rgba16Float)
+                .unwrap(),
+        )
+        .unwrap();
+    let flat = r
+        .upload_material(
+            &mat,
+            &VdimTexture::analytic_plane(64, 8, 16, 80.0, 0.0, VdimFormat::Rgba16Float).unwrap(),
+        )
+        .unwrap();
+    let img_on = r.render(&mesh, &raised, &on).unwrap();
+    let img_off = r.render(&mesh, &raised, &off).unwrap();
+    assert_eq!(img_on.coverage(), (160 * 160) as usize);
+    // the expected shift, applied to the plain normal mapping as a tile offset
+    let d = h * theta.to_radians().tan();
+    let shifted = RenderSettings {
+        uv_offset: [d * phi.to_radians().cos(), d * phi.to_radians().sin()],
+        ..off
+    };
+    let img_shift = r.render(&mesh, &raised, &shifted).unwrap();
+    let on_off = img_on.compare(&img_off).unwrap();
+    let on_shift = img_on.compare(&img_shift).unwrap();
+    let flat_on = r.render(&mesh, &flat, &on).unwrap();
+    let flat_id = flat_on.compare(&img_off).unwrap();
+    println!("on vs off {on_off:?}\non vs shifted off {on_shift:?}\nh=0 on vs off {flat_id:?}");
+    let dir = out_dir();
+    let _ = img_on.save_png(&dir.join("plane-vdim-on.png"));
+    let _ = img_off.save_png(&dir.join("plane-vdim-off.png"));
+    let _ = img_shift.save_png(&dir.join("plane-vdim-off-shifted.png"));
+    assert!(
+        on_off.mean > 5.0,
+        "VDIM on and off should differ: {on_off:?}"
+    );
+    assert!(
+        on_shift.mean < 0.6 && on_shift.p99 < 4.0,
+        "VDIM on should equal off shifted by h tanθ: {on_shift:?}"
+    );
+    assert!(
+        flat_id.mean < 0.05 && flat_id.max < 1.0,
+        "h = 0: VDIM on and off should be identical: {flat_id:?}"
+    );
+}
+
+#[test]
+fn fps_is_positive_and_finite() {
+    let r = renderer();
+    let mat = material();
+    let vdim = VdimTexture::analytic_plane(32, 8, 16, 80.0, 0.05, VdimFormat::Rgba16Float).unwrap();
+    let gm = r.upload_material(&mat, &vdim).unwrap();
+    let mesh = r.upload_mesh(&Mesh::sphere(1.0, 48, 24));
+    let f = r
+        .measure_fps(&mesh, &gm, &golden_settings(256), 20)
+        .unwrap();
+    println!("fps {f:?}");
+    assert!(f.fps.is_finite() && f.fps > 0.0 && f.frames == 20 && f.seconds > 0.0);
+    assert!(!f.adapter.is_empty() && !f.backend.is_empty());
+}
+
+#[test]
+fn rgba32_vdim_matches_rgba16_within_f16_error() {
+    let r = renderer();
+    let mat = material();
+    let s = golden_settings(128);
+    let mesh = r.upload_mesh(&Mesh::sphere(1.0, 64, 32));
+    let v16 = VdimTexture::analytic_plane(64, 8, 16, 80.0, 0.05, VdimFormat::Rgba16Float).unwrap();
+    let v32 = VdimTexture::analytic_plane(64, 8, 16, 80.0, 0.05, VdimFormat::Rgba32Float).unwrap();
+    let a = r
+        .render(&mesh, &r.upload_material(&mat, &v16).unwrap(), &s)
+        .unwrap();
+    match r.upload_material(&mat, &v32) {
+        Ok(g32) => {
+            let b = r.render(&mesh, &g32, &s).unwrap();
+            let d = a.compare(&b).unwrap();
+            println!(
+                "Rgba16Float vs Rgba32Float VDIM: {d:?}; f16 displacement error {:.3e}",
+                btf_gpu::f16_displacement_error(&v32.packed)
+            );
+            assert!(d.mean < 0.5, "{d:?}");
+        }
+        Err(e) => assert!(e.to_string().contains("FLOAT32_FILTERABLE"), "{e}"),
+    }
+}
+
+#[test]
+fn render_set_writes_pngs_and_rows() {
+    let r = renderer();
+    let dir = out_dir().join("set");
+    let job = btf_gpu::Job {
+        materials: vec![btf_gpu::SetMaterial {
+            name: "checker".into(),
+            material: material(),
+            vdim: VdimTexture::analytic_plane(32, 4, 8, 80.0, 0.05, VdimFormat::Rgba16Float)
+                .unwrap(),
+        }],
+        meshes: vec![Mesh::vase(32, 24), Mesh::bottle(32, 40)],
+        lights: vec![
+            Light::default(),
+            Light {
+                theta_deg: 70.0,
+                phi_deg: 200.0,
+                intensity: 1.0,
+            },
+        ],
+        settings: RenderSettings {
+            width: 96,
+            height: 96,
+            camera: Camera {
+                distance: 4.0,
+                ..Default::default()
+            },
+            ..Default::default()
+        },
+        out_dir: dir.clone(),
+        fps_frames: 2,
+    };
+    let rows = btf_gpu::render_set(&r, &[job]).unwrap();
+    assert_eq!(rows.len(), 4);
+    for row in &rows {
+        let img = image::open(&row.png).unwrap();
+        assert_eq!((img.width(), img.height()), (96, 96));
+        assert!(row.coverage > 500, "{row:?}");
+        assert!(row.fps.as_ref().is_some_and(|f| f.fps > 0.0));
+    }
+}

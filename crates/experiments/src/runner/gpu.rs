@@ -1,0 +1,262 @@
+//! `gpu`: the report's Figures 8 and 12 rendered by the GPU decoder (btf-gpu), and frames per
+//! second at the plan's image size.
+//!
+//! Per model: the Flat-BTF at the plan's views and lights → the `normal-diffuse` codec (normal,
+//! diffuse albedo and a grey Phong lobe per texel) → its decoded maps; the VDIMs of the
+//! `packed` grid sampling → the packed texture of report Figure 7. Then the material on a
+//! sphere, a vase and a bottle under two lights, with the VDIM on (and, for the first light,
+//! off for comparison); frames per second over `frames` frames per mesh; and the GPU image of
+//! the sphere checked against the CPU reference renderer (mean and 99th percentile ΔE76).
+//!
+//! Frames per second: every mesh with the VDIM on and off for the first model, the sphere
+//! with the VDIM on for the others (the rate hardly depends on the material).
+//!
+//! The GPU material has one Phong lobe per tile: the codec's per-texel k_s is averaged over
+//! the texels (recorded as `ks_mean`).
+
+use super::rows::Row;
+use super::schema::Plan;
+use super::setup::setup;
+use super::{Experiment, Job};
+use anyhow::{Context, Result};
+use btf_codec::{Codec, EncodeInput};
+use btf_core::{Btf, BtfShape, Direction, ImageMask, Mask, PushPull, Sampling};
+use btf_gpu::{Camera, FlatMaterial, Light, Mesh, Phong, RenderSettings, Renderer, VdimFormat, VdimTexture, render_cpu};
+use btf_synth::flat::FlatBtfBuilder;
+use btf_synth::packed::PackedVdim;
+use btf_synth::vdim::{VdimEncoding, VdimParams, vdim_view};
+use codec_normal_diffuse::{NormalDiffuse, NormalDiffuseParams, Specular};
+use indicatif::ProgressBar;
+use std::fmt::Write as _;
+use std::path::Path;
+use std::time::Instant;
+
+/// The GPU experiment.
+pub struct Gpu;
+
+/// The two lights of the figures (θ, φ in degrees, world frame).
+pub const LIGHTS: [(f32, f32); 2] = [(40.0, 30.0), (70.0, 140.0)];
+
+fn row(plan: &Plan, job: &Job, codec: &str, setting: String, metric: &str, value: f64) -> Row {
+    Row {
+        table: plan.table.clone(),
+        model: job.model.to_string(),
+        representation: "fbtf-vdim".into(),
+        codec: codec.into(),
+        setting,
+        metric: metric.into(),
+        value,
+    }
+}
+
+/// The Flat-BTF material and packed VDIM of a model.
+fn material(plan: &Plan, job: &Job, rows: &mut Vec<Row>, bar: &ProgressBar) -> Result<(FlatMaterial, VdimTexture)> {
+    let s = setup(plan, job.model, rows)?;
+    let views = plan.views.directions();
+    let lights = plan.lights.directions();
+    let builder = FlatBtfBuilder::new(&s.scene, &s.gi, &lights)?;
+    let m = builder.resolution();
+    let mut values = Btf::zeros_f16(BtfShape::new(views.len(), lights.len(), m, m)?)?;
+    let mut mask = Mask::new(views.len(), m, m, false)?;
+    let filler = PushPull::default();
+    bar.set_length(views.len() as u64);
+    bar.set_message("Flat-BTF");
+    let clock = Instant::now();
+    for (vi, &v) in views.iter().enumerate() {
+        let data = builder.view(v)?;
+        let filled = builder.fill(&data, &filler);
+        for l in 0..lights.len() {
+            let img = btf_core::Image::from_data(m, m, filled[l * m * m..(l + 1) * m * m].to_vec())?;
+            values.set_slice(vi, l, &img)?;
+        }
+        mask.set_view_mask(vi, &ImageMask::from_bools(m, m, &data.mask)?)?;
+        bar.inc(1);
+    }
+    rows.push(row(plan, job, "", "stage=flat_btf".into(), "seconds", clock.elapsed().as_secs_f64()));
+    let clock = Instant::now();
+    let params = NormalDiffuseParams {
+        specular: Specular::Phong,
+        exponent: 40.0,
+        ..Default::default()
+    };
+    let codec = NormalDiffuse::new(params)?;
+    let input = EncodeInput::new(&values, &views, &lights)?.with_mask(&mask)?;
+    let stream = codec.encode(&input)?;
+    let maps = codec_normal_diffuse::maps(&stream)?;
+    rows.push(row(plan, job, "normal-diffuse", "stage=fit".into(), "seconds", clock.elapsed().as_secs_f64()));
+    rows.push(row(plan, job, "normal-diffuse", String::new(), "bytes", stream.len() as f64));
+    let (ks, exponent) = match &maps.specular {
+        Some(sp) => (sp.ks.iter().map(|&k| f64::from(k)).sum::<f64>() / sp.ks.len().max(1) as f64, sp.exponent),
+        None => (0.0, 1.0),
+    };
+    rows.push(row(plan, job, "normal-diffuse", String::new(), "ks_mean", ks));
+    let mat = FlatMaterial {
+        resolution: m,
+        normals: maps.normals.clone(),
+        diffuse: maps.albedo.clone(),
+        specular: (ks > 0.0).then_some(Phong {
+            ks: [ks as f32; 3],
+            exponent,
+        }),
+    };
+
+    let clock = Instant::now();
+    let Sampling::Grid { polar, azimuth, theta_max_deg } = plan.packed else {
+        anyhow::bail!("the packed VDIM needs a grid sampling, got {}", plan.packed);
+    };
+    let vparams = VdimParams {
+        resolution: plan.resolution,
+        samples_per_axis: plan.vdim_spp,
+    };
+    let r = vdim_view(&s.scene, &s.param.uv, Direction::from_degrees(0.0, 0.0), &vparams)?;
+    let dirs = plan.packed.directions();
+    bar.set_length(dirs.len() as u64);
+    bar.set_position(0);
+    bar.set_message("VDIM");
+    let mut maps_v = Vec::with_capacity(dirs.len());
+    for &d in &dirs {
+        maps_v.push(vdim_view(&s.scene, &s.param.uv, d, &vparams)?);
+        bar.inc(1);
+    }
+    let enc = VdimEncoding::encode(&r, &maps_v)?;
+    let packed = PackedVdim::pack(&enc, polar, azimuth, theta_max_deg)?;
+    let vdim = VdimTexture::new(&packed, &enc.reference, VdimFormat::Rgba16Float)?;
+    rows.push(row(plan, job, "", "stage=packed_vdim".into(), "seconds", clock.elapsed().as_secs_f64()));
+    Ok((mat, vdim))
+}
+
+fn settings(plan: &Plan, light: (f32, f32), vdim: bool) -> RenderSettings {
+    RenderSettings {
+        width: plan.image_size as u32,
+        height: plan.image_size as u32,
+        camera: Camera::default(),
+        light: Light {
+            theta_deg: light.0,
+            phi_deg: light.1,
+            intensity: 1.0,
+        },
+        vdim,
+        ..RenderSettings::default()
+    }
+}
+
+impl Experiment for Gpu {
+    fn run(&self, plan: &Plan, job: &Job, figures: &Path, bar: &ProgressBar) -> Result<Vec<Row>> {
+        let mut rows = Vec::new();
+        let (mat, vdim) = material(plan, job, &mut rows, bar)?;
+        let renderer = Renderer::new().context("no GPU adapter (on CPU-only machines install mesa-vulkan-drivers)")?;
+        let info = renderer.adapter_info();
+        let adapter = format!("adapter={} ({:?})", info.name.replace([';', ','], " "), info.backend);
+        let gm = renderer.upload_material(&mat, &vdim)?;
+        let model = job.model.to_string();
+        let meshes = [Mesh::sphere(1.0, 128, 64), Mesh::vase(128, 64), Mesh::bottle(128, 64)];
+        bar.set_length(meshes.len() as u64);
+        bar.set_position(0);
+        bar.set_message("render");
+        for mesh in &meshes {
+            let gmesh = renderer.upload_mesh(mesh);
+            for (k, &light) in LIGHTS.iter().enumerate() {
+                for on in [true, false] {
+                    if !on && k > 0 {
+                        continue;
+                    }
+                    let s = settings(plan, light, on);
+                    let name = format!("{model}-{}-light{k}{}.png", mesh.name, if on { "" } else { "-novdim" });
+                    renderer.render_png(&gmesh, &gm, &s, &figures.join(&name))?;
+                }
+            }
+            // The frame rate hardly depends on the material: every mesh, VDIM on and off, on the
+            // first model; the sphere with the VDIM on for the others.
+            let first = plan.models.first() == Some(&job.model);
+            for on in [true, false] {
+                if !first && (!on || mesh.name != meshes[0].name) {
+                    continue;
+                }
+                let fps = renderer.measure_fps(&gmesh, &gm, &settings(plan, LIGHTS[0], on), plan.frames)?;
+                let setting = format!(
+                    "mesh={};vdim={on};size={};frames={};{adapter}",
+                    mesh.name, plan.image_size, fps.frames
+                );
+                rows.push(row(plan, job, "normal-diffuse", setting, "fps", fps.fps));
+            }
+            bar.inc(1);
+        }
+        // GPU against the CPU reference renderer (same formulas and filtering).
+        let size = plan.image_size.min(256) as u32;
+        let mut s = settings(plan, LIGHTS[0], true);
+        s.width = size;
+        s.height = size;
+        let gmesh = renderer.upload_mesh(&meshes[0]);
+        let gpu = renderer.render(&gmesh, &gm, &s)?;
+        let cpu = render_cpu(&meshes[0], &mat, &vdim, &s)?;
+        let diff = gpu.compare(&cpu.image)?;
+        let setting = format!("mesh=sphere;size={size}");
+        rows.push(row(plan, job, "normal-diffuse", setting.clone(), "gpu_vs_cpu_de_mean", diff.mean));
+        rows.push(row(plan, job, "normal-diffuse", setting.clone(), "gpu_vs_cpu_de_p99", diff.p99));
+        rows.push(row(plan, job, "normal-diffuse", setting, "gpu_vs_cpu_coverage_mismatch", diff.coverage_mismatch as f64));
+        Ok(rows)
+    }
+
+    fn report(&self, plan: &Plan, rows: &[Row]) -> String {
+        let mut md = String::new();
+        let _ = writeln!(
+            md,
+            "# GPU decoder: normal + diffuse Flat-BTF through the packed VDIM\n\n\
+             Flat-BTF {m} × {m} fitted by `normal-diffuse` (Phong exponent 40, per-texel k_s averaged \
+             for the GPU), VDIM {n} × {n} packed at `{}`, images {s} × {s}, {} frames per measurement. \
+             Figures: `{}/MODEL-MESH-lightK.png` (VDIM on) and `-novdim` (plain normal mapping).\n\n\
+             | model | mesh | VDIM | fps | setting |\n| --- | --- | --- | ---: | --- |",
+            plan.packed,
+            plan.frames,
+            plan.name,
+            m = plan.flat_resolution,
+            n = plan.resolution,
+            s = plan.image_size,
+        );
+        for r in rows.iter().filter(|r| r.metric == "fps") {
+            let get = |k: &str| {
+                r.setting
+                    .split(';')
+                    .find_map(|kv| kv.strip_prefix(&format!("{k}=")))
+                    .unwrap_or("")
+                    .to_string()
+            };
+            let _ = writeln!(md, "| {} | {} | {} | {:.1} | {} |", r.model, get("mesh"), get("vdim"), r.value, r.setting);
+        }
+        let _ = writeln!(md, "\n| model | GPU vs CPU ΔE mean | ΔE p99 | coverage mismatches |\n| --- | ---: | ---: | ---: |");
+        let mut models: Vec<&String> = rows.iter().map(|r| &r.model).collect();
+        models.dedup();
+        for m in models {
+            let g = |metric: &str| {
+                rows.iter()
+                    .find(|r| &r.model == m && r.metric == metric)
+                    .map_or(f64::NAN, |r| r.value)
+            };
+            let _ = writeln!(
+                md,
+                "| {m} | {:.3} | {:.3} | {:.0} |",
+                g("gpu_vs_cpu_de_mean"),
+                g("gpu_vs_cpu_de_p99"),
+                g("gpu_vs_cpu_coverage_mismatch")
+            );
+        }
+        md
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn quick_run_renders_matches_the_cpu_reference_and_measures_fps() {
+        let (out, rows) = crate::runner::run_quick("gpu.toml");
+        let get = |metric: &str| rows.iter().find(|r| r.metric == metric).map(|r| r.value).unwrap();
+        assert!(get("gpu_vs_cpu_de_mean") < 1.0, "{}", get("gpu_vs_cpu_de_mean"));
+        assert!(get("gpu_vs_cpu_de_p99") < 5.0, "{}", get("gpu_vs_cpu_de_p99"));
+        let fps: Vec<f64> = rows.iter().filter(|r| r.metric == "fps").map(|r| r.value).collect();
+        assert_eq!(fps.len(), 6);
+        assert!(fps.iter().all(|f| f.is_finite() && *f > 0.0));
+        assert!(out.join("gpu").join("pulli-sphere-light0.png").exists());
+        assert!(out.join("gpu").join("pulli-vase-light0-novdim.png").exists());
+        let _ = std::fs::remove_dir_all(out);
+    }
+}
