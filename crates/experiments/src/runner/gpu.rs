@@ -35,7 +35,7 @@ use std::time::Instant;
 pub struct Gpu;
 
 /// The two lights of the figures (θ, φ in degrees, world frame).
-pub const LIGHTS: [(f32, f32); 2] = [(40.0, 30.0), (70.0, 140.0)];
+pub const LIGHTS: [(f32, f32); 2] = [(40.0, 30.0), (65.0, 330.0)];
 
 fn row(plan: &Plan, job: &Job, codec: &str, setting: String, metric: &str, value: f64) -> Row {
     Row {

@@ -40,6 +40,31 @@ struct Abrdf {
     defined: Vec<bool>,
 }
 
+/// The ABRDF with its undefined views replaced, light by light, by the mean of the texel's
+/// defined views (undefined values are "don't care": an encoder may choose values that compress
+/// well, as the `abrdf-image` codec does). Unchanged when no view is defined.
+fn view_filled(a: &Abrdf, lights: usize) -> Abrdf {
+    let mut values = a.values.clone();
+    let count = a.defined.iter().filter(|d| **d).count();
+    if count > 0 && count < a.defined.len() {
+        for l in 0..lights {
+            let mut mean = [0.0f32; 3];
+            for (v, _) in a.defined.iter().enumerate().filter(|(_, d)| **d) {
+                for k in 0..3 {
+                    mean[k] += a.values[v * lights + l][k] / count as f32;
+                }
+            }
+            for (v, _) in a.defined.iter().enumerate().filter(|(_, d)| !**d) {
+                values[v * lights + l] = mean;
+            }
+        }
+    }
+    Abrdf {
+        values,
+        defined: a.defined.clone(),
+    }
+}
+
 /// The report's Table 3 (kilobytes): [png t1, png t2, jpeg t1, jpeg t2] as (fbtf, btf).
 const REPORT: [(&str, [(f64, f64); 4]); 4] = [
     (
@@ -221,10 +246,15 @@ impl Experiment for Table3 {
                 metric: metric.into(),
                 value,
             };
+        let viewfill = [
+            view_filled(&fbtf[0], lights.len()),
+            view_filled(&fbtf[1], lights.len()),
+        ];
         for (k, texel) in [(1, [ref1, flat1]), (2, [ref2, flat2])] {
             for (representation, a, at) in [
                 ("btf", &btf[k - 1], texel[0]),
                 ("fbtf", &fbtf[k - 1], texel[1]),
+                ("fbtf-viewfill", &viewfill[k - 1], texel[1]),
             ] {
                 let px = to_srgb8(a);
                 let png = encode_png(&px, w, h)?;
@@ -249,7 +279,7 @@ impl Experiment for Table3 {
                     "bytes",
                     jpeg.len() as f64,
                 ));
-                if representation == "fbtf" {
+                if representation != "btf" {
                     let undefined = a.defined.iter().filter(|d| !**d).count();
                     rows.push(row(
                         representation,
@@ -284,8 +314,12 @@ impl Experiment for Table3 {
              meso-geometry point) and texel 2 (same image texel), Flat-BTF < BTF where the \
              representation helps. PNG at maximum compression, JPEG at quality 100. Report values \
              (kB, fbtf < btf) beside ours.\n\n\
-             | model | codec | texel | fbtf bytes | btf bytes | fbtf/btf | report fbtf < btf (kB) |\n\
-             | --- | --- | --- | ---: | ---: | ---: | --- |\n",
+             `fbtf` holds the push-pull filled values at the views where the Flat-BTF texel is \
+             undefined (what the Flat-BTF stores); `fbtf-viewfill` replaces them, light by light, by \
+             the mean of the texel's defined views (undefined values are \"don't care\", so an encoder may \
+             choose values that compress well, as the `abrdf-image` codec does).\n\n\
+             | model | codec | texel | fbtf bytes | fbtf-viewfill bytes | btf bytes | fbtf/btf | viewfill/btf | report fbtf < btf (kB) |\n\
+             | --- | --- | --- | ---: | ---: | ---: | ---: | ---: | --- |\n",
             plan.views.len(),
             plan.lights.len(),
             plan.resolution,
@@ -306,8 +340,9 @@ impl Experiment for Table3 {
             let model = m.to_string();
             for (ci, codec) in ["png", "jpeg"].iter().enumerate() {
                 for texel in [1, 2] {
-                    let (Some(f), Some(b)) = (
+                    let (Some(f), Some(vf), Some(b)) = (
                         get(&model, "fbtf", codec, texel),
+                        get(&model, "fbtf-viewfill", codec, texel),
                         get(&model, "btf", codec, texel),
                     ) else {
                         continue;
@@ -319,8 +354,9 @@ impl Experiment for Table3 {
                         .map(|(rf, rb)| format!("{rf} < {rb}"))
                         .unwrap_or_default();
                     out.push_str(&format!(
-                        "| {model} | {codec} | {texel} | {f} | {b} | {:.2} | {report} |\n",
-                        f / b
+                        "| {model} | {codec} | {texel} | {f} | {vf} | {b} | {:.2} | {:.2} | {report} |\n",
+                        f / b,
+                        vf / b
                     ));
                 }
             }
@@ -329,5 +365,36 @@ impl Experiment for Table3 {
                       BTF texel 2, Flat-BTF texel 2; a blue bar marks the views in which the Flat-BTF texel is \
                       undefined (filled by push-pull). The encoded images themselves are beside it.\n");
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn view_fill_keeps_defined_views_and_puts_their_mean_elsewhere() {
+        // 3 views × 2 lights; view 1 undefined.
+        let a = Abrdf {
+            values: vec![
+                [1.0, 2.0, 3.0],
+                [0.5, 0.5, 0.5],
+                [9.0, 9.0, 9.0],
+                [7.0, 7.0, 7.0],
+                [3.0, 4.0, 5.0],
+                [0.25, 0.75, 0.5],
+            ],
+            defined: vec![true, false, true],
+        };
+        let f = view_filled(&a, 2);
+        assert_eq!(f.values[0], a.values[0]);
+        assert_eq!(f.values[5], a.values[5]);
+        assert_eq!(f.values[2], [2.0, 3.0, 4.0]);
+        assert_eq!(f.values[3], [0.375, 0.625, 0.5]);
+        let none = Abrdf {
+            values: a.values.clone(),
+            defined: vec![false; 3],
+        };
+        assert_eq!(view_filled(&none, 2).values, a.values);
     }
 }
