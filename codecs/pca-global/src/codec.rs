@@ -1,0 +1,211 @@
+//! The `pca-global` codec.
+
+use crate::fit::{FitSettings, GlobalModel, fit};
+use crate::params::{
+    MAX_COMPONENTS, MAX_EM_ITERATIONS, MAX_OVERSAMPLING, MAX_POWER_ITERATIONS, PcaGlobalParams,
+};
+use btf_codec::stream::{ByteReader, ByteWriter};
+use btf_codec::{Codec, CodecError, Decoded, EncodeInput, Result};
+use btf_core::BtfShape;
+use codec_pca_view::Precision;
+use codec_pca_view::linalg::reconstruct_view;
+use codec_pca_view::store::{read_vector, write_vector};
+use faer::Mat;
+
+/// Payload format version written and accepted.
+pub const FORMAT: u8 = 1;
+
+/// One PCA over all ABRDFs (randomized SVD streamed over views).
+#[derive(Debug, Clone)]
+pub struct PcaGlobal(PcaGlobalParams);
+
+impl Codec for PcaGlobal {
+    type Params = PcaGlobalParams;
+    const NAME: &'static str = "pca-global";
+    const DESCRIPTION: &'static str =
+        "one PCA of texels × (views·lights·3) by a randomized SVD streamed over views";
+
+    fn new(p: PcaGlobalParams) -> Result<Self> {
+        let check = |name: &'static str, x: usize, lo: usize, hi: usize| {
+            if (lo..=hi).contains(&x) {
+                Ok(())
+            } else {
+                Err(CodecError::parameter(
+                    Self::NAME,
+                    name,
+                    x,
+                    format!("{lo}..={hi}"),
+                ))
+            }
+        };
+        check("components", p.components, 1, MAX_COMPONENTS)?;
+        check("oversampling", p.oversampling, 0, MAX_OVERSAMPLING)?;
+        check(
+            "power_iterations",
+            p.power_iterations,
+            0,
+            MAX_POWER_ITERATIONS,
+        )?;
+        check("em_iterations", p.em_iterations, 0, MAX_EM_ITERATIONS)?;
+        Ok(PcaGlobal(p))
+    }
+
+    fn params(&self) -> &PcaGlobalParams {
+        &self.0
+    }
+
+    fn encode_payload(&self, input: &EncodeInput<'_>, out: &mut ByteWriter) -> Result<()> {
+        let s = input.shape();
+        let (n, cols) = (s.slice_texels(), s.views * s.lights * 3);
+        let k = self.0.components;
+        if k > n.min(cols) {
+            return Err(CodecError::parameter(
+                Self::NAME,
+                "components",
+                k,
+                format!(
+                    "1..={} (min of texels {n} and views · lights · 3 = {cols})",
+                    n.min(cols)
+                ),
+            ));
+        }
+        let model = fit(
+            input,
+            FitSettings {
+                components: k,
+                oversampling: self.0.oversampling,
+                power_iterations: self.0.power_iterations,
+                mask: self.0.mask,
+                em_iterations: self.0.em_iterations,
+                seed: input.seed,
+            },
+        );
+        write_model(out, &model, s, self.0.precision);
+        Ok(())
+    }
+
+    fn decode_payload(shape: BtfShape, payload: &[u8]) -> Result<Box<dyn Decoded>> {
+        let mut r = ByteReader::new(payload);
+        let format = r.u8("pca-global format")?;
+        if format != FORMAT {
+            return Err(CodecError::corrupt("pca-global format", format, FORMAT));
+        }
+        let tag = r.u8("pca-global precision")?;
+        let p = Precision::from_tag(tag).ok_or_else(|| {
+            CodecError::corrupt("pca-global precision", tag, "0 (f32) or 1 (f16)")
+        })?;
+        let (n, d, views) = (shape.slice_texels(), 3 * shape.lights, shape.views);
+        let cols = views.saturating_mul(d);
+        let kmax = n.min(cols).min(MAX_COMPONENTS) as u32;
+        let k = r.u32_in("pca-global components", 1..=kmax)? as usize;
+        let expected = views
+            .saturating_mul(p.vector_bytes(d))
+            .saturating_mul(k.saturating_add(1))
+            .saturating_add(k.saturating_mul(p.vector_bytes(n)));
+        if r.remaining() != expected {
+            return Err(CodecError::corrupt(
+                "pca-global payload length",
+                r.remaining().saturating_add(6),
+                format!(
+                    "{} for {shape:?} with {k} components",
+                    expected.saturating_add(6)
+                ),
+            ));
+        }
+        let mut mean = Vec::with_capacity(cols);
+        for _ in 0..views {
+            mean.extend(read_vector(&mut r, d, p, "pca-global mean")?);
+        }
+        let mut basis = Mat::<f32>::zeros(k, cols);
+        for q in 0..k {
+            for v in 0..views {
+                let part = read_vector(&mut r, d, p, "pca-global basis")?;
+                for (j, x) in part.into_iter().enumerate() {
+                    basis[(q, v * d + j)] = x;
+                }
+            }
+        }
+        let mut weights = Mat::<f32>::zeros(n, k);
+        for q in 0..k {
+            let col = read_vector(&mut r, n, p, "pca-global weights")?;
+            weights.col_as_slice_mut(q).copy_from_slice(&col);
+        }
+        r.finish("pca-global payload")?;
+        Ok(Box::new(PcaGlobalDecoded {
+            shape,
+            mean,
+            basis,
+            weights,
+        }))
+    }
+}
+
+/// Writes a model: `u8` format, `u8` precision, `u32` k, the mean per view, the basis per
+/// (component, view), the weights per component.
+fn write_model(out: &mut ByteWriter, m: &GlobalModel, s: BtfShape, p: Precision) {
+    let d = 3 * s.lights;
+    let k = m.basis.nrows();
+    out.u8(FORMAT);
+    out.u8(p.tag());
+    out.u32(k as u32);
+    for v in 0..s.views {
+        write_vector(out, &m.mean[v * d..(v + 1) * d], p);
+    }
+    let mut part = vec![0.0f32; d];
+    for q in 0..k {
+        for v in 0..s.views {
+            for (j, x) in part.iter_mut().enumerate() {
+                *x = m.basis[(q, v * d + j)];
+            }
+            write_vector(out, &part, p);
+        }
+    }
+    for q in 0..k {
+        write_vector(out, m.weights.col_as_slice(q), p);
+    }
+}
+
+/// A parsed `pca-global` stream.
+struct PcaGlobalDecoded {
+    shape: BtfShape,
+    mean: Vec<f32>,
+    basis: Mat<f32>,
+    weights: Mat<f32>,
+}
+
+impl Decoded for PcaGlobalDecoded {
+    fn shape(&self) -> BtfShape {
+        self.shape
+    }
+
+    fn decode_view(&self, v: usize, out: &mut [f32]) -> Result<()> {
+        let s = self.shape;
+        if v >= s.views {
+            return Err(btf_core::ShapeError::OutOfRange {
+                what: "view",
+                index: v,
+                len: s.views,
+            }
+            .into());
+        }
+        let len = btf_codec::view_len(s);
+        if out.len() != len {
+            return Err(btf_core::ShapeError::Length {
+                what: "decoded view buffer",
+                found: out.len(),
+                expected: len,
+            }
+            .into());
+        }
+        let d = 3 * s.lights;
+        let mut scratch = Vec::new();
+        reconstruct_view(
+            &self.mean[v * d..(v + 1) * d],
+            self.weights.as_ref(),
+            self.basis.as_ref().subcols(v * d, d),
+            out,
+            &mut scratch,
+        );
+        Ok(())
+    }
+}

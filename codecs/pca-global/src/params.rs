@@ -1,0 +1,46 @@
+//! Parameters of `pca-global`.
+
+use codec_pca_view::{MaskMode, Precision};
+use serde::{Deserialize, Serialize};
+
+/// Parameters of `pca-global` (see the crate docs for the table).
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct PcaGlobalParams {
+    /// Principal components, `1..=1024` and at most `min(texels, views · lights · 3)`
+    /// (default 16).
+    pub components: usize,
+    /// Extra random directions of the range finder, `0..=256` (default 8).
+    pub oversampling: usize,
+    /// Power iterations of the range finder, `0..=16` (default 2).
+    pub power_iterations: usize,
+    /// Number format of the stored mean, basis and weights (default f16).
+    pub precision: Precision,
+    /// Treatment of undefined texels (default weighted).
+    pub mask: MaskMode,
+    /// EM-PCA rounds (Roweis 1998) for weighted masks, `0..=32` (default 2): each re-imputes
+    /// the undefined entries by the current reconstruction and refits. No cost without a mask.
+    pub em_iterations: usize,
+}
+
+impl Default for PcaGlobalParams {
+    fn default() -> Self {
+        Self {
+            components: 16,
+            oversampling: 8,
+            power_iterations: 2,
+            precision: Precision::F16,
+            mask: MaskMode::Weighted,
+            em_iterations: 2,
+        }
+    }
+}
+
+/// Largest `components`.
+pub const MAX_COMPONENTS: usize = 1024;
+/// Largest `oversampling`.
+pub const MAX_OVERSAMPLING: usize = 256;
+/// Largest `power_iterations`.
+pub const MAX_POWER_ITERATIONS: usize = 16;
+/// Largest `em_iterations`.
+pub const MAX_EM_ITERATIONS: usize = 32;

@@ -1,0 +1,93 @@
+//! The shared conformance kit on the main settings of `pca-global`.
+
+use btf_codec::conformance::{Kit, Promise};
+use codec_pca_global::{PcaGlobal, PcaGlobalParams};
+use codec_pca_view::{MaskMode, Precision};
+
+const BAD: &[(&str, &str)] = &[
+    ("components = 0", "components"),
+    ("components = 5000", "components"),
+    ("oversampling = 1000", "oversampling"),
+    ("power_iterations = 99", "power_iterations"),
+    ("em_iterations = 33", "em_iterations"),
+    ("precision = \"bf16\"", "bf16"),
+];
+
+#[test]
+fn conformance_default_f16_weighted() {
+    // Kit shape 3 views × 4 lights × 6 × 5: 30 texels, so k = 16 of at most 30.
+    let report = Kit::<PcaGlobal>::new(PcaGlobalParams::default())
+        .promise(Promise::RelativeRmse(0.01))
+        .bad_params(BAD)
+        .run();
+    println!("{report}");
+}
+
+#[test]
+fn conformance_f32_full_rank_is_near_lossless() {
+    // Weighted: with `fill` the kit's 1e3 garbage enters the SVD as data (see the fill test).
+    let p = PcaGlobalParams {
+        components: 30,
+        precision: Precision::F32,
+        ..Default::default()
+    };
+    let report = Kit::<PcaGlobal>::new(p)
+        .promise(Promise::Bounded {
+            abs: 1e-5,
+            rel: 1e-5,
+        })
+        .run();
+    println!("{report}");
+}
+
+#[test]
+fn conformance_few_components_no_power_iterations() {
+    let p = PcaGlobalParams {
+        components: 2,
+        oversampling: 0,
+        power_iterations: 0,
+        ..Default::default()
+    };
+    let report = Kit::<PcaGlobal>::new(p)
+        .promise(Promise::RelativeRmse(0.15))
+        .run();
+    println!("{report}");
+}
+
+#[test]
+fn conformance_fill_f16() {
+    // fill uses the kit's 1e3 garbage at undefined texels as data, by design: only finiteness is
+    // promised on the masked fixture, so the promise is checked by hand on the smooth one.
+    let p = PcaGlobalParams {
+        mask: MaskMode::Fill,
+        ..Default::default()
+    };
+    let report = Kit::<PcaGlobal>::new(p).promise(Promise::Finite).run();
+    println!("{report}");
+    let smooth = &report.cases[0];
+    assert!(
+        smooth.error.rmse < 0.01 * smooth.error.rms_reference,
+        "{report}"
+    );
+}
+
+#[test]
+fn fuzzed_payloads_never_panic() {
+    let mut rng = btf_codec::rng::SplitMix64::new(12);
+    let mut parsed = 0;
+    for i in 0..400usize {
+        // Odd i: random lengths; even i: the exact length of a 1×1×1×1 f32 stream with k = 1
+        // (1 shape byte + 6 header bytes + mean 12 + basis 12 + weight 4), random values.
+        let len = if i % 2 == 1 { i } else { 35 };
+        let mut data: Vec<u8> = (0..len).map(|_| (rng.next_u64() % 64) as u8).collect();
+        if len > 7 {
+            data[0] = 0;
+            data[1] = 1;
+            data[2] = 0;
+            data[3..7].copy_from_slice(&1u32.to_le_bytes());
+        }
+        parsed += usize::from(btf_codec::conformance::fuzz_payload::<PcaGlobal>(&data));
+    }
+    println!("{parsed} of 400 random payloads parsed");
+    assert!(parsed >= 150, "{parsed}");
+}

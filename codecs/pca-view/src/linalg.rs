@@ -1,0 +1,430 @@
+//! PCA numerics shared by `pca-view` and `pca-global` (the only codec-to-codec dependency of the
+//! workspace): view matrices, a blocked f32 Gram accumulated in f64, top-k symmetric eigen,
+//! orthonormalization, the projection and the scatter back into the DESIGN §3 view layout.
+//!
+//! Precision policy: the big products (Gram, projections, reconstruction) run in f32 through
+//! faer's matmul; every small dense factorization (eigen, QR, SVD) runs in f64. The Gram is
+//! summed over blocks of [`GRAM_BLOCK`] rows in f32 and the blocks are added in f64, so its
+//! rounding grows with `sqrt(GRAM_BLOCK)` rather than with the number of texels.
+
+use btf_codec::EncodeInput;
+use btf_core::Storage;
+use faer::linalg::matmul::matmul;
+use faer::{Accum, Mat, MatRef, Par, Side};
+
+/// Rows per block of [`gram`].
+pub const GRAM_BLOCK: usize = 4096;
+
+/// Rearranges one view in DESIGN §3 order (`lights · texels · 3`) into the row-major matrix
+/// `texels × (lights · 3)` (row = one texel's colours under every light, column `3 l + ch`).
+pub fn view_rows(view: &[f32], lights: usize, texels: usize) -> Vec<f32> {
+    let d = 3 * lights;
+    let mut x = vec![0.0f32; texels * d];
+    for l in 0..lights {
+        let src = &view[3 * l * texels..3 * (l + 1) * texels];
+        for (row, s) in x.chunks_exact_mut(d).zip(src.chunks_exact(3)) {
+            row[3 * l..3 * l + 3].copy_from_slice(s);
+        }
+    }
+    x
+}
+
+/// Texels per block of [`centered_view_rows`] (keeps the written rows in cache).
+const TRANSPOSE_BLOCK: usize = 64;
+
+/// [`view_rows`] of view `v` of `input` read straight from its storage, centered by `mean`
+/// (`lights · 3`), in one blocked pass: rows where `keep` fails are zero, non-finite values
+/// (possible only at undefined texels) become `0 − mean`.
+pub fn centered_view_rows(
+    input: &EncodeInput<'_>,
+    v: usize,
+    mean: &[f64],
+    keep: impl Fn(usize) -> bool,
+) -> Vec<f32> {
+    let s = input.shape();
+    let (n, lights) = (s.slice_texels(), s.lights);
+    let d = 3 * lights;
+    let m: Vec<f32> = mean.iter().map(|&x| x as f32).collect();
+    let mut x = vec![0.0f32; n * d];
+    let base = v * d * n;
+    let kept: Vec<bool> = (0..n).map(&keep).collect();
+    match input.values.storage() {
+        Storage::F32(data) => fill_rows(&mut x, &data[base..base + n * d], &m, &kept, |y| y),
+        Storage::F16(data) => {
+            fill_rows(&mut x, &data[base..base + n * d], &m, &kept, |y| y.to_f32())
+        }
+    }
+    x
+}
+
+/// The blocked transposition of [`centered_view_rows`], generic over the stored number type.
+fn fill_rows<T: Copy>(
+    x: &mut [f32],
+    view: &[T],
+    m: &[f32],
+    kept: &[bool],
+    conv: impl Fn(T) -> f32,
+) {
+    let (n, d) = (kept.len(), m.len());
+    let lights = d / 3;
+    for t0 in (0..n).step_by(TRANSPOSE_BLOCK) {
+        let t1 = (t0 + TRANSPOSE_BLOCK).min(n);
+        for l in 0..lights {
+            let src = &view[3 * l * n + 3 * t0..3 * l * n + 3 * t1];
+            let ml = &m[3 * l..3 * l + 3];
+            for (i, s) in src.chunks_exact(3).enumerate() {
+                let t = t0 + i;
+                if !kept[t] {
+                    continue;
+                }
+                let row = &mut x[t * d + 3 * l..t * d + 3 * l + 3];
+                for ch in 0..3 {
+                    let y = conv(s[ch]);
+                    row[ch] = if y.is_finite() { y } else { 0.0 } - ml[ch];
+                }
+            }
+        }
+    }
+}
+
+/// The mean row (`lights · 3`, f64) of view `v` of `input` over the texels where `keep` holds
+/// (all-zero when none does), read straight from its storage; non-finite values count as 0.
+pub fn view_mean(input: &EncodeInput<'_>, v: usize, keep: impl Fn(usize) -> bool) -> Vec<f64> {
+    let s = input.shape();
+    let (n, lights) = (s.slice_texels(), s.lights);
+    let kept: Vec<usize> = (0..n).filter(|&t| keep(t)).collect();
+    let mut mean = vec![0.0f64; 3 * lights];
+    if kept.is_empty() {
+        return mean;
+    }
+    let base = v * 3 * lights * n;
+    let sum = |get: &dyn Fn(usize) -> f32, mean: &mut [f64]| {
+        for l in 0..lights {
+            let src = base + 3 * l * n;
+            let mut acc = [0.0f64; 3];
+            for &t in &kept {
+                for (ch, a) in acc.iter_mut().enumerate() {
+                    let y = get(src + 3 * t + ch);
+                    if y.is_finite() {
+                        *a += f64::from(y);
+                    }
+                }
+            }
+            for ch in 0..3 {
+                mean[3 * l + ch] = acc[ch] / kept.len() as f64;
+            }
+        }
+    };
+    match input.values.storage() {
+        Storage::F32(data) => sum(&|i| data[i], &mut mean),
+        Storage::F16(data) => sum(&|i| data[i].to_f32(), &mut mean),
+    }
+    mean
+}
+
+/// Mean of the rows of the row-major `rows × d` matrix `x` over the rows where `keep` holds
+/// (all-zero when no row is kept), in f64.
+pub fn row_mean(x: &[f32], d: usize, keep: impl Fn(usize) -> bool) -> Vec<f64> {
+    // f32 partial sums over blocks of rows (vectorized across columns), added in f64.
+    const BLOCK: usize = 256;
+    let mut sum = vec![0.0f64; d];
+    let mut part = vec![0.0f32; d];
+    let mut n = 0usize;
+    for (b, rows) in x.chunks(BLOCK * d.max(1)).enumerate() {
+        part.fill(0.0);
+        for (i, row) in rows.chunks_exact(d).enumerate() {
+            if keep(b * BLOCK + i) {
+                n += 1;
+                for (s, &v) in part.iter_mut().zip(row) {
+                    *s += v;
+                }
+            }
+        }
+        for (s, &p) in sum.iter_mut().zip(&part) {
+            *s += f64::from(p);
+        }
+    }
+    if n > 0 {
+        for s in &mut sum {
+            *s /= n as f64;
+        }
+    }
+    sum
+}
+
+/// Subtracts `mean` (rounded to f32) from every kept row of the row-major matrix `x` and
+/// zeroes the other rows.
+pub fn center_rows(x: &mut [f32], mean: &[f64], keep: impl Fn(usize) -> bool) {
+    let d = mean.len();
+    let m: Vec<f32> = mean.iter().map(|&m| m as f32).collect();
+    for (t, row) in x.chunks_exact_mut(d).enumerate() {
+        if keep(t) {
+            for (v, &m) in row.iter_mut().zip(&m) {
+                *v -= m;
+            }
+        } else {
+            row.fill(0.0);
+        }
+    }
+}
+
+/// `xᵀ x` (`d × d`, f64) of the row-major `rows × d` matrix `x`: f32 products over blocks of
+/// [`GRAM_BLOCK`] rows, summed in f64 (lower triangle), then symmetrized. (faer's full gemm
+/// measured 3× faster here than its triangular product, which would halve the flops.)
+pub fn gram(x: &[f32], d: usize, par: Par) -> Mat<f64> {
+    let rows = x.len() / d.max(1);
+    let blocks: Vec<usize> = (0..rows).step_by(GRAM_BLOCK).collect();
+    let block_gram = |start: usize| {
+        let len = GRAM_BLOCK.min(rows - start);
+        let b = MatRef::from_row_major_slice(&x[start * d..(start + len) * d], len, d);
+        let mut part = Mat::<f32>::zeros(d, d);
+        matmul(
+            part.as_mut(),
+            Accum::Replace,
+            b.transpose(),
+            b,
+            1.0f32,
+            Par::Seq,
+        );
+        part
+    };
+    // With parallelism, blocks run on separate threads (each product sequential); the parts
+    // are summed in block order either way, so the result does not depend on the thread count.
+    let parts: Vec<Mat<f32>> = match par {
+        Par::Seq => blocks.iter().map(|&s| block_gram(s)).collect(),
+        _ => {
+            use rayon::prelude::*;
+            blocks.par_iter().map(|&s| block_gram(s)).collect()
+        }
+    };
+    let mut g = Mat::<f64>::zeros(d, d);
+    for part in &parts {
+        for j in 0..d {
+            for i in j..d {
+                g[(i, j)] += f64::from(part[(i, j)]);
+            }
+        }
+    }
+    for j in 0..d {
+        for i in j + 1..d {
+            g[(j, i)] = g[(i, j)];
+        }
+    }
+    g
+}
+
+/// The `k` leading eigenpairs of the symmetric matrix `g`: eigenvalues in decreasing order and
+/// the eigenvectors as the rows of a `k × d` matrix, each with its largest-magnitude entry
+/// positive (a deterministic sign). Non-finite input or a failed decomposition yields zero
+/// eigenvalues and the first `k` unit vectors, so the result is always finite and orthonormal.
+/// Eigenvectors of (numerically) zero eigenvalues are an orthonormal completion.
+pub fn top_eigen(g: &Mat<f64>, k: usize) -> (Vec<f64>, Mat<f64>) {
+    let d = g.nrows();
+    let k = k.min(d);
+    let fallback = || {
+        (
+            vec![0.0; k],
+            Mat::<f64>::from_fn(k, d, |i, j| f64::from(i == j)),
+        )
+    };
+    let finite = (0..d).all(|j| (0..d).all(|i| g[(i, j)].is_finite()));
+    if !finite {
+        return fallback();
+    }
+    let Ok(evd) = g.self_adjoint_eigen(Side::Lower) else {
+        return fallback();
+    };
+    let (u, s) = (evd.U(), evd.S().column_vector());
+    let mut values = Vec::with_capacity(k);
+    let mut basis = Mat::<f64>::zeros(k, d);
+    for q in 0..k {
+        let col = d - 1 - q;
+        values.push(s[col].max(0.0));
+        for j in 0..d {
+            basis[(q, j)] = u[(j, col)];
+        }
+    }
+    fix_signs(&mut basis);
+    if (0..k).any(|q| (0..d).any(|j| !basis[(q, j)].is_finite())) {
+        return fallback();
+    }
+    (values, basis)
+}
+
+/// Flips each row of `m` so that its largest-magnitude entry is positive.
+pub fn fix_signs(m: &mut Mat<f64>) {
+    for q in 0..m.nrows() {
+        let mut best = 0.0f64;
+        for j in 0..m.ncols() {
+            if m[(q, j)].abs() > best.abs() {
+                best = m[(q, j)];
+            }
+        }
+        if best < 0.0 {
+            for j in 0..m.ncols() {
+                m[(q, j)] = -m[(q, j)];
+            }
+        }
+    }
+}
+
+/// An orthonormal basis (thin Q of a Householder QR) of the columns of `y` (`n × l`, `l ≤ n`).
+pub fn orthonormalize(y: MatRef<'_, f64>) -> Mat<f64> {
+    y.qr().compute_thin_Q()
+}
+
+/// Converts to f32.
+pub fn to_f32(m: MatRef<'_, f64>) -> Mat<f32> {
+    Mat::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)] as f32)
+}
+
+/// Converts to f64.
+pub fn to_f64(m: MatRef<'_, f32>) -> Mat<f64> {
+    Mat::from_fn(m.nrows(), m.ncols(), |i, j| f64::from(m[(i, j)]))
+}
+
+/// The weights `x · basisᵀ` (`rows × k`, f32) of the row-major centered `rows × d` matrix `x`
+/// on the `k × d` basis.
+pub fn project(x: &[f32], d: usize, basis: MatRef<'_, f32>, par: Par) -> Mat<f32> {
+    let rows = x.len() / d.max(1);
+    let xm = MatRef::from_row_major_slice(x, rows, d);
+    let mut w = Mat::<f32>::zeros(rows, basis.nrows());
+    matmul(
+        w.as_mut(),
+        Accum::Replace,
+        xm,
+        basis.transpose(),
+        1.0f32,
+        par,
+    );
+    w
+}
+
+/// Texels per block of [`reconstruct_view`].
+const RECONSTRUCT_BLOCK: usize = 512;
+
+/// Writes `mean + weights · basis` (`texels × (lights · 3)`) into `out` in DESIGN §3 view order
+/// (`lights · texels · 3`); `scratch` is reused between calls.
+pub fn reconstruct_view(
+    mean: &[f32],
+    weights: MatRef<'_, f32>,
+    basis: MatRef<'_, f32>,
+    out: &mut [f32],
+    scratch: &mut Vec<f32>,
+) {
+    let (n, d) = (weights.nrows(), basis.ncols());
+    let lights = d / 3;
+    // Blocks of texels, so the row-major product stays in cache while it is scattered.
+    let block = RECONSTRUCT_BLOCK.min(n).max(1);
+    scratch.clear();
+    scratch.resize(block * d, 0.0);
+    for t0 in (0..n).step_by(block) {
+        let len = block.min(n - t0);
+        let part = &mut scratch[..len * d];
+        let r = faer::MatMut::from_row_major_slice_mut(part, len, d);
+        matmul(
+            r,
+            Accum::Replace,
+            weights.subrows(t0, len),
+            basis,
+            1.0f32,
+            Par::Seq,
+        );
+        for l in 0..lights {
+            let m = &mean[3 * l..3 * l + 3];
+            let dst = &mut out[3 * (l * n + t0)..3 * (l * n + t0 + len)];
+            for (o, row) in dst
+                .chunks_exact_mut(3)
+                .zip(scratch[..len * d].chunks_exact(d))
+            {
+                let s = &row[3 * l..3 * l + 3];
+                o[0] = s[0] + m[0];
+                o[1] = s[1] + m[1];
+                o[2] = s[2] + m[2];
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gram_matches_a_direct_sum_and_eigen_recovers_a_known_spectrum() {
+        // x = rows of a 3-column matrix with orthogonal columns scaled 3, 2, 1.
+        let rows = 5000; // spans two Gram blocks
+        let mut x = vec![0.0f32; rows * 3];
+        for t in 0..rows {
+            let s = if t % 2 == 0 { 1.0 } else { -1.0 };
+            let u = if (t / 2) % 2 == 0 { 1.0 } else { -1.0 };
+            x[3 * t] = 3.0 * s;
+            x[3 * t + 1] = 2.0 * u;
+            x[3 * t + 2] = 1.0 * s * u;
+        }
+        let g = gram(&x, 3, Par::Seq);
+        let n = rows as f64;
+        assert!((g[(0, 0)] - 9.0 * n).abs() < 1e-6 * n);
+        assert!((g[(1, 1)] - 4.0 * n).abs() < 1e-6 * n);
+        assert!(g[(0, 1)].abs() < 1e-6 * n && g[(1, 0)] == g[(0, 1)]);
+        let (vals, basis) = top_eigen(&g, 2);
+        assert!((vals[0] / n - 9.0).abs() < 1e-9 && (vals[1] / n - 4.0).abs() < 1e-9);
+        assert!((basis[(0, 0)] - 1.0).abs() < 1e-12 && (basis[(1, 1)] - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn centered_view_rows_matches_view_rows_then_center() {
+        let f = btf_codec::fixtures::smooth(btf_core::BtfShape::new(2, 3, 9, 10).unwrap());
+        let input = EncodeInput::new(&f.values, &f.views, &f.lights).unwrap();
+        let mean: Vec<f64> = (0..9).map(|j| 0.1 * j as f64).collect();
+        let keep = |t: usize| t % 7 != 3;
+        let mut a = view_rows(&input.view_f32(1, None), 3, 90);
+        center_rows(&mut a, &mean, keep);
+        let b = centered_view_rows(&input, 1, &mean, keep);
+        assert!(a.iter().zip(&b).all(|(a, b)| (a - b).abs() < 1e-6));
+        let h = f.values.to_f16();
+        let input = EncodeInput::new(&h, &f.views, &f.lights).unwrap();
+        let c = centered_view_rows(&input, 1, &mean, keep);
+        assert!(a.iter().zip(&c).all(|(a, c)| (a - c).abs() < 1e-3));
+    }
+
+    #[test]
+    fn reconstruct_over_several_blocks_matches_a_direct_sum() {
+        let (n, k, lights) = (2 * RECONSTRUCT_BLOCK + 37, 3, 2);
+        let d = 3 * lights;
+        let w = Mat::<f32>::from_fn(n, k, |t, q| ((t * 7 + q * 3) % 11) as f32 - 5.0);
+        let b = Mat::<f32>::from_fn(k, d, |q, j| 0.1 * (q as f32 + 1.0) * (j as f32 - 2.0));
+        let mean: Vec<f32> = (0..d).map(|j| j as f32).collect();
+        let mut out = vec![0.0; 3 * lights * n];
+        reconstruct_view(&mean, w.as_ref(), b.as_ref(), &mut out, &mut Vec::new());
+        for t in [0, RECONSTRUCT_BLOCK - 1, RECONSTRUCT_BLOCK, n - 1] {
+            for j in 0..d {
+                let want = mean[j] + (0..k).map(|q| w[(t, q)] * b[(q, j)]).sum::<f32>();
+                let got = out[3 * ((j / 3) * n + t) + j % 3];
+                assert!(
+                    (want - got).abs() < 1e-4,
+                    "texel {t} column {j}: {got} vs {want}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn view_rows_and_reconstruct_are_inverse_layouts() {
+        let (lights, texels) = (3, 4);
+        let view: Vec<f32> = (0..3 * lights * texels).map(|i| i as f32).collect();
+        let x = view_rows(&view, lights, texels);
+        // texel 1, light 2, channel 0 sits at (2·4 + 1)·3 in the view.
+        assert_eq!(x[9 + 6], view[(2 * 4 + 1) * 3]);
+        let d = 3 * lights;
+        let id = Mat::<f32>::from_fn(d, d, |i, j| f32::from(i == j));
+        let w = MatRef::from_row_major_slice(&x, texels, d);
+        let mut out = vec![0.0; view.len()];
+        reconstruct_view(&vec![0.5; d], w, id.as_ref(), &mut out, &mut Vec::new());
+        assert!(
+            out.iter()
+                .zip(&view)
+                .all(|(a, b)| (a - b - 0.5).abs() < 1e-6)
+        );
+    }
+}

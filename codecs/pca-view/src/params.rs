@@ -1,0 +1,77 @@
+//! Parameters of `pca-view` and the [`Precision`] / [`MaskMode`] choices shared with
+//! `pca-global`.
+
+use serde::{Deserialize, Serialize};
+
+/// Number format of the stored mean, basis and weights.
+#[derive(Serialize, Deserialize, Default, Clone, Copy, Debug, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum Precision {
+    /// IEEE half floats, each vector scaled by its largest magnitude (one f32 per vector), so any
+    /// finite f32 range fits.
+    #[default]
+    F16,
+    /// IEEE single floats, stored as they are.
+    F32,
+}
+
+impl Precision {
+    /// The tag written in payloads.
+    pub fn tag(self) -> u8 {
+        match self {
+            Precision::F32 => 0,
+            Precision::F16 => 1,
+        }
+    }
+
+    /// The precision of a payload tag.
+    pub fn from_tag(tag: u8) -> Option<Self> {
+        match tag {
+            0 => Some(Precision::F32),
+            1 => Some(Precision::F16),
+            _ => None,
+        }
+    }
+
+    /// Bytes a stored vector of `n` values takes.
+    pub fn vector_bytes(self, n: usize) -> usize {
+        match self {
+            Precision::F32 => n.saturating_mul(4),
+            Precision::F16 => n.saturating_mul(2).saturating_add(4),
+        }
+    }
+}
+
+/// How undefined texels (the Flat-BTF mask) enter the PCA.
+#[derive(Serialize, Deserialize, Default, Clone, Copy, Debug, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum MaskMode {
+    /// Mean and principal components from the defined values only; see each codec for what the
+    /// undefined texels decode to.
+    #[default]
+    Weighted,
+    /// Use the provided values of undefined texels as they are (e.g. push-pull filled).
+    Fill,
+}
+
+/// Parameters of `pca-view` (see the crate docs for the table).
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct PcaViewParams {
+    /// Principal components per view, `1..=lights · 3` (default 8).
+    pub components: usize,
+    /// Number format of the stored mean, basis and weights (default f16).
+    pub precision: Precision,
+    /// Treatment of undefined texels (default weighted).
+    pub mask: MaskMode,
+}
+
+impl Default for PcaViewParams {
+    fn default() -> Self {
+        Self {
+            components: 8,
+            precision: Precision::F16,
+            mask: MaskMode::Weighted,
+        }
+    }
+}

@@ -1,0 +1,81 @@
+//! Stored vectors: f32 as they are, or f16 scaled by one f32 per vector (its largest magnitude),
+//! so that any finite f32 range survives and the f16 values lie in [−1, 1].
+
+use crate::params::Precision;
+use btf_codec::stream::{ByteReader, ByteWriter};
+use btf_codec::{CodecError, Result};
+
+/// Writes `xs` in `precision`.
+pub fn write_vector(w: &mut ByteWriter, xs: &[f32], precision: Precision) {
+    match precision {
+        Precision::F32 => w.f32s(xs),
+        Precision::F16 => {
+            let max = xs.iter().fold(0.0f32, |m, x| m.max(x.abs()));
+            let scale = if max > 0.0 && max.is_finite() {
+                max
+            } else {
+                1.0
+            };
+            w.f32(scale);
+            let scaled: Vec<f32> = xs.iter().map(|&x| (x / scale).clamp(-1.0, 1.0)).collect();
+            w.f16s(&scaled);
+        }
+    }
+}
+
+/// Reads `n` values written by [`write_vector`] (lengths checked before allocating; the scale
+/// must be finite and non-negative).
+pub fn read_vector(
+    r: &mut ByteReader<'_>,
+    n: usize,
+    precision: Precision,
+    what: &'static str,
+) -> Result<Vec<f32>> {
+    match precision {
+        Precision::F32 => r.f32s(n, what),
+        Precision::F16 => {
+            let scale = r.f32(what)?;
+            if scale < 0.0 {
+                return Err(CodecError::corrupt(what, scale, "a non-negative scale"));
+            }
+            let mut v = r.f16s(n, what)?;
+            for x in &mut v {
+                *x *= scale;
+            }
+            if v.iter().any(|x| !x.is_finite()) {
+                return Err(CodecError::corrupt(
+                    what,
+                    "an overflowing scale",
+                    "finite values",
+                ));
+            }
+            Ok(v)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn f16_vectors_keep_any_range_to_half_precision() {
+        for xs in [
+            vec![1e4f32, -3e5, 7.0],
+            vec![1e-7, -2e-7, 0.0],
+            vec![0.0; 3],
+        ] {
+            let mut w = ByteWriter::new();
+            write_vector(&mut w, &xs, Precision::F16);
+            let b = w.into_bytes();
+            assert_eq!(b.len(), Precision::F16.vector_bytes(3));
+            let mut r = ByteReader::new(&b);
+            let back = read_vector(&mut r, 3, Precision::F16, "v").unwrap();
+            let max = xs.iter().fold(0.0f32, |m, x| m.max(x.abs()));
+            for (a, b) in xs.iter().zip(&back) {
+                assert!((a - b).abs() <= max * 4.9e-4, "{a} vs {b}");
+            }
+            r.finish("v").unwrap();
+        }
+    }
+}

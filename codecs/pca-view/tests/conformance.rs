@@ -1,0 +1,88 @@
+//! The shared conformance kit on the main settings of `pca-view`.
+
+use btf_codec::conformance::{Kit, Promise};
+use codec_pca_view::{MaskMode, PcaView, PcaViewParams, Precision};
+
+const BAD: &[(&str, &str)] = &[
+    ("components = 0", "components"),
+    ("precision = \"f64\"", "f64"),
+    ("mask = \"none\"", "none"),
+];
+
+#[test]
+fn conformance_default_f16_weighted() {
+    let report = Kit::<PcaView>::new(PcaViewParams::default())
+        .promise(Promise::RelativeRmse(0.01))
+        .bad_params(BAD)
+        .run();
+    println!("{report}");
+}
+
+#[test]
+fn conformance_f32_all_components_is_near_lossless() {
+    // Kit shape: 4 lights → 12 columns; 12 components span everything. (Weighted: with `fill`
+    // the kit's 1e3 garbage enters the Gram and f32 rounding at that scale exceeds 1e-5.)
+    let p = PcaViewParams {
+        components: 12,
+        precision: Precision::F32,
+        mask: MaskMode::Weighted,
+    };
+    let report = Kit::<PcaView>::new(p)
+        .promise(Promise::Bounded {
+            abs: 1e-5,
+            rel: 1e-5,
+        })
+        .bad_params(BAD)
+        .run();
+    println!("{report}");
+}
+
+#[test]
+fn conformance_fill_f16() {
+    let p = PcaViewParams {
+        mask: MaskMode::Fill,
+        ..Default::default()
+    };
+    // fill uses the kit's 1e3 garbage at undefined texels as data, by design: only finiteness is
+    // promised on the masked fixture, so the promise is checked by hand on the smooth one.
+    let report = Kit::<PcaView>::new(p).promise(Promise::Finite).run();
+    println!("{report}");
+    let smooth = &report.cases[0];
+    assert!(
+        smooth.error.rmse < 0.01 * smooth.error.rms_reference,
+        "{report}"
+    );
+}
+
+#[test]
+fn conformance_one_component_f16() {
+    let p = PcaViewParams {
+        components: 1,
+        ..Default::default()
+    };
+    let report = Kit::<PcaView>::new(p)
+        .promise(Promise::RelativeRmse(0.25))
+        .run();
+    println!("{report}");
+}
+
+#[test]
+fn fuzzed_payloads_never_panic() {
+    let mut rng = btf_codec::rng::SplitMix64::new(11);
+    let mut parsed = 0;
+    for i in 0..400usize {
+        // Odd i: random lengths; even i: the exact length of a 1×1×1×1 f32 stream with k = 1
+        // (1 shape byte + 6 header bytes + mean 12 + basis 12 + weight 4), random values.
+        let len = if i % 2 == 1 { i } else { 35 };
+        let mut data: Vec<u8> = (0..len).map(|_| (rng.next_u64() % 64) as u8).collect();
+        if len > 7 {
+            data[0] = 0; // shape 1 × 1 × 1 × 1
+            data[1] = 1; // format
+            data[2] = 0; // f32
+            data[3..7].copy_from_slice(&1u32.to_le_bytes());
+        }
+        parsed += usize::from(btf_codec::conformance::fuzz_payload::<PcaView>(&data));
+    }
+    println!("{parsed} of 400 random payloads parsed");
+    assert!(parsed >= 150, "{parsed}");
+}
