@@ -1,4 +1,4 @@
-//! Encode and decode throughput of `abrdf-image`: `cargo run --release -p codec-abrdf-image --example throughput
+//! Encode and decode throughput of `abrdf-image`: `cargo run --release -p codec-abrdf-image --example abrdf_image_throughput
 //! -- [views lights rows cols] [png8|png16|jpeg] [k]` (default 81 81 64 64 png8 16).
 
 use btf_codec::{Codec, EncodeInput, decode_all, fixtures};

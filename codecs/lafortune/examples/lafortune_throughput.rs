@@ -1,6 +1,6 @@
 //! Encode / decode throughput of the `lafortune` codec on the smooth fixture.
 //!
-//! `cargo run --release -p codec-lafortune --example throughput -- [views lights rows cols]
+//! `cargo run --release -p codec-lafortune --example lafortune_throughput -- [views lights rows cols]
 //! [lobes] [fit] [precision]` (default 81 81 64 64 1 all f16). Prints seconds, MB/s of f32
 //! input, texels per second, bytes, the relative RMSE and an estimate for the paper scale
 //! (65536 texels × 81 × 81).

@@ -1,7 +1,7 @@
 //! Encode and decode throughput of the `normal-diffuse` codec on a synthetic input.
 //!
 //! ```text
-//! cargo run --release -p codec-normal-diffuse --example throughput -- [VIEWS LIGHTS ROWS COLS] [--phong]
+//! cargo run --release -p codec-normal-diffuse --example normal_diffuse_throughput -- [VIEWS LIGHTS ROWS COLS] [--phong]
 //! ```
 //!
 //! Defaults: 81 × 81 × 64 × 64 (`btf_codec::fixtures::smooth`), diffuse only. Decoding goes

@@ -1,6 +1,6 @@
 //! Encode / decode throughput of `pca-global` on the smooth fixture.
 //!
-//! `cargo run --release -p codec-pca-global --example throughput -- [views lights rows cols [k]]`
+//! `cargo run --release -p codec-pca-global --example pca_global_throughput -- [views lights rows cols [k]]`
 //! (default 81 81 64 64, k = 16).
 
 use btf_codec::{Codec, EncodeInput, fixtures, view_len};

@@ -1,6 +1,6 @@
 //! Encode / decode throughput of `pca-view` on the smooth fixture.
 //!
-//! `cargo run --release -p codec-pca-view --example throughput -- [views lights rows cols [k]]`
+//! `cargo run --release -p codec-pca-view --example pca_view_throughput -- [views lights rows cols [k]]`
 //! (default 81 81 64 64, k = 8).
 
 use btf_codec::{Codec, EncodeInput, fixtures, view_len};

@@ -168,9 +168,13 @@ pub fn center_rows(x: &mut [f32], mean: &[f64], keep: impl Fn(usize) -> bool) {
     }
 }
 
+/// Column bands of the Gram's lower-triangle blocking (3 bands: 6 of 9 block products).
+const GRAM_SPLIT: usize = 3;
+
 /// `xᵀ x` (`d × d`, f64) of the row-major `rows × d` matrix `x`: f32 products over blocks of
-/// [`GRAM_BLOCK`] rows, summed in f64 (lower triangle), then symmetrized. (faer's full gemm
-/// measured 3× faster here than its triangular product, which would halve the flops.)
+/// [`GRAM_BLOCK`] rows, summed in f64 (lower triangle), then symmetrized. Only the lower
+/// triangle's column-band blocks are multiplied (full gemms on [`GRAM_SPLIT`] bands; faer's
+/// full gemm measured 3× faster here than its triangular product).
 pub fn gram(x: &[f32], d: usize, par: Par) -> Mat<f64> {
     let rows = x.len() / d.max(1);
     let blocks: Vec<usize> = (0..rows).step_by(GRAM_BLOCK).collect();
@@ -178,14 +182,24 @@ pub fn gram(x: &[f32], d: usize, par: Par) -> Mat<f64> {
         let len = GRAM_BLOCK.min(rows - start);
         let b = MatRef::from_row_major_slice(&x[start * d..(start + len) * d], len, d);
         let mut part = Mat::<f32>::zeros(d, d);
-        matmul(
-            part.as_mut(),
-            Accum::Replace,
-            b.transpose(),
-            b,
-            1.0f32,
-            Par::Seq,
-        );
+        // Only the lower triangle is used: split the columns into GRAM_SPLIT bands and compute
+        // the band pairs (bi >= bj) only, c(c+1)/2 of the c² products of a full X_bᵀ X_b.
+        let bands: Vec<(usize, usize)> = (0..GRAM_SPLIT)
+            .map(|k| (k * d / GRAM_SPLIT, (k + 1) * d / GRAM_SPLIT))
+            .filter(|(a, b)| b > a)
+            .collect();
+        for (bi, &(r0, r1)) in bands.iter().enumerate() {
+            for &(c0, c1) in &bands[..=bi] {
+                matmul(
+                    part.as_mut().submatrix_mut(r0, c0, r1 - r0, c1 - c0),
+                    Accum::Replace,
+                    b.subcols(r0, r1 - r0).transpose(),
+                    b.subcols(c0, c1 - c0),
+                    1.0f32,
+                    Par::Seq,
+                );
+            }
+        }
         part
     };
     // With parallelism, blocks run on separate threads (each product sequential); the parts

@@ -1,4 +1,4 @@
-//! Encode and decode throughput of `raw`: `cargo run --release -p codec-raw --example throughput
+//! Encode and decode throughput of `raw`: `cargo run --release -p codec-raw --example raw_throughput
 //! -- [views lights rows cols] [f16|u8]` (default 81 81 64 64 f16).
 
 use btf_codec::{Codec, EncodeInput, decode_all, fixtures};

@@ -21,10 +21,24 @@ mod tests {
         let r = super::registry();
         assert_eq!(
             r.names(),
-            ["abrdf-image", "lafortune", "normal-diffuse", "pca-global", "pca-view", "raw"]
+            [
+                "abrdf-image",
+                "lafortune",
+                "normal-diffuse",
+                "pca-global",
+                "pca-view",
+                "raw"
+            ]
         );
-        let e = r.create("zip", toml::Table::new()).err().unwrap().to_string();
-        assert!(e.contains("unknown codec `zip`") && e.contains("pca-view, raw"), "{e}");
+        let e = r
+            .create("zip", toml::Table::new())
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(
+            e.contains("unknown codec `zip`") && e.contains("pca-view, raw"),
+            "{e}"
+        );
         for name in r.names() {
             let c = r.create(name, toml::Table::new()).unwrap();
             assert_eq!(c.name(), name);

@@ -21,7 +21,10 @@ use super::{Experiment, Job};
 use anyhow::{Context, Result};
 use btf_codec::{Codec, EncodeInput};
 use btf_core::{Btf, BtfShape, Direction, ImageMask, Mask, PushPull, Sampling};
-use btf_gpu::{Camera, FlatMaterial, Light, Mesh, Phong, RenderSettings, Renderer, VdimFormat, VdimTexture, render_cpu};
+use btf_gpu::{
+    Camera, FlatMaterial, Light, Mesh, Phong, RenderSettings, Renderer, VdimFormat, VdimTexture,
+    render_cpu,
+};
 use btf_synth::flat::FlatBtfBuilder;
 use btf_synth::packed::PackedVdim;
 use btf_synth::vdim::{VdimEncoding, VdimParams, vdim_view};
@@ -50,7 +53,12 @@ fn row(plan: &Plan, job: &Job, codec: &str, setting: String, metric: &str, value
 }
 
 /// The Flat-BTF material and packed VDIM of a model.
-fn material(plan: &Plan, job: &Job, rows: &mut Vec<Row>, bar: &ProgressBar) -> Result<(FlatMaterial, VdimTexture)> {
+fn material(
+    plan: &Plan,
+    job: &Job,
+    rows: &mut Vec<Row>,
+    bar: &ProgressBar,
+) -> Result<(FlatMaterial, VdimTexture)> {
     let s = setup(plan, job.model, rows)?;
     let views = plan.views.directions();
     let lights = plan.lights.directions();
@@ -66,13 +74,21 @@ fn material(plan: &Plan, job: &Job, rows: &mut Vec<Row>, bar: &ProgressBar) -> R
         let data = builder.view(v)?;
         let filled = builder.fill(&data, &filler);
         for l in 0..lights.len() {
-            let img = btf_core::Image::from_data(m, m, filled[l * m * m..(l + 1) * m * m].to_vec())?;
+            let img =
+                btf_core::Image::from_data(m, m, filled[l * m * m..(l + 1) * m * m].to_vec())?;
             values.set_slice(vi, l, &img)?;
         }
         mask.set_view_mask(vi, &ImageMask::from_bools(m, m, &data.mask)?)?;
         bar.inc(1);
     }
-    rows.push(row(plan, job, "", "stage=flat_btf".into(), "seconds", clock.elapsed().as_secs_f64()));
+    rows.push(row(
+        plan,
+        job,
+        "",
+        "stage=flat_btf".into(),
+        "seconds",
+        clock.elapsed().as_secs_f64(),
+    ));
     let clock = Instant::now();
     let params = NormalDiffuseParams {
         specular: Specular::Phong,
@@ -83,13 +99,37 @@ fn material(plan: &Plan, job: &Job, rows: &mut Vec<Row>, bar: &ProgressBar) -> R
     let input = EncodeInput::new(&values, &views, &lights)?.with_mask(&mask)?;
     let stream = codec.encode(&input)?;
     let maps = codec_normal_diffuse::maps(&stream)?;
-    rows.push(row(plan, job, "normal-diffuse", "stage=fit".into(), "seconds", clock.elapsed().as_secs_f64()));
-    rows.push(row(plan, job, "normal-diffuse", String::new(), "bytes", stream.len() as f64));
+    rows.push(row(
+        plan,
+        job,
+        "normal-diffuse",
+        "stage=fit".into(),
+        "seconds",
+        clock.elapsed().as_secs_f64(),
+    ));
+    rows.push(row(
+        plan,
+        job,
+        "normal-diffuse",
+        String::new(),
+        "bytes",
+        stream.len() as f64,
+    ));
     let (ks, exponent) = match &maps.specular {
-        Some(sp) => (sp.ks.iter().map(|&k| f64::from(k)).sum::<f64>() / sp.ks.len().max(1) as f64, sp.exponent),
+        Some(sp) => (
+            sp.ks.iter().map(|&k| f64::from(k)).sum::<f64>() / sp.ks.len().max(1) as f64,
+            sp.exponent,
+        ),
         None => (0.0, 1.0),
     };
-    rows.push(row(plan, job, "normal-diffuse", String::new(), "ks_mean", ks));
+    rows.push(row(
+        plan,
+        job,
+        "normal-diffuse",
+        String::new(),
+        "ks_mean",
+        ks,
+    ));
     let mat = FlatMaterial {
         resolution: m,
         normals: maps.normals.clone(),
@@ -101,14 +141,24 @@ fn material(plan: &Plan, job: &Job, rows: &mut Vec<Row>, bar: &ProgressBar) -> R
     };
 
     let clock = Instant::now();
-    let Sampling::Grid { polar, azimuth, theta_max_deg } = plan.packed else {
+    let Sampling::Grid {
+        polar,
+        azimuth,
+        theta_max_deg,
+    } = plan.packed
+    else {
         anyhow::bail!("the packed VDIM needs a grid sampling, got {}", plan.packed);
     };
     let vparams = VdimParams {
         resolution: plan.resolution,
         samples_per_axis: plan.vdim_spp,
     };
-    let r = vdim_view(&s.scene, &s.param.uv, Direction::from_degrees(0.0, 0.0), &vparams)?;
+    let r = vdim_view(
+        &s.scene,
+        &s.param.uv,
+        Direction::from_degrees(0.0, 0.0),
+        &vparams,
+    )?;
     let dirs = plan.packed.directions();
     bar.set_length(dirs.len() as u64);
     bar.set_position(0);
@@ -121,7 +171,14 @@ fn material(plan: &Plan, job: &Job, rows: &mut Vec<Row>, bar: &ProgressBar) -> R
     let enc = VdimEncoding::encode(&r, &maps_v)?;
     let packed = PackedVdim::pack(&enc, polar, azimuth, theta_max_deg)?;
     let vdim = VdimTexture::new(&packed, &enc.reference, VdimFormat::Rgba16Float)?;
-    rows.push(row(plan, job, "", "stage=packed_vdim".into(), "seconds", clock.elapsed().as_secs_f64()));
+    rows.push(row(
+        plan,
+        job,
+        "",
+        "stage=packed_vdim".into(),
+        "seconds",
+        clock.elapsed().as_secs_f64(),
+    ));
     Ok((mat, vdim))
 }
 
@@ -144,12 +201,21 @@ impl Experiment for Gpu {
     fn run(&self, plan: &Plan, job: &Job, figures: &Path, bar: &ProgressBar) -> Result<Vec<Row>> {
         let mut rows = Vec::new();
         let (mat, vdim) = material(plan, job, &mut rows, bar)?;
-        let renderer = Renderer::new().context("no GPU adapter (on CPU-only machines install mesa-vulkan-drivers)")?;
+        let renderer = Renderer::new()
+            .context("no GPU adapter (on CPU-only machines install mesa-vulkan-drivers)")?;
         let info = renderer.adapter_info();
-        let adapter = format!("adapter={} ({:?})", info.name.replace([';', ','], " "), info.backend);
+        let adapter = format!(
+            "adapter={} ({:?})",
+            info.name.replace([';', ','], " "),
+            info.backend
+        );
         let gm = renderer.upload_material(&mat, &vdim)?;
         let model = job.model.to_string();
-        let meshes = [Mesh::sphere(1.0, 128, 64), Mesh::vase(128, 64), Mesh::bottle(128, 64)];
+        let meshes = [
+            Mesh::sphere(1.0, 128, 64),
+            Mesh::vase(128, 64),
+            Mesh::bottle(128, 64),
+        ];
         bar.set_length(meshes.len() as u64);
         bar.set_position(0);
         bar.set_message("render");
@@ -161,7 +227,11 @@ impl Experiment for Gpu {
                         continue;
                     }
                     let s = settings(plan, light, on);
-                    let name = format!("{model}-{}-light{k}{}.png", mesh.name, if on { "" } else { "-novdim" });
+                    let name = format!(
+                        "{model}-{}-light{k}{}.png",
+                        mesh.name,
+                        if on { "" } else { "-novdim" }
+                    );
                     renderer.render_png(&gmesh, &gm, &s, &figures.join(&name))?;
                 }
             }
@@ -172,7 +242,12 @@ impl Experiment for Gpu {
                 if !first && (!on || mesh.name != meshes[0].name) {
                     continue;
                 }
-                let fps = renderer.measure_fps(&gmesh, &gm, &settings(plan, LIGHTS[0], on), plan.frames)?;
+                let fps = renderer.measure_fps(
+                    &gmesh,
+                    &gm,
+                    &settings(plan, LIGHTS[0], on),
+                    plan.frames,
+                )?;
                 let setting = format!(
                     "mesh={};vdim={on};size={};frames={};{adapter}",
                     mesh.name, plan.image_size, fps.frames
@@ -191,9 +266,30 @@ impl Experiment for Gpu {
         let cpu = render_cpu(&meshes[0], &mat, &vdim, &s)?;
         let diff = gpu.compare(&cpu.image)?;
         let setting = format!("mesh=sphere;size={size}");
-        rows.push(row(plan, job, "normal-diffuse", setting.clone(), "gpu_vs_cpu_de_mean", diff.mean));
-        rows.push(row(plan, job, "normal-diffuse", setting.clone(), "gpu_vs_cpu_de_p99", diff.p99));
-        rows.push(row(plan, job, "normal-diffuse", setting, "gpu_vs_cpu_coverage_mismatch", diff.coverage_mismatch as f64));
+        rows.push(row(
+            plan,
+            job,
+            "normal-diffuse",
+            setting.clone(),
+            "gpu_vs_cpu_de_mean",
+            diff.mean,
+        ));
+        rows.push(row(
+            plan,
+            job,
+            "normal-diffuse",
+            setting.clone(),
+            "gpu_vs_cpu_de_p99",
+            diff.p99,
+        ));
+        rows.push(row(
+            plan,
+            job,
+            "normal-diffuse",
+            setting,
+            "gpu_vs_cpu_coverage_mismatch",
+            diff.coverage_mismatch as f64,
+        ));
         Ok(rows)
     }
 
@@ -221,9 +317,20 @@ impl Experiment for Gpu {
                     .unwrap_or("")
                     .to_string()
             };
-            let _ = writeln!(md, "| {} | {} | {} | {:.1} | {} |", r.model, get("mesh"), get("vdim"), r.value, r.setting);
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {:.1} | {} |",
+                r.model,
+                get("mesh"),
+                get("vdim"),
+                r.value,
+                r.setting
+            );
         }
-        let _ = writeln!(md, "\n| model | GPU vs CPU ΔE mean | ΔE p99 | coverage mismatches |\n| --- | ---: | ---: | ---: |");
+        let _ = writeln!(
+            md,
+            "\n| model | GPU vs CPU ΔE mean | ΔE p99 | coverage mismatches |\n| --- | ---: | ---: | ---: |"
+        );
         let mut models: Vec<&String> = rows.iter().map(|r| &r.model).collect();
         models.dedup();
         for m in models {
@@ -249,14 +356,35 @@ mod tests {
     #[test]
     fn quick_run_renders_matches_the_cpu_reference_and_measures_fps() {
         let (out, rows) = crate::runner::run_quick("gpu.toml");
-        let get = |metric: &str| rows.iter().find(|r| r.metric == metric).map(|r| r.value).unwrap();
-        assert!(get("gpu_vs_cpu_de_mean") < 1.0, "{}", get("gpu_vs_cpu_de_mean"));
-        assert!(get("gpu_vs_cpu_de_p99") < 5.0, "{}", get("gpu_vs_cpu_de_p99"));
-        let fps: Vec<f64> = rows.iter().filter(|r| r.metric == "fps").map(|r| r.value).collect();
+        let get = |metric: &str| {
+            rows.iter()
+                .find(|r| r.metric == metric)
+                .map(|r| r.value)
+                .unwrap()
+        };
+        assert!(
+            get("gpu_vs_cpu_de_mean") < 1.0,
+            "{}",
+            get("gpu_vs_cpu_de_mean")
+        );
+        assert!(
+            get("gpu_vs_cpu_de_p99") < 5.0,
+            "{}",
+            get("gpu_vs_cpu_de_p99")
+        );
+        let fps: Vec<f64> = rows
+            .iter()
+            .filter(|r| r.metric == "fps")
+            .map(|r| r.value)
+            .collect();
         assert_eq!(fps.len(), 6);
         assert!(fps.iter().all(|f| f.is_finite() && *f > 0.0));
         assert!(out.join("gpu").join("pulli-sphere-light0.png").exists());
-        assert!(out.join("gpu").join("pulli-vase-light0-novdim.png").exists());
+        assert!(
+            out.join("gpu")
+                .join("pulli-vase-light0-novdim.png")
+                .exists()
+        );
         let _ = std::fs::remove_dir_all(out);
     }
 }

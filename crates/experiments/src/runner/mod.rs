@@ -7,12 +7,12 @@
 
 mod fig10;
 mod figures;
+mod gpu;
 pub mod jobs;
+mod rd;
 pub mod rows;
 pub mod schema;
 mod setup;
-mod gpu;
-mod rd;
 mod table1;
 mod table2;
 mod table3;

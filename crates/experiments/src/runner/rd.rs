@@ -20,6 +20,7 @@ use super::setup::setup;
 use super::{Experiment, Job};
 use anyhow::{Context, Result};
 use btf_codec::{DynCodec, EncodeInput, view_len};
+use btf_core::Filler;
 use btf_core::{Btf, BtfShape, Direction, Image, ImageMask, Mask, PushPull, Storage};
 use btf_meso::Rgb;
 use btf_synth::flat::FlatBtfBuilder;
@@ -28,7 +29,6 @@ use btf_synth::reconstruct::reconstruct_view;
 use btf_synth::reference::{ReferenceParams, Visibility, reference_view};
 use btf_synth::vdim::{VdimEncoding, VdimParams, vdim_view};
 use btf_synth::vdim_store;
-use btf_core::Filler;
 use indicatif::ProgressBar;
 use rayon::prelude::*;
 use std::collections::BTreeMap;
@@ -84,7 +84,11 @@ fn view_rgb(b: &Btf, v: usize) -> Vec<Rgb> {
 
 fn set_view(b: &mut Btf, v: usize, values: &[Rgb], size: usize) -> Result<()> {
     for l in 0..b.shape().lights {
-        let img = Image::from_data(size, size, values[l * size * size..(l + 1) * size * size].to_vec())?;
+        let img = Image::from_data(
+            size,
+            size,
+            values[l * size * size..(l + 1) * size * size].to_vec(),
+        )?;
         b.set_slice(v, l, &img)?;
     }
     Ok(())
@@ -109,7 +113,12 @@ fn build(plan: &Plan, job: &Job, rows: &mut Vec<Row>, bar: &ProgressBar) -> Resu
         samples_per_axis: plan.spp,
         visibility: Visibility::Exact,
     };
-    let r = vdim_view(&s.scene, &s.param.uv, Direction::from_degrees(0.0, 0.0), &vparams)?;
+    let r = vdim_view(
+        &s.scene,
+        &s.param.uv,
+        Direction::from_degrees(0.0, 0.0),
+        &vparams,
+    )?;
     let filler = PushPull::default();
     let mut maps = Vec::with_capacity(views.len());
     bar.set_length(views.len() as u64);
@@ -136,7 +145,15 @@ fn build(plan: &Plan, job: &Job, rows: &mut Vec<Row>, bar: &ProgressBar) -> Resu
     let mask_back = vdim_store::load_mask(&stored_mask)?;
     let view_masks = (0..views.len()).map(|v| mask_back.view_mask(v)).collect();
     let t = clock.elapsed().as_secs_f64();
-    rows.push(row(plan, job, "", "", "stage=synthesis".into(), "seconds", t));
+    rows.push(row(
+        plan,
+        job,
+        "",
+        "",
+        "stage=synthesis".into(),
+        "seconds",
+        t,
+    ));
     Ok(Data {
         views,
         lights,
@@ -152,7 +169,15 @@ fn build(plan: &Plan, job: &Job, rows: &mut Vec<Row>, bar: &ProgressBar) -> Resu
     })
 }
 
-fn row(plan: &Plan, job: &Job, representation: &str, codec: &str, setting: String, metric: &str, value: f64) -> Row {
+fn row(
+    plan: &Plan,
+    job: &Job,
+    representation: &str,
+    codec: &str,
+    setting: String,
+    metric: &str,
+    value: f64,
+) -> Row {
     Row {
         table: plan.table.clone(),
         model: job.model.to_string(),
@@ -198,7 +223,12 @@ fn measure(
                 let mm = d.m * d.m;
                 let mut out = Vec::with_capacity(nl * d.n * d.n);
                 for l in 0..nl {
-                    out.extend(reconstruct_view(&decoded[l * mm..(l + 1) * mm], d.m, &d.coords[v], d.n)?);
+                    out.extend(reconstruct_view(
+                        &decoded[l * mm..(l + 1) * mm],
+                        d.m,
+                        &d.coords[v],
+                        d.n,
+                    )?);
                 }
                 out
             }
@@ -219,7 +249,9 @@ fn measure(
 fn evaluate(d: &Data, codec: &dyn DynCodec, rep: Representation, seed: u64) -> Result<Point> {
     let input = match rep {
         Representation::Btf => EncodeInput::new(&d.btf, &d.views, &d.lights)?,
-        Representation::FbtfVdim => EncodeInput::new(&d.fbtf, &d.views, &d.lights)?.with_mask(&d.mask)?,
+        Representation::FbtfVdim => {
+            EncodeInput::new(&d.fbtf, &d.views, &d.lights)?.with_mask(&d.mask)?
+        }
     }
     .with_seed(seed);
     let clock = Instant::now();
@@ -239,7 +271,11 @@ fn evaluate(d: &Data, codec: &dyn DynCodec, rep: Representation, seed: u64) -> R
 }
 
 fn psnr(mse: f64) -> f64 {
-    if mse > 0.0 { -10.0 * mse.log10() } else { f64::INFINITY }
+    if mse > 0.0 {
+        -10.0 * mse.log10()
+    } else {
+        f64::INFINITY
+    }
 }
 
 impl Experiment for Rd {
@@ -248,8 +284,24 @@ impl Experiment for Rd {
         let d = build(plan, job, &mut rows, bar)?;
         let raw8 = (d.views.len() * d.lights.len() * d.n * d.n * 3) as f64;
         rows.push(row(plan, job, "btf", "", String::new(), "raw8_bytes", raw8));
-        rows.push(row(plan, job, "fbtf-vdim", "", String::new(), "vdim_bytes", d.vdim_bytes as f64));
-        rows.push(row(plan, job, "fbtf-vdim", "", String::new(), "mask_bytes", d.mask_bytes as f64));
+        rows.push(row(
+            plan,
+            job,
+            "fbtf-vdim",
+            "",
+            String::new(),
+            "vdim_bytes",
+            d.vdim_bytes as f64,
+        ));
+        rows.push(row(
+            plan,
+            job,
+            "fbtf-vdim",
+            "",
+            String::new(),
+            "mask_bytes",
+            d.mask_bytes as f64,
+        ));
         // The preconditioning alone: the uncompressed (f16) Flat-BTF through the stored VDIM.
         let fb = &d.fbtf;
         let (_, floor, mse) = measure(&d, Representation::FbtfVdim, |v, out| {
@@ -265,7 +317,15 @@ impl Experiment for Rd {
             ("de_var", floor.de_var),
             ("psnr", psnr(mse)),
         ] {
-            rows.push(row(plan, job, "fbtf-vdim", "none", String::new(), metric, value));
+            rows.push(row(
+                plan,
+                job,
+                "fbtf-vdim",
+                "none",
+                String::new(),
+                metric,
+                value,
+            ));
         }
         let registry = crate::codecs::registry();
         let total: usize = plan
@@ -283,9 +343,14 @@ impl Experiment for Rd {
                 let key = codec.setting();
                 for &rep in &spec.representations {
                     bar.set_message(format!("{} {} {key}", spec.name, rep.name()));
-                    let p = evaluate(&d, codec.as_ref(), rep, plan.seed)
-                        .with_context(|| format!("codec {} ({key}) on {}", spec.name, rep.name()))?;
-                    let vdim = if rep == Representation::FbtfVdim { d.vdim_bytes } else { 0 };
+                    let p = evaluate(&d, codec.as_ref(), rep, plan.seed).with_context(|| {
+                        format!("codec {} ({key}) on {}", spec.name, rep.name())
+                    })?;
+                    let vdim = if rep == Representation::FbtfVdim {
+                        d.vdim_bytes
+                    } else {
+                        0
+                    };
                     for (metric, value) in [
                         ("bytes", (p.codec_bytes + vdim) as f64),
                         ("codec_bytes", p.codec_bytes as f64),
@@ -296,7 +361,15 @@ impl Experiment for Rd {
                         ("de_var", p.error.de_var),
                         ("psnr", psnr(p.mse)),
                     ] {
-                        rows.push(row(plan, job, rep.name(), &spec.name, key.clone(), metric, value));
+                        rows.push(row(
+                            plan,
+                            job,
+                            rep.name(),
+                            &spec.name,
+                            key.clone(),
+                            metric,
+                            value,
+                        ));
                     }
                     bar.inc(1);
                 }
@@ -317,9 +390,17 @@ type Curves = BTreeMap<(String, String, String), Vec<(f64, f64, String)>>;
 
 fn curves_of(rows: &[Row]) -> Curves {
     let mut by: BTreeMap<(String, String, String, String), (f64, f64)> = BTreeMap::new();
-    for r in rows.iter().filter(|r| !r.codec.is_empty() && r.codec != "none") {
+    for r in rows
+        .iter()
+        .filter(|r| !r.codec.is_empty() && r.codec != "none")
+    {
         let e = by
-            .entry((r.model.clone(), r.codec.clone(), r.representation.clone(), r.setting.clone()))
+            .entry((
+                r.model.clone(),
+                r.codec.clone(),
+                r.representation.clone(),
+                r.setting.clone(),
+            ))
             .or_insert((f64::NAN, f64::NAN));
         match r.metric.as_str() {
             "bytes" => e.0 = r.value,
@@ -330,7 +411,10 @@ fn curves_of(rows: &[Row]) -> Curves {
     let mut curves: Curves = BTreeMap::new();
     for ((model, codec, rep, setting), (b, e)) in by {
         if b.is_finite() && e.is_finite() {
-            curves.entry((model, codec, rep)).or_default().push((b, e, setting));
+            curves
+                .entry((model, codec, rep))
+                .or_default()
+                .push((b, e, setting));
         }
     }
     for c in curves.values_mut() {
@@ -377,8 +461,19 @@ fn plot(path: &Path, curves: &Curves) -> Result<()> {
     if pts.is_empty() {
         return c.save(path);
     }
-    let lo = pts.iter().map(|p| p.0).fold(f64::INFINITY, f64::min).log10().floor();
-    let hi = pts.iter().map(|p| p.0).fold(0.0, f64::max).log10().ceil().max(lo + 1.0);
+    let lo = pts
+        .iter()
+        .map(|p| p.0)
+        .fold(f64::INFINITY, f64::min)
+        .log10()
+        .floor();
+    let hi = pts
+        .iter()
+        .map(|p| p.0)
+        .fold(0.0, f64::max)
+        .log10()
+        .ceil()
+        .max(lo + 1.0);
     let ymax_data = pts.iter().map(|p| p.1).fold(0.0, f64::max);
     let (ymax, ystep) = super::figures::nice_max(ymax_data);
     let px = |b: f64| LEFT + (b.log10() - lo) / (hi - lo) * (W as f64 - LEFT - RIGHT);
@@ -388,14 +483,26 @@ fn plot(path: &Path, curves: &Curves) -> Result<()> {
     while y <= ymax * (1.0 + 1e-9) {
         c.line((LEFT, py(y)), (W as f64 - RIGHT, py(y)), grey, 1);
         let label = super::figures::tick_label(y);
-        c.text(LEFT as i64 - 8 - Canvas::text_width(&label, 2), py(y) as i64 - 5, &label, 2, black);
+        c.text(
+            LEFT as i64 - 8 - Canvas::text_width(&label, 2),
+            py(y) as i64 - 5,
+            &label,
+            2,
+            black,
+        );
         y += ystep;
     }
     for e in lo as i64..=hi as i64 {
         let x = px(10f64.powi(e as i32));
         c.line((x, py(0.0)), (x, py(ymax)), grey, 1);
         let label = format!("1e{e}");
-        c.text(x as i64 - Canvas::text_width(&label, 2) / 2, H as i64 - BOTTOM as i64 + 8, &label, 2, black);
+        c.text(
+            x as i64 - Canvas::text_width(&label, 2) / 2,
+            H as i64 - BOTTOM as i64 + 8,
+            &label,
+            2,
+            black,
+        );
     }
     c.line((LEFT, py(0.0)), (W as f64 - RIGHT, py(0.0)), black, 2);
     c.line((LEFT, py(0.0)), (LEFT, py(ymax)), black, 2);
@@ -422,9 +529,19 @@ fn plot(path: &Path, curves: &Curves) -> Result<()> {
         }
         let lx = W as i64 - RIGHT as i64 + 12;
         if flat {
-            c.line((lx as f64, legend_y as f64 + 4.0), (lx as f64 + 20.0, legend_y as f64 + 4.0), color, 2);
+            c.line(
+                (lx as f64, legend_y as f64 + 4.0),
+                (lx as f64 + 20.0, legend_y as f64 + 4.0),
+                color,
+                2,
+            );
         } else {
-            dashed(&mut c, (lx as f64, legend_y as f64 + 4.0), (lx as f64 + 20.0, legend_y as f64 + 4.0), color);
+            dashed(
+                &mut c,
+                (lx as f64, legend_y as f64 + 4.0),
+                (lx as f64 + 20.0, legend_y as f64 + 4.0),
+                color,
+            );
         }
         c.text(lx + 26, legend_y, &format!("{codec} {rep}"), 2, black);
         legend_y += 16;
@@ -445,12 +562,24 @@ fn dashed(c: &mut Canvas, a: (f64, f64), b: (f64, f64), color: [u8; 3]) {
 
 fn square(c: &mut Canvas, (x, y): (f64, f64), color: [u8; 3]) {
     let r = 3.0;
-    for (a, b) in [((-r, -r), (r, -r)), ((r, -r), (r, r)), ((r, r), (-r, r)), ((-r, r), (-r, -r))] {
+    for (a, b) in [
+        ((-r, -r), (r, -r)),
+        ((r, -r), (r, r)),
+        ((r, r), (-r, r)),
+        ((-r, r), (-r, -r)),
+    ] {
         c.line((x + a.0, y + a.1), (x + b.0, y + b.1), color, 1);
     }
 }
 
-fn value(rows: &[Row], model: &str, rep: &str, codec: &str, setting: &str, metric: &str) -> Option<f64> {
+fn value(
+    rows: &[Row],
+    model: &str,
+    rep: &str,
+    codec: &str,
+    setting: &str,
+    metric: &str,
+) -> Option<f64> {
     rows.iter()
         .find(|r| {
             r.model == model
@@ -483,9 +612,14 @@ fn report(plan: &Plan, rows: &[Row]) -> String {
     let mut models: Vec<&String> = rows.iter().map(|r| &r.model).collect();
     models.sort();
     models.dedup();
-    let _ = writeln!(md, "## Preconditioning alone\n\n| model | raw 8-bit bytes | VDIM bytes | ΔE mean of uncompressed Flat-BTF ∘ VDIM | ΔE max |\n| --- | ---: | ---: | ---: | ---: |");
+    let _ = writeln!(
+        md,
+        "## Preconditioning alone\n\n| model | raw 8-bit bytes | VDIM bytes | ΔE mean of uncompressed Flat-BTF ∘ VDIM | ΔE max |\n| --- | ---: | ---: | ---: | ---: |"
+    );
     for m in &models {
-        let g = |rep: &str, codec: &str, metric: &str| value(rows, m, rep, codec, "", metric).unwrap_or(f64::NAN);
+        let g = |rep: &str, codec: &str, metric: &str| {
+            value(rows, m, rep, codec, "", metric).unwrap_or(f64::NAN)
+        };
         let _ = writeln!(
             md,
             "| {m} | {:.0} | {:.0} | {:.3} | {:.2} |",
@@ -530,24 +664,36 @@ fn report(plan: &Plan, rows: &[Row]) -> String {
         for (b, e, setting) in pts {
             match at_bytes(btf, *b) {
                 Some(eb) => {
-                    let _ = writeln!(md, "| {m} | {codec} | {setting} | {b:.0} | {e:.3} | {eb:.3} | {:.2} |", e / eb);
+                    let _ = writeln!(
+                        md,
+                        "| {m} | {codec} | {setting} | {b:.0} | {e:.3} | {eb:.3} | {:.2} |",
+                        e / eb
+                    );
                     if cross.is_none() && eb < *e {
                         cross = Some(*b);
                     }
                 }
                 None => {
-                    let _ = writeln!(md, "| {m} | {codec} | {setting} | {b:.0} | {e:.3} | — | — |");
+                    let _ = writeln!(
+                        md,
+                        "| {m} | {codec} | {setting} | {b:.0} | {e:.3} | — | — |"
+                    );
                 }
             }
         }
         crossovers.push((m.clone(), codec.clone(), cross));
     }
-    let _ = writeln!(md, "\n## Crossover (size from which BTF input wins)\n\n| model | codec | crossover bytes |\n| --- | --- | ---: |");
+    let _ = writeln!(
+        md,
+        "\n## Crossover (size from which BTF input wins)\n\n| model | codec | crossover bytes |\n| --- | --- | ---: |"
+    );
     for (m, codec, cross) in crossovers {
         let _ = writeln!(
             md,
             "| {m} | {codec} | {} |",
-            cross.map_or("none in the measured range".to_string(), |b| format!("{b:.0}"))
+            cross.map_or("none in the measured range".to_string(), |b| format!(
+                "{b:.0}"
+            ))
         );
     }
     md
@@ -576,7 +722,10 @@ mod tests {
         // Raw f16 of the Flat-BTF is no better than the preconditioning floor (within f16).
         let floor = get("fbtf-vdim", "none", "", "de_mean");
         let f16 = get("fbtf-vdim", "raw", "precision=f16", "de_mean");
-        assert!((f16 - floor).abs() < 0.05 + 0.05 * floor, "{f16} vs {floor}");
+        assert!(
+            (f16 - floor).abs() < 0.05 + 0.05 * floor,
+            "{f16} vs {floor}"
+        );
         // More PCA components: more bytes, less error, on both inputs.
         for rep in ["btf", "fbtf-vdim"] {
             let s1 = "components=1;mask=weighted;precision=f16";

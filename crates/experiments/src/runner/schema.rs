@@ -468,17 +468,30 @@ pub fn parse(text: &str, path: &Path, scale: Scale) -> Result<Plan, PlanError> {
         ));
     }
     let frames = pick_int(&q.frames, &raw.frames, "frames", 1..=100_000, 200, 5)?;
-    let image_size = pick_int(&q.image_size, &raw.image_size, "image_size", 16..=8192, 800, 128)?;
-    let packed = match if quick { q.packed.as_ref() } else { raw.packed.as_ref() } {
-        Some(v) => match ctx.sampling(v, "packed")? {
-            g @ Sampling::Grid { .. } => g,
-            other => {
-                return Err(ctx.err(
+    let image_size = pick_int(
+        &q.image_size,
+        &raw.image_size,
+        "image_size",
+        16..=8192,
+        800,
+        128,
+    )?;
+    let packed = match if quick {
+        q.packed.as_ref()
+    } else {
+        raw.packed.as_ref()
+    } {
+        Some(v) => {
+            match ctx.sampling(v, "packed")? {
+                g @ Sampling::Grid { .. } => g,
+                other => {
+                    return Err(ctx.err(
                     &v.span(),
                     format!("key 'packed': invalid value {other} (expected a grid, e.g. 'grid:8x16@80')"),
                 ));
+                }
             }
-        },
+        }
         None => Sampling::Grid {
             polar: if quick { 3 } else { 8 },
             azimuth: if quick { 6 } else { 16 },
@@ -531,7 +544,11 @@ fn codec_spec(ctx: &Ctx<'_>, c: &RawCodec, quick: bool) -> Result<CodecSpec, Pla
             ),
         ));
     }
-    let base = c.params.as_ref().map(|p| p.get_ref().clone()).unwrap_or_default();
+    let base = c
+        .params
+        .as_ref()
+        .map(|p| p.get_ref().clone())
+        .unwrap_or_default();
     let mut settings = Vec::new();
     match &c.sweep {
         None => settings.push(base.clone()),
@@ -562,7 +579,11 @@ fn codec_spec(ctx: &Ctx<'_>, c: &RawCodec, quick: bool) -> Result<CodecSpec, Pla
     }
     for s in &settings {
         registry.create(&name, s.clone()).map_err(|e| {
-            let at = c.sweep.as_ref().map(|x| x.span()).or(c.params.as_ref().map(|x| x.span()));
+            let at = c
+                .sweep
+                .as_ref()
+                .map(|x| x.span())
+                .or(c.params.as_ref().map(|x| x.span()));
             ctx.err(&at.unwrap_or(span.clone()), format!("codec {name:?}: {e}"))
         })?;
     }

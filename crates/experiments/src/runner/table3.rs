@@ -50,8 +50,8 @@ fn view_filled(a: &Abrdf, lights: usize) -> Abrdf {
         for l in 0..lights {
             let mut mean = [0.0f32; 3];
             for (v, _) in a.defined.iter().enumerate().filter(|(_, d)| **d) {
-                for k in 0..3 {
-                    mean[k] += a.values[v * lights + l][k] / count as f32;
+                for (m, x) in mean.iter_mut().zip(a.values[v * lights + l]) {
+                    *m += x / count as f32;
                 }
             }
             for (v, _) in a.defined.iter().enumerate().filter(|(_, d)| !**d) {
