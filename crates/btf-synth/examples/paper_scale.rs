@@ -19,9 +19,9 @@ use std::time::Instant;
 use btf_core::{Direction, PushPull, Sampling};
 use btf_meso::{Model, ModelParams};
 use btf_synth::Scene;
-use btf_synth::flat::FlatBtfBuilder;
+use btf_synth::flat::{FlatBtfBuilder, FlatViewData};
 use btf_synth::pipeline::{ViewError, compare_lab, compare_view, lab_view, reconstruct};
-use btf_synth::reference::{ReferenceParams, Visibility, reference_view};
+use btf_synth::reference::{ReferenceData, ReferenceParams, Visibility, reference_view_into};
 use btf_synth::vdim::{VdimParams, vdim_view};
 
 type AnyResult<T> = Result<T, Box<dyn std::error::Error>>;
@@ -213,15 +213,26 @@ fn main() -> AnyResult<()> {
         let mut rings: BTreeMap<i64, ViewError> = BTreeMap::new();
         let mut invisible = 0usize;
         let mut holes = 0usize;
+        // Buffers reused across views.
+        let mut reference = ReferenceData {
+            values: Vec::new(),
+            invisible_samples: 0,
+        };
+        let mut sm = reference.clone();
+        let mut flat = FlatViewData {
+            direction: views[0],
+            values: Vec::new(),
+            mask: Vec::new(),
+        };
         for &v in &views {
             let t0 = Watch::start();
-            let reference = reference_view(&scene, v, &lights, &params)?;
+            reference_view_into(&scene, v, &lights, &params, &mut reference)?;
             t0.add_to(&mut t.reference);
             invisible += reference.invisible_samples;
             let mut ref_lab = None;
             if let Some(res) = args.compare_shadowmap {
                 let t0 = Watch::start();
-                let sm = reference_view(
+                reference_view_into(
                     &scene,
                     v,
                     &lights,
@@ -229,6 +240,7 @@ fn main() -> AnyResult<()> {
                         visibility: Visibility::ShadowMap { resolution: res },
                         ..params
                     },
+                    &mut sm,
                 )?;
                 t0.add_to(&mut t.shadowmap);
                 let t0 = Watch::start();
@@ -238,18 +250,18 @@ fn main() -> AnyResult<()> {
                 ref_lab = Some(lab);
             }
             let t0 = Watch::start();
-            let flat = builder.view(v)?;
+            builder.view_into(v, &mut flat)?;
             t0.add_to(&mut t.flat);
             holes += flat.mask.iter().filter(|d| !**d).count();
             let t0 = Watch::start();
-            let filled = builder.fill(&flat, &filler);
+            builder.fill_push_pull_in_place(&mut flat, &filler);
             t0.add_to(&mut t.fill);
-            drop(flat);
+            let filled = &flat.values;
             let t0 = Watch::start();
             let vdim = vdim_view(&scene, &param.uv, v, &vparams)?;
             t0.add_to(&mut t.vdim);
             let t0 = Watch::start();
-            let recon = reconstruct(&filled, m, &vdim, n, lights.len())?;
+            let recon = reconstruct(filled, m, &vdim, n, lights.len())?;
             let err = match &ref_lab {
                 Some(lab) => compare_lab(lab, &recon, None)?,
                 None => compare_view(&reference.values, &recon)?,

@@ -86,12 +86,19 @@ pub struct Shader<'a> {
     brdf: &'a Brdf,
     /// Phong: lobe taken as 0 for `r.v <= rv_min` (0 = exact).
     rv_min: f64,
+    /// Phong: the exponent when it is a whole number in 1..=64 (then `r.v^e` is computed by
+    /// repeated squaring, within a few f64 ulps of `powf`), else 0 (`powf`).
+    int_exp: u32,
 }
 
 impl<'a> Shader<'a> {
     /// The exact evaluator (no cutoff).
     pub fn exact(brdf: &'a Brdf) -> Self {
-        Self { brdf, rv_min: 0.0 }
+        Self {
+            brdf,
+            rv_min: 0.0,
+            int_exp: 0,
+        }
     }
 
     /// The evaluator with the Phong lobe cutoff [`LOBE_CUTOFF`].
@@ -107,7 +114,19 @@ impl<'a> Shader<'a> {
             }
             _ => 0.0,
         };
-        Self { brdf, rv_min }
+        let int_exp = match brdf {
+            Brdf::Phong { exponent, .. }
+                if exponent.fract() == 0.0 && (1.0..=64.0).contains(exponent) =>
+            {
+                *exponent as u32
+            }
+            _ => 0,
+        };
+        Self {
+            brdf,
+            rv_min,
+            int_exp,
+        }
     }
 
     /// `pi * f_r` from the dot products `n.l`, `n.v`, `l.v`.
@@ -121,7 +140,12 @@ impl<'a> Shader<'a> {
                 let rv = (2.0 * nl * nv - lv).clamp(0.0, 1.0);
                 let lobe = if rv > self.rv_min {
                     let e = f64::from(exponent.clamp(0.0, MAX_EXPONENT));
-                    ((e + 2.0) * 0.5 * rv.powf(e)).min(MAX_LOBE)
+                    let p = if self.int_exp > 0 {
+                        pow_int(rv, self.int_exp)
+                    } else {
+                        rv.powf(e)
+                    };
+                    ((e + 2.0) * 0.5 * p).min(MAX_LOBE)
                 } else {
                     0.0
                 };
@@ -155,6 +179,23 @@ impl<'a> Shader<'a> {
             return [0.0; 3];
         }
         self.pi_f(albedo, nl, nv, lv).map(|c| (c * cos_l) as f32)
+    }
+}
+
+/// `x^k` by repeated squaring (k >= 1).
+#[inline]
+fn pow_int(x: f64, mut k: u32) -> f64 {
+    let mut base = x;
+    let mut acc = 1.0;
+    loop {
+        if k & 1 == 1 {
+            acc *= base;
+        }
+        k >>= 1;
+        if k == 0 {
+            return acc;
+        }
+        base *= base;
     }
 }
 

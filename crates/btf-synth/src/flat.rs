@@ -6,6 +6,7 @@
 //! visible from the view are 0 unless a hole filler is given; the mask says which are defined.
 
 use btf_core::Direction;
+use btf_core::PushPull;
 use btf_core::fill::Filler;
 use btf_core::tensor::ImageMask;
 use btf_meso::Rgb;
@@ -14,7 +15,9 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use crate::brdf::Shader;
+use crate::direct::{self, BlockVisibility, Sample};
 use crate::error::{Result, SynthError, check_direction};
+use crate::fill_view::PushPullPlan;
 use crate::parallel::ParallelCaster;
 use crate::scene::{Scene, SurfacePoint};
 
@@ -125,6 +128,15 @@ fn seen_mask(
                 .is_some_and(|p| scene.faces(p, d) && caster.sees(p))
         })
         .collect()
+}
+
+/// The per-light shadow masks of the texel points as the kernel's visibility.
+struct LitMasks<'a>(&'a [Vec<bool>]);
+
+impl BlockVisibility for LitMasks<'_> {
+    fn lit_block(&self, li: usize, first: usize, _: &[Sample], _: &[f64], lit: &mut [bool]) {
+        lit.copy_from_slice(&self.0[li][first..first + lit.len()]);
+    }
 }
 
 /// One view of a Flat-BTF.
@@ -238,7 +250,62 @@ impl<'a> FlatBtfBuilder<'a> {
         Ok(self.view_keyed(v, crate::reference::view_key(v)))
     }
 
+    /// [`FlatBtfBuilder::view`] into `out`, reusing its buffers (no allocation of the
+    /// `lights * M * M` values after the first view of a run).
+    pub fn view_into(&self, v: Direction, out: &mut FlatViewData) -> Result<()> {
+        check_direction("view", v)?;
+        self.view_keyed_into(v, crate::reference::view_key(v), out);
+        Ok(())
+    }
+
     fn view_keyed(&self, view: Direction, vkey: u64) -> FlatViewData {
+        let mut out = FlatViewData {
+            direction: view,
+            values: Vec::new(),
+            mask: Vec::new(),
+        };
+        self.view_keyed_into(view, vkey, &mut out);
+        out
+    }
+
+    fn view_keyed_into(&self, view: Direction, vkey: u64, out: &mut FlatViewData) {
+        if self.scene.indirect().bounces > 0 {
+            *out = self.view_keyed_pairs(view, vkey);
+            return;
+        }
+        let scene = self.scene;
+        let m = self.m;
+        let v = DVec3::from_array(view.to_vec());
+        let caster = ParallelCaster::new(scene.tracer(), v);
+        let mask = seen_mask(scene, &self.points, v, &caster);
+        let shader = Shader::new(&scene.material().brdf);
+        // Texels outside the mask shade to 0 (zero normals), as the per-pair loop leaves them.
+        let samples: Vec<Sample> = self
+            .points
+            .par_iter()
+            .zip(mask.par_iter())
+            .map(|(p, &seen)| Sample::new(p.as_ref().filter(|_| seen), v))
+            .collect();
+        // Every value is written by the kernel: only growth needs initializing.
+        let len = self.lights.len() * m * m;
+        out.values.truncate(len);
+        out.values.resize(len, [0.0; 3]);
+        // `lit` includes the facing test the kernel repeats.
+        direct::shade(
+            &samples,
+            1,
+            &self.lights,
+            v,
+            &shader,
+            &mut out.values,
+            &LitMasks(&self.lit),
+        );
+        out.direction = view;
+        out.mask = mask;
+    }
+
+    /// The per-(texel, light) loop (indirect light; the oracle of the kernel in the tests).
+    pub(crate) fn view_keyed_pairs(&self, view: Direction, vkey: u64) -> FlatViewData {
         let scene = self.scene;
         let m = self.m;
         let v = DVec3::from_array(view.to_vec());
@@ -311,6 +378,32 @@ impl<'a> FlatBtfBuilder<'a> {
                 }
             });
         out
+    }
+}
+
+impl FlatBtfBuilder<'_> {
+    /// [`FlatBtfBuilder::fill`] with btf-core's push-pull, the same values (within f32
+    /// rounding of nothing: the same operations) at a fraction of the cost: the pyramid
+    /// weights of the view's mask are computed once ([`PushPullPlan`]) and applied to every
+    /// light image, in parallel over lights. An image with a non-finite defined value, or a
+    /// view with no defined texel, keeps its unfilled values.
+    pub fn fill_push_pull(&self, data: &FlatViewData, filler: &PushPull) -> Vec<Rgb> {
+        let mut out = data.clone();
+        self.fill_push_pull_in_place(&mut out, filler);
+        out.values
+    }
+
+    /// [`FlatBtfBuilder::fill_push_pull`] in place: fills the holes of `data.values`
+    /// (no copy of the view).
+    pub fn fill_push_pull_in_place(&self, data: &mut FlatViewData, filler: &PushPull) {
+        let m = self.m;
+        if data.mask.len() != m * m || !data.values.len().is_multiple_of(m * m) {
+            return;
+        }
+        if let Ok(plan) = PushPullPlan::new(filler, m, m, &data.mask) {
+            // A failing slice is left unchanged by the plan (its unfilled values).
+            let _ = plan.fill_slices(&mut data.values);
+        }
     }
 }
 

@@ -30,7 +30,16 @@
 //!
 //! Shading evaluates the BRDF from the dot products `n.l`, `n.v`, `l.v` ([`brdf::Shader`]):
 //! `l.v` once per (view, light), `n.v` once per (view, point); Phong lobes below
-//! [`brdf::LOBE_CUTOFF`] skip `pow`.
+//! [`brdf::LOBE_CUTOFF`] skip `pow`, whole Phong exponents use repeated squaring. Direct
+//! light of the reference and the Flat-BTF goes through one kernel (`direct`, private):
+//! the view's samples in one compact array, processed in blocks of 4096 samples × all lights,
+//! with per-light visibility decided a block at a time (shadow-map depths gathered without
+//! branches, from cached block bounds first). Output buffers are reused across views
+//! ([`reference::reference_view_into`], [`flat::FlatBtfBuilder::view_into`]).
+//!
+//! Hole filling of a Flat-BTF view: [`fill_view::PushPullPlan`] computes the push-pull weights
+//! of the view's mask once and fills all its light images with btf-core's
+//! [`btf_core::PushPull`] semantics exactly ([`flat::FlatBtfBuilder::fill_push_pull`]).
 //!
 //! Values are `pi f_r max(0, n.l) visibility` ([`brdf`]): a white Lambertian lit from the
 //! zenith is 1.0.
@@ -43,6 +52,9 @@
 //! (same first hit, same shadow-ray epsilon and ignored triangle), tested on a non-height-field
 //! model; the caster's memory is O(triangles) per direction (about 12 grid entries per triangle).
 //! Architecture invariant: every stage streams view by view; nothing holds the 6D tensor.
+//! Architecture invariant: the direct-light kernel gives the values of the per-(texel, light)
+//! loop it replaced (kept for indirect light and as the test oracle) within float rounding,
+//! and the shared-mask push-pull equals btf-core's per-image push-pull (tested).
 //! Architecture invariant: undefined values are carried by masks, never NaN; every value
 //! produced is finite (grazing directions included).
 //!
@@ -72,7 +84,9 @@
 
 pub mod brdf;
 pub mod bvh;
+mod direct;
 pub mod error;
+pub mod fill_view;
 pub mod flat;
 pub mod packed;
 pub mod parallel;
@@ -93,6 +107,8 @@ mod tests;
 mod tests_fast;
 #[cfg(test)]
 mod tests_pipeline;
+#[cfg(test)]
+mod tests_speed;
 
 pub use error::{Result, SynthError};
 pub use scene::{Indirect, Scene, SurfacePoint};

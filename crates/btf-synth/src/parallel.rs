@@ -380,11 +380,17 @@ impl ParallelCaster {
     /// [`PeriodicTracer::sees`] (the shading normal is the caller's business).
     #[inline]
     pub fn sees(&self, p: &SurfacePoint) -> bool {
-        if p.geometric_normal.dot(self.dir) <= 0.0 {
+        self.sees_at(p.position, p.geometric_normal, p.triangle)
+    }
+
+    /// [`ParallelCaster::sees`] from the point's position, geometric normal and triangle.
+    #[inline]
+    pub fn sees_at(&self, position: DVec3, geometric_normal: DVec3, triangle: u32) -> bool {
+        if geometric_normal.dot(self.dir) <= 0.0 {
             return false;
         }
-        let o = p.position + p.geometric_normal * self.eps;
-        !self.blocked(o, p.triangle)
+        let o = position + geometric_normal * self.eps;
+        !self.blocked(o, triangle)
     }
 
     /// Whether the ray `o + t dir`, `t > 0`, hits a triangle (other than `ignore` in copy (0, 0)).

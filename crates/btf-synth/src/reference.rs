@@ -12,6 +12,7 @@ use rayon::prelude::*;
 use std::sync::Arc;
 
 use crate::brdf::Shader;
+use crate::direct::{self, BlockVisibility, Sample};
 use crate::error::{Result, SynthError, check_direction};
 use crate::parallel::ParallelCaster;
 use crate::scene::{Scene, SurfacePoint};
@@ -103,6 +104,37 @@ pub struct ReferenceView<'a> {
 /// A traced primary subsample: `None` = miss or back-facing.
 type Primary = Option<SurfacePoint>;
 
+/// The primary subsamples of one view as shading samples of the direct-light kernel (same
+/// order and hits as [`primaries`]) and the number of invisible ones.
+fn primary_samples(scene: &Scene, v: DVec3, n: usize, s: usize) -> (Vec<Sample>, usize) {
+    let caster = ParallelCaster::new(scene.tracer(), v);
+    let per_texel = s * s;
+    let mut out = vec![Sample::NONE; n * n * per_texel];
+    let invisible: usize = out
+        .par_chunks_mut(n * per_texel)
+        .enumerate()
+        .map(|(row, chunk)| {
+            let mut missed = 0;
+            for col in 0..n {
+                for b in 0..s {
+                    for a in 0..s {
+                        let x = (col as f64 + (a as f64 + 0.5) / s as f64) / n as f64;
+                        let y = (row as f64 + (b as f64 + 0.5) / s as f64) / n as f64;
+                        let p = caster
+                            .first_hit(scene.tracer(), x, y)
+                            .map(|h| scene.surface(&h))
+                            .filter(|p| scene.faces(p, v));
+                        missed += usize::from(p.is_none());
+                        chunk[col * per_texel + b * s + a] = Sample::new(p.as_ref(), v);
+                    }
+                }
+            }
+            missed
+        })
+        .sum();
+    (out, invisible)
+}
+
 /// Traces the primary subsamples of one view (texel-major, S*S per texel) with the exact
 /// parallel-ray caster of the view.
 pub(crate) fn primaries(scene: &Scene, v: DVec3, n: usize, s: usize) -> Vec<Primary> {
@@ -139,13 +171,13 @@ pub struct ReferenceData {
 }
 
 /// Per-light visibility oracles of a reference computation.
-enum LightVisibility {
+pub(crate) enum LightVisibility {
     Exact(Vec<Arc<ParallelCaster>>),
     Maps(Vec<Arc<ShadowMap>>),
 }
 
 impl LightVisibility {
-    fn new(scene: &Scene, lights: &[DVec3], params: &ReferenceParams) -> Self {
+    pub(crate) fn new(scene: &Scene, lights: &[DVec3], params: &ReferenceParams) -> Self {
         match params.visibility {
             Visibility::Exact => Self::Exact(scene.casters(lights)),
             Visibility::ShadowMap { resolution } => Self::Maps(
@@ -162,6 +194,22 @@ impl LightVisibility {
         match self {
             Self::Exact(c) => c[li].sees(p),
             Self::Maps(m) => m[li].lit(p),
+        }
+    }
+}
+
+impl BlockVisibility for LightVisibility {
+    fn lit_block(&self, li: usize, _: usize, samples: &[Sample], gl: &[f64], lit: &mut [bool]) {
+        match self {
+            Self::Exact(c) => {
+                let c = &c[li];
+                for ((s, g), out) in samples.iter().zip(gl).zip(lit) {
+                    if *g > 0.0 {
+                        *out = c.sees_at(s.position, s.ng, s.triangle);
+                    }
+                }
+            }
+            Self::Maps(m) => m[li].lit_block(samples, gl, lit),
         }
     }
 }
@@ -194,16 +242,27 @@ pub fn reference_view(
     lights: &[Direction],
     params: &ReferenceParams,
 ) -> Result<ReferenceData> {
+    let mut out = ReferenceData {
+        values: Vec::new(),
+        invisible_samples: 0,
+    };
+    reference_view_into(scene, view, lights, params, &mut out)?;
+    Ok(out)
+}
+
+/// [`reference_view`] into `out`, reusing its buffer (no allocation of the `lights * N * N`
+/// values after the first view of a run).
+pub fn reference_view_into(
+    scene: &Scene,
+    view: Direction,
+    lights: &[Direction],
+    params: &ReferenceParams,
+    out: &mut ReferenceData,
+) -> Result<()> {
     let lvec = check_inputs(params, &[view], lights)?;
     let vis = LightVisibility::new(scene, &lvec, params);
-    Ok(render_view(
-        scene,
-        view_key(view),
-        view,
-        &lvec,
-        params,
-        &vis,
-    ))
+    render_view_into(scene, view_key(view), view, &lvec, params, &vis, out);
+    Ok(())
 }
 
 /// A deterministic per-view key of the indirect-light sample sequence.
@@ -212,7 +271,37 @@ pub(crate) fn view_key(view: Direction) -> u64 {
     h.next_u64()
 }
 
-fn render_view(
+/// One view into `out`: the light-tiled kernel of [`crate::direct`] for direct light, the
+/// per-pair loop [`render_view`] when indirect light is on.
+fn render_view_into(
+    scene: &Scene,
+    view_key: u64,
+    view: Direction,
+    lights: &[DVec3],
+    params: &ReferenceParams,
+    vis: &LightVisibility,
+    out: &mut ReferenceData,
+) {
+    if scene.indirect().bounces > 0 {
+        *out = render_view(scene, view_key, view, lights, params, vis);
+        return;
+    }
+    let n = params.resolution;
+    let s = params.samples_per_axis;
+    let v = DVec3::from_array(view.to_vec());
+    let (samples, invisible) = primary_samples(scene, v, n, s);
+    let shader = Shader::new(&scene.material().brdf);
+    let len = lights.len() * n * n;
+    // Every value is written by the kernel: only growth needs initializing.
+    out.values.truncate(len);
+    out.values.resize(len, [0.0; 3]);
+    direct::shade(&samples, s * s, lights, v, &shader, &mut out.values, vis);
+    out.invisible_samples = invisible;
+}
+
+/// The per-(texel, light) loop over `Option<SurfacePoint>` primaries (indirect light; the
+/// oracle of the direct-light kernel in the tests).
+pub(crate) fn render_view(
     scene: &Scene,
     view_key: u64,
     view: Direction,
@@ -294,8 +383,20 @@ where
 {
     let lvec = check_inputs(params, views, lights)?;
     let vis = LightVisibility::new(scene, &lvec, params);
+    let mut data = ReferenceData {
+        values: Vec::new(),
+        invisible_samples: 0,
+    };
     for (vi, view) in views.iter().enumerate() {
-        let data = render_view(scene, view_key(*view), *view, &lvec, params, &vis);
+        render_view_into(
+            scene,
+            view_key(*view),
+            *view,
+            &lvec,
+            params,
+            &vis,
+            &mut data,
+        );
         let block = ReferenceView {
             view: vi,
             direction: *view,

@@ -282,7 +282,10 @@ impl VdimEncoding {
                 expected: ">= 1",
             });
         }
-        for (what, len) in [("VDIM distances", distance.len()), ("VDIM directions δ", delta.len())] {
+        for (what, len) in [
+            ("VDIM distances", distance.len()),
+            ("VDIM directions δ", delta.len()),
+        ] {
             if len != directions.len() * nn {
                 return Err(SynthError::Length {
                     what,
@@ -291,7 +294,9 @@ impl VdimEncoding {
                 });
             }
         }
-        let finite = reference.iter().all(|r| r[0].is_finite() && r[1].is_finite())
+        let finite = reference
+            .iter()
+            .all(|r| r[0].is_finite() && r[1].is_finite())
             && distance.iter().all(|d| d.is_finite() && *d >= 0.0)
             && delta.iter().all(|d| d[0].is_finite() && d[1].is_finite());
         if !finite {

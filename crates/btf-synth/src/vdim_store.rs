@@ -87,7 +87,13 @@ fn png_plane(width: usize, height: usize, bits: u8, data: &[u16]) -> Vec<u8> {
     out
 }
 
-fn read_plane(bytes: &[u8], width: usize, height: usize, bits: u8, what: &'static str) -> Result<Vec<u16>> {
+fn read_plane(
+    bytes: &[u8],
+    width: usize,
+    height: usize,
+    bits: u8,
+    what: &'static str,
+) -> Result<Vec<u16>> {
     let depth = if bits <= 8 { 1 } else { 2 };
     let expected = width * height * depth;
     let mut dec = png::Decoder::new_with_limits(
@@ -97,7 +103,9 @@ fn read_plane(bytes: &[u8], width: usize, height: usize, bits: u8, what: &'stati
         },
     );
     dec.set_transformations(png::Transformations::IDENTITY);
-    let mut reader = dec.read_info().map_err(|e| corrupt(what, e, "a PNG plane"))?;
+    let mut reader = dec
+        .read_info()
+        .map_err(|e| corrupt(what, e, "a PNG plane"))?;
     let info = reader.info();
     let want_depth = if bits <= 8 {
         png::BitDepth::Eight
@@ -110,7 +118,10 @@ fn read_plane(bytes: &[u8], width: usize, height: usize, bits: u8, what: &'stati
     {
         return Err(corrupt(
             what,
-            format!("{}x{} {:?} {:?}", info.width, info.height, info.color_type, info.bit_depth),
+            format!(
+                "{}x{} {:?} {:?}",
+                info.width, info.height, info.color_type, info.bit_depth
+            ),
             format!("{width}x{height} grayscale {want_depth:?}"),
         ));
     }
@@ -121,7 +132,9 @@ fn read_plane(bytes: &[u8], width: usize, height: usize, bits: u8, what: &'stati
     Ok(if depth == 1 {
         buf.iter().map(|&b| u16::from(b)).collect()
     } else {
-        buf.chunks_exact(2).map(|c| u16::from_be_bytes([c[0], c[1]])).collect()
+        buf.chunks_exact(2)
+            .map(|c| u16::from_be_bytes([c[0], c[1]]))
+            .collect()
     })
 }
 
@@ -174,7 +187,9 @@ pub fn store(enc: &VdimEncoding, storage: VdimStorage) -> Result<Vec<u8>> {
                 let (lo, hi) = enc
                     .reference
                     .iter()
-                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), r| (a.min(r[axis]), b.max(r[axis])));
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), r| {
+                        (a.min(r[axis]), b.max(r[axis]))
+                    });
                 let (lo, hi) = (lo as f32, (hi as f32).max(lo as f32 + 1e-6));
                 out.extend_from_slice(&lo.to_le_bytes());
                 out.extend_from_slice(&hi.to_le_bytes());
@@ -182,7 +197,11 @@ pub fn store(enc: &VdimEncoding, storage: VdimStorage) -> Result<Vec<u8>> {
                 planes.push(
                     enc.reference
                         .iter()
-                        .map(|r| ((r[axis] - f64::from(lo)) * scale).round().clamp(0.0, 65535.0) as u16)
+                        .map(|r| {
+                            ((r[axis] - f64::from(lo)) * scale)
+                                .round()
+                                .clamp(0.0, 65535.0) as u16
+                        })
                         .collect::<Vec<u16>>(),
                 );
             }
@@ -197,7 +216,11 @@ pub fn store(enc: &VdimEncoding, storage: VdimStorage) -> Result<Vec<u8>> {
     let dq: Vec<u16> = enc
         .distance
         .iter()
-        .map(|&d| (f64::from(d) / f64::from(dmax) * levels).round().clamp(0.0, levels) as u16)
+        .map(|&d| {
+            (f64::from(d) / f64::from(dmax) * levels)
+                .round()
+                .clamp(0.0, levels) as u16
+        })
         .collect();
     block(&mut out, &png_plane(n, views * n, bits, &dq));
     let full = f64::from(1u32 << bits);
@@ -222,7 +245,11 @@ struct Reader<'a> {
 impl<'a> Reader<'a> {
     fn take(&mut self, n: usize, what: &'static str) -> Result<&'a [u8]> {
         if self.b.len() - self.pos < n {
-            return Err(corrupt(what, format!("{} bytes left", self.b.len() - self.pos), format!("{n} bytes")));
+            return Err(corrupt(
+                what,
+                format!("{} bytes left", self.b.len() - self.pos),
+                format!("{n} bytes"),
+            ));
         }
         let s = &self.b[self.pos..self.pos + n];
         self.pos += n;
@@ -259,12 +286,20 @@ pub fn load(bytes: &[u8]) -> Result<VdimEncoding> {
     let n = r.u32("resolution")? as usize;
     let views = r.u32("view count")? as usize;
     if !(1..=8192).contains(&n) || !(1..=65536).contains(&views) {
-        return Err(corrupt("resolution × views", format!("{n} × {views}"), "1..=8192 × 1..=65536"));
+        return Err(corrupt(
+            "resolution × views",
+            format!("{n} × {views}"),
+            "1..=8192 × 1..=65536",
+        ));
     }
     let head = r.take(2, "precision")?;
     let (prec, bits) = (head[0], head[1]);
     if prec > 1 || !(8..=16).contains(&bits) {
-        return Err(corrupt("precision / delta bits", format!("{prec} / {bits}"), "0 or 1 / 8..=16"));
+        return Err(corrupt(
+            "precision / delta bits",
+            format!("{prec} / {bits}"),
+            "0 or 1 / 8..=16",
+        ));
     }
     let mut directions = Vec::with_capacity(views.min(r.b.len() / 8));
     for _ in 0..views {
@@ -281,7 +316,10 @@ pub fn load(bytes: &[u8]) -> Result<VdimEncoding> {
                 dst[axis] = f64::from(half::f16::from_bits(q).to_f32());
             }
         }
-        if reference.iter().any(|x| !(x[0].is_finite() && x[1].is_finite())) {
+        if reference
+            .iter()
+            .any(|x| !(x[0].is_finite() && x[1].is_finite()))
+        {
             return Err(corrupt("R plane", "a non-finite f16", "finite coordinates"));
         }
     } else {
@@ -314,7 +352,11 @@ pub fn load(bytes: &[u8]) -> Result<VdimEncoding> {
         })
         .collect();
     if r.pos != bytes.len() {
-        return Err(corrupt("stream end", format!("{} trailing bytes", bytes.len() - r.pos), "none"));
+        return Err(corrupt(
+            "stream end",
+            format!("{} trailing bytes", bytes.len() - r.pos),
+            "none",
+        ));
     }
     VdimEncoding::from_parts(n, reference, directions, distance, delta)
 }
@@ -362,7 +404,11 @@ pub fn load_mask(bytes: &[u8]) -> Result<btf_core::Mask> {
     let v = r.u32("mask views")? as usize;
     let m = r.u32("mask resolution")? as usize;
     if !(1..=65536).contains(&v) || !(1..=8192).contains(&m) {
-        return Err(corrupt("mask views × resolution", format!("{v} × {m}"), "1..=65536 × 1..=8192"));
+        return Err(corrupt(
+            "mask views × resolution",
+            format!("{v} × {m}"),
+            "1..=65536 × 1..=8192",
+        ));
     }
     let png_bytes = r.block("mask plane")?;
     if r.pos != bytes.len() {
@@ -371,17 +417,29 @@ pub fn load_mask(bytes: &[u8]) -> Result<btf_core::Mask> {
     let row_bytes = m.div_ceil(8);
     let mut dec = png::Decoder::new_with_limits(
         Cursor::new(png_bytes),
-        png::Limits { bytes: row_bytes * v * m + (1 << 20) },
+        png::Limits {
+            bytes: row_bytes * v * m + (1 << 20),
+        },
     );
     dec.set_transformations(png::Transformations::IDENTITY);
-    let mut reader = dec.read_info().map_err(|e| corrupt("mask plane", e, "a PNG"))?;
+    let mut reader = dec
+        .read_info()
+        .map_err(|e| corrupt("mask plane", e, "a PNG"))?;
     let info = reader.info();
-    if (info.width as usize, info.height as usize, info.bit_depth) != (m, v * m, png::BitDepth::One) {
-        return Err(corrupt("mask plane", format!("{}x{}", info.width, info.height), format!("{m}x{} 1-bit", v * m)));
+    if (info.width as usize, info.height as usize, info.bit_depth) != (m, v * m, png::BitDepth::One)
+    {
+        return Err(corrupt(
+            "mask plane",
+            format!("{}x{}", info.width, info.height),
+            format!("{m}x{} 1-bit", v * m),
+        ));
     }
     let mut bits = vec![0u8; row_bytes * v * m];
-    reader.next_frame(&mut bits).map_err(|e| corrupt("mask plane", e, "a complete PNG"))?;
-    let mut mask = btf_core::Mask::new(v, m, m, false).map_err(|e| corrupt("mask shape", e, "a valid shape"))?;
+    reader
+        .next_frame(&mut bits)
+        .map_err(|e| corrupt("mask plane", e, "a complete PNG"))?;
+    let mut mask = btf_core::Mask::new(v, m, m, false)
+        .map_err(|e| corrupt("mask shape", e, "a valid shape"))?;
     for vi in 0..v {
         for row in 0..m {
             for c in 0..m {
@@ -416,7 +474,12 @@ mod tests {
             .map(|k| Direction::from_degrees(15.0 * k as f64, 60.0 * k as f64))
             .collect();
         let reference = (0..n * n)
-            .map(|t| [((t % n) as f64 + 0.5) / n as f64, ((t / n) as f64 + 0.5) / n as f64])
+            .map(|t| {
+                [
+                    ((t % n) as f64 + 0.5) / n as f64,
+                    ((t / n) as f64 + 0.5) / n as f64,
+                ]
+            })
             .collect();
         let mut distance = Vec::new();
         let mut delta = Vec::new();
@@ -433,8 +496,19 @@ mod tests {
     fn round_trip_error_is_the_quantization_step() {
         let enc = encoding(16);
         let dmax = enc.distance.iter().fold(0.0f32, |a, &d| a.max(d)) as f64;
-        for (reference, bits) in [(ReferencePrecision::U16, 12u8), (ReferencePrecision::F16, 16), (ReferencePrecision::U16, 8)] {
-            let bytes = store(&enc, VdimStorage { reference, delta_bits: bits }).unwrap();
+        for (reference, bits) in [
+            (ReferencePrecision::U16, 12u8),
+            (ReferencePrecision::F16, 16),
+            (ReferencePrecision::U16, 8),
+        ] {
+            let bytes = store(
+                &enc,
+                VdimStorage {
+                    reference,
+                    delta_bits: bits,
+                },
+            )
+            .unwrap();
             let back = load(&bytes).unwrap();
             let levels = f64::from((1u32 << bits) - 1);
             let mut worst = 0.0f64;
@@ -448,13 +522,31 @@ mod tests {
                 ReferencePrecision::U16 => 1.0 / 65535.0,
                 ReferencePrecision::F16 => 2f64.powi(-11),
             };
-            let bound = r_step * 2f64.sqrt() + 0.5 * dmax / levels + dmax * std::f64::consts::PI / f64::from(1u32 << bits);
+            let bound = r_step * 2f64.sqrt()
+                + 0.5 * dmax / levels
+                + dmax * std::f64::consts::PI / f64::from(1u32 << bits);
             assert!(worst <= bound, "{reference:?}/{bits}: {worst} > {bound}");
             assert!(worst > 0.0 || bits == 16);
         }
         // Fewer bits, fewer bytes.
-        let a = store(&enc, VdimStorage { reference: ReferencePrecision::U16, delta_bits: 8 }).unwrap().len();
-        let b = store(&enc, VdimStorage { reference: ReferencePrecision::U16, delta_bits: 16 }).unwrap().len();
+        let a = store(
+            &enc,
+            VdimStorage {
+                reference: ReferencePrecision::U16,
+                delta_bits: 8,
+            },
+        )
+        .unwrap()
+        .len();
+        let b = store(
+            &enc,
+            VdimStorage {
+                reference: ReferencePrecision::U16,
+                delta_bits: 16,
+            },
+        )
+        .unwrap()
+        .len();
         assert!(a < b, "{a} >= {b}");
     }
 
@@ -472,6 +564,15 @@ mod tests {
             b[i] ^= 0xA5;
             let _ = load(&b); // must not panic
         }
-        assert!(store(&encoding(4), VdimStorage { reference: ReferencePrecision::U16, delta_bits: 7 }).is_err());
+        assert!(
+            store(
+                &encoding(4),
+                VdimStorage {
+                    reference: ReferencePrecision::U16,
+                    delta_bits: 7
+                }
+            )
+            .is_err()
+        );
     }
 }

@@ -72,7 +72,7 @@ fn material(
     let clock = Instant::now();
     for (vi, &v) in views.iter().enumerate() {
         let data = builder.view(v)?;
-        let filled = builder.fill(&data, &filler);
+        let filled = builder.fill_push_pull(&data, &filler);
         for l in 0..lights.len() {
             let img =
                 btf_core::Image::from_data(m, m, filled[l * m * m..(l + 1) * m * m].to_vec())?;

@@ -23,6 +23,7 @@ use btf_codec::{DynCodec, EncodeInput, view_len};
 use btf_core::Filler;
 use btf_core::{Btf, BtfShape, Direction, Image, ImageMask, Mask, PushPull, Storage};
 use btf_meso::Rgb;
+use btf_synth::fill_view::PushPullPlan;
 use btf_synth::flat::FlatBtfBuilder;
 use btf_synth::pipeline::{ViewError, compare_view};
 use btf_synth::reconstruct::reconstruct_view;
@@ -128,7 +129,7 @@ fn build(plan: &Plan, job: &Job, rows: &mut Vec<Row>, bar: &ProgressBar) -> Resu
         let reference = reference_view(&s.scene, v, &lights, &rparams)?;
         set_view(&mut btf, vi, &reference.values, n)?;
         let data = builder.view(v)?;
-        let filled = builder.fill(&data, &filler);
+        let filled = builder.fill_push_pull(&data, &filler);
         set_view(&mut fbtf, vi, &filled, m)?;
         mask.set_view_mask(vi, &ImageMask::from_bools(m, m, &data.mask)?)?;
         maps.push(vdim_view(&s.scene, &s.param.uv, v, &vparams)?);
@@ -210,11 +211,21 @@ fn measure(
         if rep == Representation::FbtfVdim {
             // Masked values are "don't care" for codecs: the decoder side re-fills the holes
             // from the stored mask before the bilinear lookups (push-pull, as at encode time).
-            let filler = PushPull::default();
             let mask = &d.view_masks[v];
-            decoded.par_chunks_mut(d.m * d.m).for_each(|slice| {
-                let _ = filler.fill_slice(d.m, d.m, slice, mask);
-            });
+            let defined: Vec<bool> = (0..d.m * d.m).map(|i| mask.get_index(i)).collect();
+            // One push-pull weight pyramid per view, applied to all its lights (btf-synth's
+            // PushPullPlan: the same arithmetic as btf-core's PushPull).
+            match PushPullPlan::new(&PushPull::default(), d.m, d.m, &defined) {
+                Ok(plan) => {
+                    let _ = plan.fill_slices(&mut decoded);
+                }
+                Err(_) => {
+                    let filler = PushPull::default();
+                    decoded.par_chunks_mut(d.m * d.m).for_each(|slice| {
+                        let _ = filler.fill_slice(d.m, d.m, slice, mask);
+                    });
+                }
+            }
         }
         decode_s += clock.elapsed().as_secs_f64();
         let recon = match rep {

@@ -125,7 +125,7 @@ impl Experiment for Table1 {
             let data = builder.view(v)?;
             timed("flat", clock);
             let clock = Instant::now();
-            let filled = builder.fill(&data, &filler);
+            let filled = builder.fill_push_pull(&data, &filler);
             timed("fill", clock);
             let clock = Instant::now();
             let vdim = vdim_view(&s.scene, &s.param.uv, v, &vparams)?;

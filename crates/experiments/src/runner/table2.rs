@@ -180,7 +180,7 @@ impl Experiment for Table2 {
             let data = builder.view(v)?;
             t_flat += clock.elapsed().as_secs_f64();
             let clock = Instant::now();
-            let filled = builder.fill(&data, &filler);
+            let filled = builder.fill_push_pull(&data, &filler);
             t_fill += clock.elapsed().as_secs_f64();
             let clock = Instant::now();
             // Lab once per value; push-pull never changes defined texels, so the visible

@@ -217,7 +217,7 @@ impl Experiment for Table3 {
             // Push-pull needs the whole view: computed only where a chosen texel is undefined.
             let filled = if texels.iter().any(|(d, _)| !d) {
                 let data = builder.view(*v)?;
-                Some(builder.fill(&data, &filler))
+                Some(builder.fill_push_pull(&data, &filler))
             } else {
                 None
             };

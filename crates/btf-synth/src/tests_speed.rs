@@ -1,0 +1,270 @@
+//! Tests of the speed paths against the loops they replaced: the light-tiled direct-light
+//! kernel (reference and Flat-BTF), the shadow-map block lookup and the shared-mask
+//! push-pull plan.
+
+use btf_core::{Direction, Filler, ImageMask, PushPull};
+use btf_meso::{Brdf, Material, Model, ModelParams};
+use glam::DVec3;
+
+use crate::Scene;
+use crate::fill_view::PushPullPlan;
+use crate::flat::FlatBtfBuilder;
+use crate::reference::{
+    LightVisibility, ReferenceData, ReferenceParams, Visibility, reference_view,
+    reference_view_into, render_view, view_key,
+};
+use crate::test_scenes::{geometry_image, plateau};
+
+fn deg(t: f64, p: f64) -> Direction {
+    Direction::from_degrees(t, p)
+}
+
+fn views() -> Vec<Direction> {
+    vec![
+        deg(0.0, 0.0),
+        deg(30.0, 45.0),
+        deg(60.0, 200.0),
+        deg(75.0, 310.0),
+    ]
+}
+
+fn lights() -> Vec<Direction> {
+    vec![
+        deg(0.0, 0.0),
+        deg(20.0, 100.0),
+        deg(45.0, 120.0),
+        deg(60.0, 300.0),
+        deg(80.0, 30.0),
+        deg(35.0, 200.0),
+    ]
+}
+
+/// The largest absolute difference of two value arrays (same length asserted).
+fn max_diff(a: &[[f32; 3]], b: &[[f32; 3]]) -> f32 {
+    assert_eq!(a.len(), b.len());
+    a.iter()
+        .zip(b)
+        .flat_map(|(x, y)| (0..3).map(move |c| (x[c] - y[c]).abs()))
+        .fold(0.0, f32::max)
+}
+
+#[test]
+fn reference_kernel_equals_the_per_pair_loop() {
+    // A small Button (smooth normals, overhangs, Phong with an integer exponent) and a
+    // plateau with a non-integer Phong exponent (powf path).
+    let button = btf_meso::models::build(
+        Model::Button,
+        &ModelParams {
+            resolution: 16,
+            seed: 3,
+        },
+    )
+    .unwrap();
+    let (box_mesh, _) = plateau(0.2);
+    let box_material = Material {
+        albedo: btf_meso::Albedo::Constant([0.4, 0.5, 0.6]),
+        brdf: Brdf::Phong {
+            ks: [0.3; 3],
+            exponent: 12.5,
+        },
+    };
+    let scenes = [
+        Scene::new(&button.mesh, button.material.clone()).unwrap(),
+        Scene::new(&box_mesh, box_material).unwrap(),
+    ];
+    let lights = lights();
+    let lvec: Vec<DVec3> = lights
+        .iter()
+        .map(|l| DVec3::from_array(l.to_vec()))
+        .collect();
+    let mut lit_values = 0;
+    for scene in &scenes {
+        for visibility in [Visibility::Exact, Visibility::ShadowMap { resolution: 96 }] {
+            for spp in [1, 2] {
+                let params = ReferenceParams {
+                    resolution: 20,
+                    samples_per_axis: spp,
+                    visibility,
+                };
+                let vis = LightVisibility::new(scene, &lvec, &params);
+                // One reused buffer across views, as the streaming callers do.
+                let mut fast = ReferenceData {
+                    values: Vec::new(),
+                    invisible_samples: 0,
+                };
+                for v in views() {
+                    reference_view_into(scene, v, &lights, &params, &mut fast).unwrap();
+                    let old = render_view(scene, view_key(v), v, &lvec, &params, &vis);
+                    let d = max_diff(&fast.values, &old.values);
+                    assert!(d <= 1e-5, "{visibility:?} spp {spp}: values differ by {d}");
+                    assert_eq!(fast.invisible_samples, old.invisible_samples);
+                    lit_values += old.values.iter().filter(|c| c[0] > 0.0).count();
+                    assert_eq!(reference_view(scene, v, &lights, &params).unwrap(), fast);
+                }
+            }
+        }
+    }
+    // The comparison is not vacuous: most values are lit.
+    assert!(lit_values > 10_000, "{lit_values}");
+}
+
+#[test]
+fn flat_kernel_equals_the_per_pair_loop() {
+    let (mesh, uv) = plateau(0.2);
+    let material = Material {
+        albedo: btf_meso::Albedo::Constant([0.4, 0.5, 0.6]),
+        brdf: Brdf::Phong {
+            ks: [0.3; 3],
+            exponent: 20.0,
+        },
+    };
+    let scene = Scene::new(&mesh, material).unwrap();
+    let gi = geometry_image(&mesh, &uv, [0.4, 0.5, 0.6], 24);
+    let builder = FlatBtfBuilder::new(&scene, &gi, &lights()).unwrap();
+    let mut reused = builder.view(views()[0]).unwrap();
+    let mut filled_holes = 0;
+    for v in views() {
+        let fast = builder.view(v).unwrap();
+        let old = builder.view_keyed_pairs(v, view_key(v));
+        assert_eq!(fast.mask, old.mask);
+        let d = max_diff(&fast.values, &old.values);
+        assert!(d <= 1e-5, "values differ by {d}");
+        assert!(old.values.iter().filter(|c| c[0] > 0.0).count() > 500);
+        builder.view_into(v, &mut reused).unwrap();
+        assert_eq!(reused, fast);
+        // The shared-mask fill equals the per-image btf-core fill.
+        let pp = PushPull::default();
+        let a = builder.fill(&fast, &pp);
+        let b = builder.fill_push_pull(&fast, &pp);
+        let d = max_diff(&a, &b);
+        assert!(d <= 1e-6, "fills differ by {d}");
+        filled_holes += a.iter().zip(&fast.values).filter(|(x, y)| x != y).count();
+    }
+    // The oblique views have holes (texels hidden by the box), which the fill changed.
+    assert!(filled_holes > 100, "{filled_holes}");
+}
+
+#[test]
+fn shadow_map_block_lookup_equals_the_point_test() {
+    let button = btf_meso::models::build(
+        Model::Button,
+        &ModelParams {
+            resolution: 16,
+            seed: 5,
+        },
+    )
+    .unwrap();
+    let scene = Scene::new(&button.mesh, button.material.clone()).unwrap();
+    let v = DVec3::from_array(deg(40.0, 70.0).to_vec());
+    let points = crate::reference::primaries(&scene, v, 40, 1);
+    let samples: Vec<crate::direct::Sample> = points
+        .iter()
+        .map(|p| crate::direct::Sample::new(p.as_ref(), v))
+        .collect();
+    let (mut lit, mut shadowed) = (0, 0);
+    for l in lights() {
+        let l = DVec3::from_array(l.to_vec());
+        let map = scene.shadow_map(l, 64);
+        let gl: Vec<f64> = samples.iter().map(|s| s.ng.dot(l)).collect();
+        let mut block = vec![false; samples.len()];
+        map.lit_block(&samples, &gl, &mut block);
+        for (k, p) in points.iter().enumerate() {
+            let Some(p) = p else { continue };
+            let expected = map.lit_full(p);
+            assert_eq!(map.lit(p), expected);
+            if gl[k] > 0.0 {
+                assert_eq!(block[k], expected, "point {k}");
+            }
+            lit += usize::from(expected);
+            shadowed += usize::from(!expected && gl[k] > 0.0);
+        }
+    }
+    assert!(lit > 1000 && shadowed > 50, "lit {lit} shadowed {shadowed}");
+}
+
+/// A deterministic pseudo-random sequence in [0, 1).
+fn lcg(seed: u64) -> impl FnMut() -> f32 {
+    let mut s = seed;
+    move || {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (s >> 40) as f32 / (1u64 << 24) as f32
+    }
+}
+
+#[test]
+fn push_pull_plan_equals_btf_core_push_pull_on_random_masks() {
+    let mut rnd = lcg(99);
+    let mut compared = 0usize;
+    for (w, h) in [(1, 1), (5, 3), (16, 16), (17, 9), (33, 40), (64, 64)] {
+        for density in [0.02f32, 0.3, 0.7, 0.97] {
+            let defined: Vec<bool> = (0..w * h).map(|_| rnd() < density).collect();
+            if !defined.iter().any(|d| *d) {
+                continue;
+            }
+            let mask = ImageMask::from_bools(w, h, &defined).unwrap();
+            for filler in [
+                PushPull::default(),
+                PushPull {
+                    periodic: false,
+                    levels: None,
+                },
+                PushPull {
+                    periodic: true,
+                    levels: Some(2),
+                },
+                PushPull {
+                    periodic: false,
+                    levels: Some(0),
+                },
+            ] {
+                let plan = PushPullPlan::new(&filler, w, h, &defined).unwrap();
+                let lights = 3;
+                let values: Vec<[f32; 3]> = (0..lights * w * h)
+                    .map(|i| {
+                        if defined[i % (w * h)] {
+                            [rnd() * 2.0, rnd(), rnd() * 0.5]
+                        } else {
+                            [0.0; 3]
+                        }
+                    })
+                    .collect();
+                let mut ours = values.clone();
+                plan.fill_slices(&mut ours).unwrap();
+                for (li, slice) in values.chunks(w * h).enumerate() {
+                    let mut theirs = slice.to_vec();
+                    filler.fill_slice(w, h, &mut theirs, &mask).unwrap();
+                    let d = max_diff(&theirs, &ours[li * w * h..(li + 1) * w * h]);
+                    assert!(d <= 1e-6, "{w}x{h} {density} {filler:?}: differ by {d}");
+                    compared += theirs.len();
+                }
+            }
+        }
+    }
+    assert!(compared > 50_000, "{compared}");
+    // Errors: no defined texel, wrong lengths, a non-finite defined value (slice unchanged).
+    assert!(PushPullPlan::new(&PushPull::default(), 4, 4, &[false; 16]).is_err());
+    assert!(PushPullPlan::new(&PushPull::default(), 4, 4, &[true; 15]).is_err());
+    let mut defined = [false; 16];
+    defined[3] = true;
+    let plan = PushPullPlan::new(&PushPull::default(), 4, 4, &defined).unwrap();
+    let mut bad = vec![[0.0f32; 3]; 16];
+    bad[3] = [f32::NAN, 0.0, 0.0];
+    let copy = bad.clone();
+    assert!(plan.fill_slice(&mut bad, &mut Vec::new()).is_err());
+    assert!(
+        bad.iter()
+            .zip(&copy)
+            .all(|(a, b)| a[1] == b[1] && a[2] == b[2])
+    );
+    assert!(plan.fill_slices(&mut vec![[0.0f32; 3]; 17]).is_err());
+    // One defined texel: every hole gets its value (a convex combination of one value).
+    let mut one = vec![[0.0f32; 3]; 16];
+    one[3] = [0.25, 0.5, 0.75];
+    plan.fill_slice(&mut one, &mut Vec::new()).unwrap();
+    assert!(
+        one.iter()
+            .all(|c| (c[0] - 0.25).abs() < 1e-6 && (c[2] - 0.75).abs() < 1e-6)
+    );
+}
