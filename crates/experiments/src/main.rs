@@ -33,6 +33,8 @@ enum Command {
     Export(export::ExportArgs),
     /// Runs an experiment file (a bare name is looked up in experiments/).
     Run(runner::RunArgs),
+    /// Rewrites the Markdown report and the figures of a finished run from its CSV (no recomputation).
+    Report(runner::ReportArgs),
 }
 
 fn main() -> ExitCode {
@@ -41,6 +43,7 @@ fn main() -> ExitCode {
         Command::Inspect(args) => inspect::run(&args),
         Command::Export(args) => export::run(&args),
         Command::Run(args) => runner::run(&args),
+        Command::Report(args) => runner::report(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -63,6 +63,10 @@ pub trait Experiment {
     }
     /// Runs one job; `out` is the figure folder (staged), `bar` shows progress.
     fn run(&self, plan: &Plan, job: &Job, figures: &Path, bar: &ProgressBar) -> Result<Vec<Row>>;
+    /// Figures drawn from all the rows of a run (after every job; also by `experiments report`).
+    fn figures(&self, _plan: &Plan, _rows: &[Row], _dir: &Path) -> Result<()> {
+        Ok(())
+    }
     /// The Markdown report of the finished rows.
     fn report(&self, plan: &Plan, rows: &[Row]) -> String {
         format!("# {}\n\n{}", plan.name, markdown_table(rows))
@@ -151,6 +155,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         );
         all.extend(rows);
     }
+    exp.figures(&plan, &all, &figures)?;
     let csv_path = args.out.join(format!("{}.csv", plan.name));
     write_atomic(&csv_path, to_csv(&all)?.as_bytes())?;
     let md = exp.report(&plan, &all);
@@ -159,6 +164,47 @@ pub fn run(args: &RunArgs) -> Result<()> {
     store.close()?;
     println!("{md}");
     println!("wrote {} and {}", csv_path.display(), md_path.display());
+    Ok(())
+}
+
+/// Arguments of `experiments report`.
+#[derive(clap::Args)]
+pub struct ReportArgs {
+    /// The experiment file of the run.
+    file: PathBuf,
+    /// The folder the run wrote to.
+    #[arg(long, default_value = "results")]
+    out: PathBuf,
+    /// The scale the run used.
+    #[arg(long, value_enum, default_value = "paper")]
+    scale: Scale,
+}
+
+/// Runs `experiments report`: reads `OUT/NAME.csv`, redraws the figures, rewrites `OUT/NAME.md`.
+pub fn report(args: &ReportArgs) -> Result<()> {
+    let plan = schema::load(&args.file, args.scale)?;
+    let exp = experiment(&plan.table);
+    let csv_path = args.out.join(format!("{}.csv", plan.name));
+    let text = std::fs::read_to_string(&csv_path).with_context(|| {
+        format!(
+            "cannot read {} (expected the CSV of a finished run)",
+            csv_path.display()
+        )
+    })?;
+    let rows =
+        rows::from_csv(&text).with_context(|| format!("cannot parse {}", csv_path.display()))?;
+    let figures = args.out.join(&plan.name);
+    std::fs::create_dir_all(&figures)
+        .with_context(|| format!("cannot create {}", figures.display()))?;
+    exp.figures(&plan, &rows, &figures)?;
+    let md = exp.report(&plan, &rows);
+    let md_path = args.out.join(format!("{}.md", plan.name));
+    write_atomic(&md_path, md.as_bytes())?;
+    println!(
+        "wrote {} and the figures in {}",
+        md_path.display(),
+        figures.display()
+    );
     Ok(())
 }
 

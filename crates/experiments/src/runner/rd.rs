@@ -386,9 +386,23 @@ impl Experiment for Rd {
                 }
             }
         }
-        let curves = curves_of(&rows);
-        plot(&figures.join(format!("{}.png", job.model)), &curves)?;
+        let _ = figures;
         Ok(rows)
+    }
+
+    fn figures(&self, _plan: &Plan, rows: &[Row], dir: &Path) -> Result<()> {
+        let curves = curves_of(rows);
+        let mut models: Vec<&String> = curves.keys().map(|k| &k.0).collect();
+        models.dedup();
+        for m in models {
+            let mine: Curves = curves
+                .iter()
+                .filter(|(k, _)| &k.0 == m)
+                .map(|(k, v)| (k.clone(), v.clone()))
+                .collect();
+            plot(&dir.join(format!("{m}.png")), &mine)?;
+        }
+        Ok(())
     }
 
     fn report(&self, plan: &Plan, rows: &[Row]) -> String {
@@ -461,10 +475,10 @@ const COLORS: [[u8; 3]; 8] = [
 /// de_mean against bytes (log axis), one colour per codec; Flat-BTF solid with filled dots,
 /// BTF dashed with hollow squares.
 fn plot(path: &Path, curves: &Curves) -> Result<()> {
-    const W: usize = 760;
+    const W: usize = 860;
     const H: usize = 460;
     const LEFT: f64 = 60.0;
-    const RIGHT: f64 = 190.0;
+    const RIGHT: f64 = 260.0;
     const TOP: f64 = 20.0;
     const BOTTOM: f64 = 40.0;
     let pts: Vec<&(f64, f64, String)> = curves.values().flatten().collect();
@@ -517,6 +531,13 @@ fn plot(path: &Path, curves: &Curves) -> Result<()> {
     }
     c.line((LEFT, py(0.0)), (W as f64 - RIGHT, py(0.0)), black, 2);
     c.line((LEFT, py(0.0)), (LEFT, py(ymax)), black, 2);
+    c.text(
+        LEFT as i64 + 8,
+        4,
+        "mean dE76 against bytes (log)",
+        2,
+        black,
+    );
     let mut codecs: Vec<&String> = curves.keys().map(|k| &k.1).collect();
     codecs.dedup();
     let mut legend_y = TOP as i64;
@@ -602,6 +623,30 @@ fn value(
         .map(|r| r.value)
 }
 
+/// "btf below 5e5 B, fbtf-vdim from 5e5 B" from (bytes, fbtf wins) pairs sorted by bytes.
+fn crossover_text(signs: &[(f64, bool)]) -> String {
+    let name = |w: bool| if w { "fbtf-vdim" } else { "btf" };
+    let Some(&(_, first)) = signs.first() else {
+        return "no common size range".into();
+    };
+    let mut parts = vec![format!("{} at {:.0}", name(first), signs[0].0)];
+    for w in signs.windows(2) {
+        if w[0].1 != w[1].1 {
+            parts.push(format!("{} from {:.0}", name(w[1].1), w[1].0));
+        }
+    }
+    if parts.len() == 1 {
+        format!(
+            "{} everywhere ({:.0}..{:.0})",
+            name(first),
+            signs[0].0,
+            signs[signs.len() - 1].0
+        )
+    } else {
+        parts.join(", ")
+    }
+}
+
 fn report(plan: &Plan, rows: &[Row]) -> String {
     let curves = curves_of(rows);
     let mut md = String::new();
@@ -661,7 +706,7 @@ fn report(plan: &Plan, rows: &[Row]) -> String {
     }
     let _ = writeln!(
         md,
-        "\n## Flat-BTF + VDIM against BTF at equal bytes\n\nFor each Flat-BTF point, the BTF curve's ΔE mean at the same size (linear in log bytes between BTF points; `—` outside the BTF curve's range) and the ratio fbtf / btf (< 1: the preconditioning wins). The crossover is the first size from which BTF input has the lower error.\n\n| model | codec | setting | bytes | ΔE fbtf-vdim | ΔE btf at equal bytes | ratio |\n| --- | --- | --- | ---: | ---: | ---: | ---: |"
+        "\n## Flat-BTF + VDIM against BTF at equal bytes\n\nFor each Flat-BTF point, the BTF curve's ΔE mean at the same size (linear in log bytes between BTF points; `—` outside the BTF curve's range) and the ratio fbtf / btf (< 1: the preconditioning wins). The crossover table below names, by size, which input has the lower error.\n\n| model | codec | setting | bytes | ΔE fbtf-vdim | ΔE btf at equal bytes | ratio |\n| --- | --- | --- | ---: | ---: | ---: | ---: |"
     );
     let mut crossovers = Vec::new();
     for ((m, codec, rep), pts) in &curves {
@@ -671,7 +716,7 @@ fn report(plan: &Plan, rows: &[Row]) -> String {
         let Some(btf) = curves.get(&(m.clone(), codec.clone(), "btf".to_string())) else {
             continue;
         };
-        let mut cross: Option<f64> = None;
+        let mut signs: Vec<(f64, bool)> = Vec::new();
         for (b, e, setting) in pts {
             match at_bytes(btf, *b) {
                 Some(eb) => {
@@ -680,9 +725,7 @@ fn report(plan: &Plan, rows: &[Row]) -> String {
                         "| {m} | {codec} | {setting} | {b:.0} | {e:.3} | {eb:.3} | {:.2} |",
                         e / eb
                     );
-                    if cross.is_none() && eb < *e {
-                        cross = Some(*b);
-                    }
+                    signs.push((*b, *e < eb));
                 }
                 None => {
                     let _ = writeln!(
@@ -692,20 +735,14 @@ fn report(plan: &Plan, rows: &[Row]) -> String {
                 }
             }
         }
-        crossovers.push((m.clone(), codec.clone(), cross));
+        crossovers.push((m.clone(), codec.clone(), crossover_text(&signs)));
     }
     let _ = writeln!(
         md,
-        "\n## Crossover (size from which BTF input wins)\n\n| model | codec | crossover bytes |\n| --- | --- | ---: |"
+        "\n## Crossover\n\nWhich input has the lower error at equal size, over the sizes where both curves exist (Flat-BTF points, in bytes).\n\n| model | codec | winner by size |\n| --- | --- | --- |"
     );
-    for (m, codec, cross) in crossovers {
-        let _ = writeln!(
-            md,
-            "| {m} | {codec} | {} |",
-            cross.map_or("none in the measured range".to_string(), |b| format!(
-                "{b:.0}"
-            ))
-        );
+    for (m, codec, text) in crossovers {
+        let _ = writeln!(md, "| {m} | {codec} | {text} |");
     }
     md
 }
@@ -748,6 +785,19 @@ mod tests {
         let md = std::fs::read_to_string(out.join("rd.md")).unwrap();
         assert!(md.contains("at equal bytes") && md.contains("| pulli | pca-view |"));
         let _ = std::fs::remove_dir_all(out);
+    }
+
+    #[test]
+    fn crossover_names_each_change_of_winner() {
+        assert_eq!(crossover_text(&[]), "no common size range");
+        assert_eq!(
+            crossover_text(&[(10.0, false), (20.0, false)]),
+            "btf everywhere (10..20)"
+        );
+        assert_eq!(
+            crossover_text(&[(10.0, false), (20.0, true), (40.0, true)]),
+            "btf at 10, fbtf-vdim from 20"
+        );
     }
 
     #[test]
