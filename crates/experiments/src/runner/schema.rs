@@ -584,7 +584,7 @@ fn codec_spec(ctx: &Ctx<'_>, c: &RawCodec, quick: bool) -> Result<CodecSpec, Pla
                 .as_ref()
                 .map(|x| x.span())
                 .or(c.params.as_ref().map(|x| x.span()));
-            ctx.err(&at.unwrap_or(span.clone()), format!("codec {name:?}: {e}"))
+            ctx.err(&at.unwrap_or(span.clone()), e.to_string())
         })?;
     }
     let representations = match &c.representations {
