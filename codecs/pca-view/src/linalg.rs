@@ -168,8 +168,8 @@ pub fn center_rows(x: &mut [f32], mean: &[f64], keep: impl Fn(usize) -> bool) {
     }
 }
 
-/// Column bands of the Gram's lower-triangle blocking (3 bands: 6 of 9 block products).
-const GRAM_SPLIT: usize = 3;
+/// Column bands of the Gram's lower-triangle blocking (4 bands: 10 of 16 block products; 3 and 6 bands measured slower).
+const GRAM_SPLIT: usize = 4;
 
 /// `xᵀ x` (`d × d`, f64) of the row-major `rows × d` matrix `x`: f32 products over blocks of
 /// [`GRAM_BLOCK`] rows, summed in f64 (lower triangle), then symmetrized. Only the lower
