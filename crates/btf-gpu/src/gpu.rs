@@ -406,35 +406,24 @@ impl Renderer {
             .iter()
             .map(|t| t.create_view(&Default::default()))
             .collect();
+        // Bindings 0..=3: the textures in the order above; 4: clamp sampler; 5: repeat sampler.
+        let entries: Vec<wgpu::BindGroupEntry> = views
+            .iter()
+            .map(wgpu::BindingResource::TextureView)
+            .chain([
+                wgpu::BindingResource::Sampler(&self.clamp_sampler),
+                wgpu::BindingResource::Sampler(&self.repeat_sampler),
+            ])
+            .enumerate()
+            .map(|(binding, resource)| wgpu::BindGroupEntry {
+                binding: binding as u32,
+                resource,
+            })
+            .collect();
         let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("material"),
             layout: &self.material_layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: wgpu::BindingResource::TextureView(&views[0]),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::TextureView(&views[1]),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: wgpu::BindingResource::TextureView(&views[2]),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 3,
-                    resource: wgpu::BindingResource::TextureView(&views[3]),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 4,
-                    resource: wgpu::BindingResource::Sampler(&self.clamp_sampler),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 5,
-                    resource: wgpu::BindingResource::Sampler(&self.repeat_sampler),
-                },
-            ],
+            entries: &entries,
         });
         Ok(GpuMaterial {
             params: MaterialParams::of(material, vdim),
