@@ -49,6 +49,7 @@ def main():
     ap.add_argument("--view", default="45,30")
     ap.add_argument("--light", default="30,200")
     ap.add_argument("--res", type=int, default=256)
+    ap.add_argument("--shadow-map", type=int, default=256, help="fast mode map resolution")
     ap.add_argument("--skip-timing", action="store_true")
     a = ap.parse_args()
     import mitsuba as mi
@@ -96,11 +97,18 @@ def main():
         result["mitsuba"] = {"seconds": info["seconds"], "per_slice_ms": info["per_slice_ms"],
                              "variant": info["variant"]}
         example = ROOT / "target/release/examples/paper_scale"
-        # One run: the exact reference, then the fast (shadow-map) one compared against it.
+        common = ["--models", a.model, "--mesh-resolution", str(a.mesh_resolution),
+                  "--resolution", str(a.res), "--views", "ubo81", "--lights", "ubo81"]
+        # The fast mode alone, from a fresh process (shadow maps built inside the timing).
+        js = work / "fast.json"
+        run([str(example), *common, "--visibility", f"shadowmap:{a.shadow_map}", "--reference-only",
+             "--json", str(js)])
+        result["flatbtf_fast_alone"] = json.loads(js.read_text())
+        # One run: the exact reference, then the fast (shadow-map) one compared against it,
+        # then the Flat-BTF, VDIM and reconstruction.
         js = work / "ours.json"
-        run([str(example), "--models", a.model, "--mesh-resolution", str(a.mesh_resolution),
-             "--resolution", str(a.res), "--views", "ubo81", "--lights", "ubo81",
-             "--visibility", "exact", "--compare-shadowmap", "1024", "--json", str(js)])
+        run([str(example), *common, "--visibility", "exact", "--compare-shadowmap", str(a.shadow_map),
+             "--json", str(js)])
         result["flatbtf"] = json.loads(js.read_text())
     print(json.dumps(result, indent=1))
 

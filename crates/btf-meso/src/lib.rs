@@ -69,7 +69,7 @@ pub mod validate;
 mod vec3;
 
 pub use material::{
-    Albedo, Brdf, KnitAlbedo, LafortuneLobe, Material, NoiseAlbedo, Rgb, WoodAlbedo,
+    Albedo, AlbedoSampler, Brdf, KnitAlbedo, LafortuneLobe, Material, NoiseAlbedo, Rgb, WoodAlbedo,
 };
 pub use mesh::Mesh;
 pub use models::{MesoError, MesoTile, Model, ModelParams};

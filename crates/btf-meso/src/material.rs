@@ -54,8 +54,50 @@ pub struct NoiseAlbedo {
 impl NoiseAlbedo {
     /// The albedo at `p`.
     pub fn at(&self, p: [f64; 3]) -> Rgb {
-        let f = 1.0 + self.amplitude * (2.0 * fbm3(p, self.cells, 2, self.seed) - 1.0) as f32;
+        self.scaled(fbm3(p, self.cells, NOISE_OCTAVES, self.seed))
+    }
+
+    /// The albedo for the noise value `noise` in [0, 1].
+    fn scaled(&self, noise: f64) -> Rgb {
+        let f = 1.0 + self.amplitude * (2.0 * noise - 1.0) as f32;
         [self.base[0] * f, self.base[1] * f, self.base[2] * f]
+    }
+}
+
+/// An [`Albedo`] prepared for many evaluations at points with z in a known range: the
+/// lattice values of noise albedos are tabulated once ([`Albedo::Noise`]: two octaves of
+/// value noise, otherwise 64 hashes per point), the other variants are evaluated as they
+/// are. [`AlbedoSampler::at`] equals [`Albedo::at`] bit for bit, inside the range or not.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AlbedoSampler {
+    albedo: Albedo,
+    noise: Option<Vec<crate::noise::NoiseTable>>,
+}
+
+/// Octaves of [`NoiseAlbedo`].
+const NOISE_OCTAVES: u32 = 2;
+
+impl AlbedoSampler {
+    /// The sampler of `albedo` for points with `z` in `[zmin, zmax]`.
+    pub fn new(albedo: &Albedo, zmin: f64, zmax: f64) -> Self {
+        let noise = match albedo {
+            Albedo::Noise(n) => {
+                crate::noise::fbm3_tables(n.cells, NOISE_OCTAVES, n.seed, zmin, zmax)
+            }
+            _ => None,
+        };
+        Self {
+            albedo: albedo.clone(),
+            noise,
+        }
+    }
+
+    /// [`Albedo::at`].
+    pub fn at(&self, p: [f64; 3]) -> Rgb {
+        match (&self.albedo, &self.noise) {
+            (Albedo::Noise(n), Some(tables)) => n.scaled(crate::noise::fbm3_table(p, tables)),
+            (a, _) => a.at(p),
+        }
     }
 }
 

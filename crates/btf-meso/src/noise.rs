@@ -59,7 +59,151 @@ fn fade(t: f64) -> f64 {
 
 /// Value noise in [0, 1] at (x, y, z), periodic in x and y with period 1 when `cells` lattice
 /// cells span the unit tile; z uses the same lattice spacing and is not periodic.
+///
+/// The corner values are [`hash_unit`] of the lattice points; the hash chain is shared
+/// between the corners (one mix per distinct x, (x, y) and (x, y, z) prefix: 15 mixes
+/// instead of 32), with bit-identical results.
+// The loops run in hash-chain order (x, y, z) and fill `corner[z][y][x]`.
+#[allow(clippy::needless_range_loop)]
 pub(crate) fn value_noise3(p: [f64; 3], cells: u32, seed: u64) -> f64 {
+    let n = cells.max(1) as i64;
+    let s = [p[0] * n as f64, p[1] * n as f64, p[2] * n as f64];
+    let i = s.map(|c| c.floor());
+    let f = [fade(s[0] - i[0]), fade(s[1] - i[1]), fade(s[2] - i[2])];
+    let (ix, iy, iz) = (i[0] as i64, i[1] as i64, i[2] as i64);
+    let h0 = mix64(seed ^ 0xA076_1D64_78BD_642F);
+    let unit = |h: u64| (h >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
+    let lerp = |a: f64, b: f64, t: f64| a + (b - a) * t;
+    // corner[dz][dy][dx]
+    let mut corner = [[[0.0f64; 2]; 2]; 2];
+    for dx in 0..2 {
+        let a = (ix + dx as i64).rem_euclid(n);
+        let h1 = mix64(h0 ^ (a as u64).wrapping_mul(0xE703_7ED1_A0B4_28DB));
+        for dy in 0..2 {
+            let b = (iy + dy as i64).rem_euclid(n);
+            let h2 = mix64(h1 ^ (b as u64).wrapping_mul(0x8EBC_6AF0_9C88_C6E3));
+            for dz in 0..2 {
+                let c = iz + dz as i64;
+                corner[dz][dy][dx] =
+                    unit(mix64(h2 ^ (c as u64).wrapping_mul(0x5899_65CC_7537_4CC3)));
+            }
+        }
+    }
+    let x00 = lerp(corner[0][0][0], corner[0][0][1], f[0]);
+    let x10 = lerp(corner[0][1][0], corner[0][1][1], f[0]);
+    let x01 = lerp(corner[1][0][0], corner[1][0][1], f[0]);
+    let x11 = lerp(corner[1][1][0], corner[1][1][1], f[0]);
+    lerp(lerp(x00, x10, f[1]), lerp(x01, x11, f[1]), f[2])
+}
+
+/// The lattice values of [`value_noise3`] for one `cells` and seed over a range of lattice
+/// z (periodic in x and y, so `cells² × nz` values): noise at points inside the range reads
+/// its 8 corners instead of hashing them (bit-identical), others fall back to hashing.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct NoiseTable {
+    cells: u32,
+    seed: u64,
+    iz0: i64,
+    nz: i64,
+    values: Vec<f64>,
+}
+
+/// Largest table of [`NoiseTable::new`] (values; 32 MiB of f64).
+const MAX_TABLE: i64 = 1 << 22;
+
+impl NoiseTable {
+    /// The table for points with `z` in `[zmin, zmax]`, or `None` when it would hold more
+    /// than [`MAX_TABLE`] values (or the range is not finite).
+    pub(crate) fn new(cells: u32, seed: u64, zmin: f64, zmax: f64) -> Option<Self> {
+        let n = cells.max(1) as i64;
+        if !(zmin.is_finite() && zmax.is_finite() && zmin <= zmax) {
+            return None;
+        }
+        let iz0 = (zmin * n as f64).floor() as i64;
+        let iz1 = (zmax * n as f64).floor() as i64 + 1;
+        let nz = iz1 - iz0 + 1;
+        if nz.saturating_mul(n * n) > MAX_TABLE {
+            return None;
+        }
+        let mut values = Vec::with_capacity((nz * n * n) as usize);
+        for iz in iz0..=iz1 {
+            for iy in 0..n {
+                for ix in 0..n {
+                    values.push(hash_unit(ix, iy, iz, seed));
+                }
+            }
+        }
+        Some(Self {
+            cells,
+            seed,
+            iz0,
+            nz,
+            values,
+        })
+    }
+
+    /// [`value_noise3`]`(p, cells, seed)`.
+    pub(crate) fn value(&self, p: [f64; 3]) -> f64 {
+        let n = self.cells.max(1) as i64;
+        let s = [p[0] * n as f64, p[1] * n as f64, p[2] * n as f64];
+        let i = s.map(|c| c.floor());
+        let (ix, iy, iz) = (i[0] as i64, i[1] as i64, i[2] as i64);
+        let kz = iz - self.iz0;
+        if !(0..self.nz - 1).contains(&kz) {
+            return value_noise3(p, self.cells, self.seed);
+        }
+        let f = [fade(s[0] - i[0]), fade(s[1] - i[1]), fade(s[2] - i[2])];
+        let x = [ix.rem_euclid(n), (ix + 1).rem_euclid(n)];
+        let y = [iy.rem_euclid(n), (iy + 1).rem_euclid(n)];
+        let v = |dx: usize, dy: usize, dz: i64| {
+            self.values[(((kz + dz) * n + y[dy]) * n + x[dx]) as usize]
+        };
+        let lerp = |a: f64, b: f64, t: f64| a + (b - a) * t;
+        let x00 = lerp(v(0, 0, 0), v(1, 0, 0), f[0]);
+        let x10 = lerp(v(0, 1, 0), v(1, 1, 0), f[0]);
+        let x01 = lerp(v(0, 0, 1), v(1, 0, 1), f[0]);
+        let x11 = lerp(v(0, 1, 1), v(1, 1, 1), f[0]);
+        lerp(lerp(x00, x10, f[1]), lerp(x01, x11, f[1]), f[2])
+    }
+}
+
+/// The octave tables of [`fbm3`]`(p, cells, octaves, seed)` over a z range (`None` where a
+/// table would be too large).
+pub(crate) fn fbm3_tables(
+    cells: u32,
+    octaves: u32,
+    seed: u64,
+    zmin: f64,
+    zmax: f64,
+) -> Option<Vec<NoiseTable>> {
+    let mut c = cells.max(1);
+    let mut out = Vec::new();
+    for o in 0..octaves.max(1) {
+        out.push(NoiseTable::new(
+            c,
+            seed.wrapping_add(o as u64 * 0x9E37),
+            zmin,
+            zmax,
+        )?);
+        c = c.saturating_mul(2);
+    }
+    Some(out)
+}
+
+/// [`fbm3`] from its octave tables ([`fbm3_tables`]): bit-identical.
+pub(crate) fn fbm3_table(p: [f64; 3], tables: &[NoiseTable]) -> f64 {
+    let (mut sum, mut amp, mut norm) = (0.0, 1.0, 0.0);
+    for t in tables {
+        sum += amp * t.value(p);
+        norm += amp;
+        amp *= 0.5;
+    }
+    sum / norm
+}
+
+/// The original per-corner evaluation of [`value_noise3`] (the test oracle).
+#[cfg(test)]
+fn value_noise3_per_corner(p: [f64; 3], cells: u32, seed: u64) -> f64 {
     let n = cells.max(1) as i64;
     let s = [p[0] * n as f64, p[1] * n as f64, p[2] * n as f64];
     let i = s.map(|c| c.floor());
@@ -112,6 +256,40 @@ mod tests {
         assert!(va.iter().all(|&x| (0.0..1.0).contains(&x)));
         let mean = va.iter().sum::<f64>() / 100.0;
         assert!((mean - 0.5).abs() < 0.1, "mean {mean}");
+    }
+
+    #[test]
+    fn shared_hash_chain_is_bit_identical_to_per_corner_hashing() {
+        let mut r = Rng::new(3, 9);
+        for k in 0..5000 {
+            let p = [r.range(-2.0, 3.0), r.range(-2.0, 3.0), r.range(-1.0, 1.0)];
+            let cells = 1 + (k % 37) as u32;
+            let seed = k as u64 * 0x9E37;
+            assert_eq!(
+                value_noise3(p, cells, seed).to_bits(),
+                value_noise3_per_corner(p, cells, seed).to_bits(),
+                "p {p:?} cells {cells}"
+            );
+        }
+    }
+
+    #[test]
+    fn noise_tables_are_bit_identical_inside_and_outside_their_range() {
+        let mut r = Rng::new(4, 2);
+        for (cells, octaves) in [(1, 1), (16, 2), (7, 3)] {
+            let tables = fbm3_tables(cells, octaves, 99, -0.1, 0.35).unwrap();
+            for _ in 0..4000 {
+                // z beyond the range too (hashing fallback).
+                let p = [r.range(-1.5, 2.5), r.range(-1.5, 2.5), r.range(-0.4, 0.7)];
+                assert_eq!(
+                    fbm3_table(p, &tables).to_bits(),
+                    fbm3(p, cells, octaves, 99).to_bits(),
+                    "p {p:?} cells {cells}"
+                );
+            }
+        }
+        assert!(NoiseTable::new(4096, 1, 0.0, 1.0).is_none());
+        assert!(NoiseTable::new(4, 1, 0.0, f64::NAN).is_none());
     }
 
     #[test]

@@ -3,15 +3,17 @@
 //! ```text
 //! cargo run --release -p btf-synth --example paper_scale -- [--models all|button,..]
 //!   [--resolution 256] [--flat-resolution N] [--mesh-resolution 96] [--views ubo81]
-//!   [--lights ubo81] [--spp 1] [--visibility exact|shadowmap[:RES]] [--vdim-spp 2]
+//!   [--lights ubo81] [--spp 1] [--visibility exact|shadowmap[:RES, default 256]] [--vdim-spp 2]
 //!   [--gi-supersample 2] [--compare-shadowmap RES] [--max-views K] [--json FILE]
+//!   [--reference-only]
 //! ```
 //!
 //! Per model: triangles, seconds per stage (reference, flat, fill, vdim, reconstruct+metrics),
 //! nominal rays and Mrays/s of the reference, ΔE of the reconstruction vs the reference over
 //! all (view, light, texel), ΔE per view ring, peak RSS (VmHWM). `--compare-shadowmap RES`
 //! also renders the reference with per-light shadow maps and reports its time and ΔE against
-//! the `--visibility` reference. `--spp S` means S x S subsamples per texel.
+//! the `--visibility` reference. `--reference-only` times the reference alone (no Flat-BTF,
+//! VDIM or reconstruction), from cold caches: the figure to compare with another renderer. `--spp S` means S x S subsamples per texel.
 
 use std::collections::BTreeMap;
 use std::time::Instant;
@@ -40,6 +42,7 @@ struct Args {
     compare_shadowmap: Option<usize>,
     max_views: Option<usize>,
     json: Option<String>,
+    reference_only: bool,
 }
 
 fn parse_visibility(s: &str) -> AnyResult<Visibility> {
@@ -49,7 +52,7 @@ fn parse_visibility(s: &str) -> AnyResult<Visibility> {
     if let Some(rest) = s.strip_prefix("shadowmap") {
         let resolution = match rest.strip_prefix(':') {
             Some(r) => r.parse()?,
-            None if rest.is_empty() => 1024,
+            None if rest.is_empty() => 256,
             None => return Err(format!("invalid --visibility {s}").into()),
         };
         return Ok(Visibility::ShadowMap { resolution });
@@ -72,9 +75,14 @@ fn parse_args() -> AnyResult<Args> {
         compare_shadowmap: None,
         max_views: None,
         json: None,
+        reference_only: false,
     };
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
+        if flag == "--reference-only" {
+            a.reference_only = true;
+            continue;
+        }
         let mut val = || it.next().ok_or_else(|| format!("{flag} needs a value"));
         match flag.as_str() {
             "--models" => {
@@ -201,7 +209,11 @@ fn main() -> AnyResult<()> {
         let scene = Scene::new(&tile.mesh, tile.material.clone())?;
         t0.add_to(&mut t.setup);
         let t0 = Watch::start();
-        let builder = FlatBtfBuilder::new(&scene, &gi, &lights)?;
+        let builder = if args.reference_only {
+            None
+        } else {
+            Some(FlatBtfBuilder::new(&scene, &gi, &lights)?)
+        };
         t0.add_to(&mut t.flat_setup);
         let filler = PushPull::default();
         let vparams = VdimParams {
@@ -249,6 +261,9 @@ fn main() -> AnyResult<()> {
                 t0.add_to(&mut t.recon);
                 ref_lab = Some(lab);
             }
+            let Some(builder) = &builder else {
+                continue;
+            };
             let t0 = Watch::start();
             builder.view_into(v, &mut flat)?;
             t0.add_to(&mut t.flat);

@@ -4,6 +4,7 @@
 //! ```text
 //! cargo run --release -p btf-synth --example stage_speed -- [--model button] [--views K]
 //!   [--resolution 256] [--stage exact|shadowmap|flat|fill|all] [--lights L (first L of ubo81)]
+//!   [--map RES (shadow-map resolution, 256)]
 //! ```
 
 use std::time::Instant;
@@ -47,6 +48,7 @@ fn main() -> AnyResult<()> {
     let mut n = 256usize;
     let mut stage = "all".to_string();
     let mut nlights = 81usize;
+    let mut map = 256usize;
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
         let val = it.next().ok_or_else(|| format!("{flag} needs a value"))?;
@@ -56,6 +58,7 @@ fn main() -> AnyResult<()> {
             "--resolution" => n = val.parse()?,
             "--stage" => stage = val,
             "--lights" => nlights = val.parse()?,
+            "--map" => map = val.parse()?,
             other => return Err(format!("unknown argument {other}").into()),
         }
     }
@@ -76,7 +79,7 @@ fn main() -> AnyResult<()> {
     let pairs = (k * n * n * lights.len()) as f64;
     for (name, visibility) in [
         ("exact", Visibility::Exact),
-        ("shadowmap", Visibility::ShadowMap { resolution: 1024 }),
+        ("shadowmap", Visibility::ShadowMap { resolution: map }),
     ] {
         if !all(name) {
             continue;
@@ -91,7 +94,11 @@ fn main() -> AnyResult<()> {
             values: Vec::new(),
             invisible_samples: 0,
         };
-        reference_view_into(&scene, views[0], &lights, &params, &mut r)?;
+        timed(&format!("{name}-setup"), pairs, || {
+            Ok(reference_view_into(
+                &scene, views[0], &lights, &params, &mut r,
+            )?)
+        })?;
         let sum = timed(name, pairs, || {
             let mut sum = 0.0f64;
             for &v in &views {

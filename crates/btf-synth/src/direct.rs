@@ -2,17 +2,19 @@
 //! samples of one view in one compact array (no `Option`: an invisible sample has zero
 //! normals, so it faces no light and shades to 0), processed in blocks of texels × all
 //! lights, so a block's samples stay in cache while every light is applied to them, and the
-//! per-light terms (`l`, `l.v`) and per-sample terms (`n.v`) are computed once.
+//! per-light terms (`l`, `l.v`) and per-sample terms (`n.v`) are computed once. The samples
+//! are traced and kept in f64 ([`Sample`], for exact shadow rays); the light loop runs over
+//! their f32 copy ([`Lanes`]) in vector loops: dot products, visibility, BRDF, one pass each.
 //!
 //! Architecture invariant: the kernel writes every output value (no zero-fill needed, so
-//! output buffers are reused across views) and gives the values of the per-pair loop it
-//! replaced (same f64 dot products, same order of the subsample sums).
+//! output buffers are reused across views) and gives the values of the f64 per-pair loop
+//! (kept for indirect light and as the test oracle) within f32 rounding (relative 1e-5).
 
 use btf_meso::Rgb;
 use glam::DVec3;
 use rayon::prelude::*;
 
-use crate::brdf::Shader;
+use crate::lanes::{BrdfLanes, FusedBrdf, Lambert, LaneBrdf, Lanes, LanesRef, ShadeScratch};
 use crate::scene::SurfacePoint;
 
 /// One shading sample: what the direct-light kernel needs of a surface point in a view.
@@ -57,35 +59,145 @@ impl Sample {
     }
 }
 
-/// Samples per parallel task (blocks of whole texels): 4096 samples are 384 KiB, in L2.
-const BLOCK_SAMPLES: usize = 4096;
+/// Samples per parallel task (blocks of whole texels): the f32 lanes of 1024 samples and the
+/// per-light scratch arrays take about 90 KiB, so a block stays in L2 while every light is
+/// applied to it.
+const BLOCK_SAMPLES: usize = 1024;
 
-/// Per-light visibility of a block of samples, decided in one call so that a lookup table
-/// (a shadow map) is gathered in a loop without branches (many loads in flight).
+/// Per-light visibility of a block of samples in two steps, so that a lookup table (a shadow
+/// map) is gathered in one loop and tested inside the fused shading loop: `lit_block` writes
+/// a raw value per sample, [`BlockVisibility::lit`] turns it into the lit factor per lane.
 pub(crate) trait BlockVisibility: Sync {
-    /// For every `j` with `gl[j] > 0` (the sample faces light `li`: `n_s.l > 0` and
-    /// `n_g.l = gl[j] > 0`), sets `lit[j]` to whether `samples[j]` (global index `first + j`)
-    /// is lit by light `li`; entries with `gl[j] <= 0` are ignored.
-    fn lit_block(&self, li: usize, first: usize, samples: &[Sample], gl: &[f64], lit: &mut [bool]);
+    /// Writes the raw visibility value of every sample `j` with `gl[j] > 0` (the sample
+    /// faces the light: `n_s.l > 0` and `n_g.l = gl[j] > 0`) of light `li` into `raw[j]`;
+    /// `samples[j]` has the global index `first + j` and `lanes` holds the same samples as
+    /// f32 arrays. Entries with `gl[j] <= 0` may hold anything finite. `scratch` is the
+    /// task's integer scratch buffer.
+    #[allow(clippy::too_many_arguments)]
+    fn lit_block(
+        &self,
+        li: usize,
+        first: usize,
+        samples: &[Sample],
+        lanes: &LanesRef<'_>,
+        gl: &[f32],
+        raw: &mut [f32],
+        scratch: &mut Vec<u32>,
+    );
+
+    /// Per-light constants of [`BlockVisibility::lit`].
+    fn light_param(&self, _li: usize) -> [f32; 3] {
+        [0.0; 3]
+    }
+
+    /// The lit factor (1 lit, 0 shadowed) of a sample from its raw value, `n_g.l` and height
+    /// `z`: by default the raw value is the factor.
+    #[inline(always)]
+    fn lit(raw: f32, _gl: f32, _z: f32, _param: [f32; 3]) -> f32 {
+        raw
+    }
+}
+
+/// `nl[j] = n_s.l` and `gl[j] = n_g.l` where both are positive (the sample faces the
+/// light), else `gl[j] = -1` and `nl[j] = 0`: one vector loop.
+fn facing_lanes(s: &LanesRef<'_>, l: [f32; 3], nl: &mut [f32], gl: &mut [f32]) {
+    let n = nl.len();
+    let (ns, ng) = (s.ns, s.ng);
+    for j in 0..n.min(gl.len()).min(ns[0].len()).min(ng[0].len()) {
+        let a = ns[0][j] * l[0] + ns[1][j] * l[1] + ns[2][j] * l[2];
+        let g = ng[0][j] * l[0] + ng[1][j] * l[1] + ng[2][j] * l[2];
+        let facing = (a > 0.0) & (g > 0.0);
+        nl[j] = if facing { a } else { 0.0 };
+        gl[j] = if facing { g } else { -1.0 };
+    }
+}
+
+/// The lit factors in place of the raw visibility values (0 where not facing: `gl <= 0`).
+/// The slices are separate arguments so the compiler knows they do not alias (and
+/// vectorizes).
+#[inline(always)]
+fn lit_factors<V: BlockVisibility>(raw: &mut [f32], gl: &[f32], z: &[f32], param: [f32; 3]) {
+    let n = raw.len().min(gl.len()).min(z.len());
+    for j in 0..n {
+        let lit = V::lit(raw[j], gl[j], z[j], param);
+        raw[j] = if gl[j] > 0.0 { lit } else { 0.0 };
+    }
+}
+
+/// `out[j] = [r[j], g[j], b[j]]`.
+#[inline(always)]
+fn interleave(r: &[f32], g: &[f32], b: &[f32], out: &mut [Rgb]) {
+    let n = out.len().min(r.len()).min(g.len()).min(b.len());
+    for j in 0..n {
+        out[j] = [r[j], g[j], b[j]];
+    }
 }
 
 /// Per-task scratch of [`shade`].
+#[derive(Default)]
 struct Scratch {
-    nl: Vec<f64>,
-    gl: Vec<f64>,
-    lit: Vec<bool>,
+    nl: Vec<f32>,
+    gl: Vec<f32>,
+    raw: Vec<f32>,
+    idx: Vec<u32>,
+    rgb: [Vec<f32>; 3],
+    brdf: ShadeScratch,
+}
+
+/// The per-block slices of every light image of `out` (`images` images of `texels` values,
+/// light-major), as disjoint mutable borrows: `result[b][li]` is block `b` of image `li`.
+pub(crate) fn light_major_blocks(
+    out: &mut [Rgb],
+    texels: usize,
+    block: usize,
+) -> Vec<Vec<&mut [Rgb]>> {
+    let images = out.len() / texels.max(1);
+    let mut blocks: Vec<Vec<&mut [Rgb]>> = (0..texels.div_ceil(block.max(1)))
+        .map(|_| Vec::with_capacity(images))
+        .collect();
+    for image in out.chunks_mut(texels.max(1)) {
+        for (b, part) in image.chunks_mut(block.max(1)).enumerate() {
+            blocks[b].push(part);
+        }
+    }
+    blocks
 }
 
 /// Shades `samples` (texel-major, `per_texel` subsamples per texel) under every light of
 /// `lights` into `out` (`lights.len()` images of `samples.len() / per_texel` texels,
 /// light-major): the mean over subsamples of `pi f_r max(0, n.l)` where `n_s.l > 0`,
-/// `n_g.l > 0` and `vis` says lit, else 0. Every value of `out` is written.
+/// `n_g.l > 0` and `vis` says lit, else 0. Every value of `out` is written. The shading runs
+/// in f32 over [`Lanes`] ([`BrdfLanes`]); `lanes` is a reused buffer.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn shade<V: BlockVisibility>(
     samples: &[Sample],
+    lanes: &mut Lanes,
     per_texel: usize,
     lights: &[DVec3],
     v: DVec3,
-    shader: &Shader<'_>,
+    brdf: &BrdfLanes,
+    out: &mut [Rgb],
+    vis: &V,
+) {
+    // The BRDF is dispatched once, so the fused loop is monomorphized per model.
+    match brdf.fused() {
+        Some(FusedBrdf::Lambert) => {
+            shade_with(samples, lanes, per_texel, lights, v, &Lambert, out, vis)
+        }
+        Some(FusedBrdf::Phong(p)) => shade_with(samples, lanes, per_texel, lights, v, &p, out, vis),
+        None => shade_with(samples, lanes, per_texel, lights, v, brdf, out, vis),
+    }
+}
+
+/// [`shade`] with a BRDF evaluated per lane inside the fused loop (`B: LaneBrdf`).
+#[allow(clippy::too_many_arguments)]
+fn shade_with<V: BlockVisibility, B: LaneBrdf>(
+    samples: &[Sample],
+    lanes: &mut Lanes,
+    per_texel: usize,
+    lights: &[DVec3],
+    v: DVec3,
+    brdf: &B,
     out: &mut [Rgb],
     vis: &V,
 ) {
@@ -95,66 +207,47 @@ pub(crate) fn shade<V: BlockVisibility>(
         return;
     }
     debug_assert_eq!(out.len(), lights.len() * texels);
-    let lv: Vec<f64> = lights.iter().map(|l| l.dot(v)).collect();
-    let block = (BLOCK_SAMPLES / per_texel).max(1);
-    // Per block of texels, the slices of every light image (safe disjoint borrows).
-    let nblocks = texels.div_ceil(block);
-    let mut blocks: Vec<Vec<&mut [Rgb]>> = (0..nblocks)
-        .map(|_| Vec::with_capacity(lights.len()))
+    lanes.fill_from(samples);
+    let lanes = &*lanes;
+    let l32: Vec<[f32; 3]> = lights
+        .iter()
+        .map(|l| [l.x as f32, l.y as f32, l.z as f32])
         .collect();
-    for image in out.chunks_mut(texels) {
-        for (b, part) in image.chunks_mut(block).enumerate() {
-            blocks[b].push(part);
-        }
-    }
-    let inv = 1.0 / per_texel as f64;
-    blocks.into_par_iter().enumerate().for_each_init(
-        || Scratch {
-            nl: Vec::new(),
-            gl: Vec::new(),
-            lit: Vec::new(),
-        },
-        |scratch, (b, mut parts)| {
+    let lv: Vec<f32> = lights.iter().map(|l| l.dot(v) as f32).collect();
+    let block = (BLOCK_SAMPLES / per_texel).max(1);
+    let blocks = light_major_blocks(out, texels, block);
+    let inv = 1.0 / per_texel as f32;
+    blocks
+        .into_par_iter()
+        .enumerate()
+        .for_each_init(Scratch::default, |sc, (b, mut parts)| {
             let s0 = b * block * per_texel;
             let count = parts.first().map_or(0, |p| p.len()) * per_texel;
-            let smp = &samples[s0..s0 + count];
-            scratch.nl.resize(count, 0.0);
-            scratch.gl.resize(count, 0.0);
-            scratch.lit.resize(count, false);
+            let range = s0..s0 + count;
+            let smp = &samples[range.clone()];
+            let ln = lanes.slice(range);
+            sc.nl.resize(count, 0.0);
+            sc.gl.resize(count, 0.0);
+            sc.raw.resize(count, 0.0);
+            for c in &mut sc.rgb {
+                c.resize(count, 0.0);
+            }
             for (li, part) in parts.iter_mut().enumerate() {
-                let l = lights[li];
-                let lvl = lv[li];
-                // Facing: gl > 0 marks the samples with n_s.l > 0 and n_g.l > 0.
-                for ((s, nl), gl) in smp.iter().zip(&mut scratch.nl).zip(&mut scratch.gl) {
-                    *nl = s.ns.dot(l);
-                    let g = s.ng.dot(l);
-                    *gl = if *nl > 0.0 && g > 0.0 { g } else { -1.0 };
-                }
-                vis.lit_block(li, s0, smp, &scratch.gl, &mut scratch.lit);
-                let lit = |j: usize| scratch.gl[j] > 0.0 && scratch.lit[j];
+                facing_lanes(&ln, l32[li], &mut sc.nl, &mut sc.gl);
+                vis.lit_block(li, s0, smp, &ln, &sc.gl, &mut sc.raw, &mut sc.idx);
+                lit_factors::<V>(&mut sc.raw, &sc.gl, ln.p[2], vis.light_param(li));
+                let [r, g, bl] = &mut sc.rgb;
+                brdf.shade_lanes(&ln, &sc.nl, lv[li], &sc.raw, &mut sc.brdf, [r, g, bl]);
+                let [r, g, bl] = &sc.rgb;
                 if per_texel == 1 {
-                    for (j, o) in part.iter_mut().enumerate() {
-                        *o = if lit(j) {
-                            shader.value(smp[j].albedo, scratch.nl[j], smp[j].nv, lvl)
-                        } else {
-                            [0.0; 3]
-                        };
-                    }
+                    interleave(r, g, bl, part);
                 } else {
                     for (t, o) in part.iter_mut().enumerate() {
-                        let mut acc = [0.0f64; 3];
-                        for j in t * per_texel..(t + 1) * per_texel {
-                            if lit(j) {
-                                let d = shader.value(smp[j].albedo, scratch.nl[j], smp[j].nv, lvl);
-                                for c in 0..3 {
-                                    acc[c] += f64::from(d[c]);
-                                }
-                            }
-                        }
-                        *o = acc.map(|c| (c * inv) as f32);
+                        let k = t * per_texel..(t + 1) * per_texel;
+                        let sum = |c: &[f32]| c[k.clone()].iter().sum::<f32>() * inv;
+                        *o = [sum(r), sum(g), sum(bl)];
                     }
                 }
             }
-        },
-    );
+        });
 }

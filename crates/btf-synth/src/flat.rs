@@ -18,6 +18,7 @@ use crate::brdf::Shader;
 use crate::direct::{self, BlockVisibility, Sample};
 use crate::error::{Result, SynthError, check_direction};
 use crate::fill_view::PushPullPlan;
+use crate::lanes::{BrdfLanes, Lanes, LanesRef};
 use crate::parallel::ParallelCaster;
 use crate::scene::{Scene, SurfacePoint};
 
@@ -134,8 +135,20 @@ fn seen_mask(
 struct LitMasks<'a>(&'a [Vec<bool>]);
 
 impl BlockVisibility for LitMasks<'_> {
-    fn lit_block(&self, li: usize, first: usize, _: &[Sample], _: &[f64], lit: &mut [bool]) {
-        lit.copy_from_slice(&self.0[li][first..first + lit.len()]);
+    fn lit_block(
+        &self,
+        li: usize,
+        first: usize,
+        _: &[Sample],
+        _: &LanesRef<'_>,
+        _: &[f32],
+        vis: &mut [f32],
+        _: &mut Vec<u32>,
+    ) {
+        let n = vis.len();
+        for (v, &lit) in vis.iter_mut().zip(&self.0[li][first..first + n]) {
+            *v = f32::from(u8::from(lit));
+        }
     }
 }
 
@@ -278,7 +291,7 @@ impl<'a> FlatBtfBuilder<'a> {
         let v = DVec3::from_array(view.to_vec());
         let caster = ParallelCaster::new(scene.tracer(), v);
         let mask = seen_mask(scene, &self.points, v, &caster);
-        let shader = Shader::new(&scene.material().brdf);
+        let brdf = BrdfLanes::new(&scene.material().brdf);
         // Texels outside the mask shade to 0 (zero normals), as the per-pair loop leaves them.
         let samples: Vec<Sample> = self
             .points
@@ -291,12 +304,14 @@ impl<'a> FlatBtfBuilder<'a> {
         out.values.truncate(len);
         out.values.resize(len, [0.0; 3]);
         // `lit` includes the facing test the kernel repeats.
+        let mut lanes = Lanes::default();
         direct::shade(
             &samples,
+            &mut lanes,
             1,
             &self.lights,
             v,
-            &shader,
+            &brdf,
             &mut out.values,
             &LitMasks(&self.lit),
         );

@@ -17,7 +17,8 @@
 //!   subsamples per texel: [`reference::reference_view`] (one view) and the streaming
 //!   [`reference::reference_btf`]; exact shadow rays or, the FAST mode, per-light
 //!   [`shadow_map`]s rasterized from the projected triangles
-//!   ([`parallel::ParallelCaster::heights`]) and looked up once per (point, light);
+//!   ([`parallel::project_heights`]), stored as 16-bit depths and looked up once per
+//!   (point, light);
 //! - [`flat`]: the Flat-BTF on a [`btf_param::GeometryImage`]: [`flat::FlatBtfBuilder`]
 //!   (texel points and per-light shadows once, then one view at a time, push-pull fill), and
 //!   the streaming [`flat::flat_btf`];
@@ -31,10 +32,11 @@
 //! Shading evaluates the BRDF from the dot products `n.l`, `n.v`, `l.v` ([`brdf::Shader`]):
 //! `l.v` once per (view, light), `n.v` once per (view, point); Phong lobes below
 //! [`brdf::LOBE_CUTOFF`] skip `pow`, whole Phong exponents use repeated squaring. Direct
-//! light of the reference and the Flat-BTF goes through one kernel (`direct`, private):
-//! the view's samples in one compact array, processed in blocks of 4096 samples × all lights,
-//! with per-light visibility decided a block at a time (shadow-map depths gathered without
-//! branches, from cached block bounds first). Output buffers are reused across views
+//! light of the reference and the Flat-BTF goes through one kernel (`direct`, private): the
+//! view's samples traced in f64, copied once into f32 structure-of-arrays lanes, processed in
+//! blocks of 1024 samples × all lights, each light a few vectorized loops (facing, shadow-map
+//! gather or exact rays, lit factors, one fused BRDF loop for Lambert and whole-exponent
+//! Phong). Output buffers are reused across views
 //! ([`reference::reference_view_into`], [`flat::FlatBtfBuilder::view_into`]).
 //!
 //! Hole filling of a Flat-BTF view: [`fill_view::PushPullPlan`] computes the push-pull weights
@@ -52,9 +54,9 @@
 //! (same first hit, same shadow-ray epsilon and ignored triangle), tested on a non-height-field
 //! model; the caster's memory is O(triangles) per direction (about 12 grid entries per triangle).
 //! Architecture invariant: every stage streams view by view; nothing holds the 6D tensor.
-//! Architecture invariant: the direct-light kernel gives the values of the per-(texel, light)
-//! loop it replaced (kept for indirect light and as the test oracle) within float rounding,
-//! and the shared-mask push-pull equals btf-core's per-image push-pull (tested).
+//! Architecture invariant: the direct-light kernel gives the values of the f64
+//! per-(texel, light) loop (kept for indirect light and as the test oracle) within f32
+//! rounding, and the shared-mask push-pull equals btf-core's per-image push-pull (tested).
 //! Architecture invariant: undefined values are carried by masks, never NaN; every value
 //! produced is finite (grazing directions included).
 //!
@@ -88,6 +90,7 @@ mod direct;
 pub mod error;
 pub mod fill_view;
 pub mod flat;
+mod lanes;
 pub mod packed;
 pub mod parallel;
 pub mod pipeline;

@@ -18,6 +18,7 @@
 //! ignored in tile copy (0, 0)), up to floating-point ties on edges.
 
 use glam::DVec3;
+use rayon::prelude::*;
 
 use crate::scene::SurfacePoint;
 use crate::trace::{Hit, PeriodicTracer};
@@ -67,6 +68,9 @@ struct Entry {
     off: [i32; 2],
 }
 
+/// Triangles per parallel task of [`ParallelCaster::new`].
+const PAR_CHUNK: usize = 1024;
+
 /// Most grid entries of one caster (the grid is coarsened for very grazing directions).
 const MAX_ENTRIES: f64 = 16.0e6;
 
@@ -78,6 +82,130 @@ const ENTRIES_PER_TRIANGLE: f64 = 12.0;
 pub(crate) fn fast_floor(x: f64) -> f64 {
     let t = x as i64 as f64;
     if t > x { t - 1.0 } else { t }
+}
+
+/// Triangle `p` projected along `slope` (`q = X_xy - X_z slope`): the projected vertices,
+/// the triangle of the 2D point location and `det`, or `None` when the projection is
+/// degenerate (the triangle is parallel to the rays).
+#[inline]
+fn project(p: [DVec3; 3], slope: [f64; 2]) -> (ProjTri, [[f64; 2]; 3], Option<f64>) {
+    let q = p.map(|v| [v.x - v.z * slope[0], v.y - v.z * slope[1]]);
+    let e1 = [q[1][0] - q[0][0], q[1][1] - q[0][1]];
+    let e2 = [q[2][0] - q[0][0], q[2][1] - q[0][1]];
+    let det = e1[0] * e2[1] - e1[1] * e2[0];
+    let valid = det.abs() > MIN_DET && det.is_finite();
+    let inv = if valid { 1.0 / det } else { 0.0 };
+    let tri = ProjTri {
+        a: q[0],
+        m: [e2[1] * inv, -e2[0] * inv, -e1[1] * inv, e1[0] * inv],
+        z: [p[0].z, p[1].z - p[0].z, p[2].z - p[0].z],
+    };
+    (tri, q, valid.then_some(det))
+}
+
+/// Bounding boxes at least this many texels wide are clipped to the scanline span per row.
+const SCANLINE_MIN_WIDTH: i64 = 8;
+
+/// The x-range where the row `y` crosses the projected triangle `q` (with the slack), or
+/// `None` when it does not.
+fn scanline(q: &[[f64; 2]; 3], y: f64) -> Option<(f64, f64)> {
+    let (mut xl, mut xr) = (f64::INFINITY, f64::NEG_INFINITY);
+    for (p0, p1) in [(q[0], q[1]), (q[1], q[2]), (q[2], q[0])] {
+        let (ylo, yhi) = (p0[1].min(p1[1]), p0[1].max(p1[1]));
+        if y < ylo - SLACK || y > yhi + SLACK {
+            continue;
+        }
+        let dy = p1[1] - p0[1];
+        if dy.abs() > 1e-300 {
+            let x = p0[0] + ((y - p0[1]) / dy).clamp(0.0, 1.0) * (p1[0] - p0[0]);
+            xl = xl.min(x);
+            xr = xr.max(x);
+        } else {
+            xl = xl.min(p0[0].min(p1[0]));
+            xr = xr.max(p0[0].max(p1[0]));
+        }
+    }
+    (xl <= xr).then_some((xl, xr))
+}
+
+/// The height field of the first surface met along `-dir` (unit, z > 0) at the centres of an
+/// `m x m` grid of feet over the unit square (row-major, `-inf` where the line misses), i.e.
+/// [`ParallelCaster::first_hit`]`(x, y).z` at `x = (a + 0.5) / m`, `y = (b + 0.5) / m`,
+/// computed by RASTERIZING the projected triangles (keeping the highest) instead of one query
+/// per texel: O(triangles + covered texels), no caster needed (the shadow maps use this).
+pub fn project_heights(tracer: &PeriodicTracer, dir: DVec3, m: usize) -> Vec<f32> {
+    let dir = dir.normalize();
+    let dz = dir.z.max(1e-9);
+    let slope = [dir.x / dz, dir.y / dz];
+    let m = m.max(1);
+    let mut out = vec![f32::NEG_INFINITY; m * m];
+    let (positions, triangles) = tracer.mesh_data();
+    let mf = m as f64;
+    let mi = m as i64;
+    let inv = 1.0 / mf;
+    for t in triangles {
+        let p = t.map(|i| positions[i as usize]);
+        let (tri, q, det) = project(p, slope);
+        if det.is_none() {
+            continue;
+        }
+        let lo = [0, 1].map(|c| q[0][c].min(q[1][c]).min(q[2][c]) - SLACK);
+        let hi = [0, 1].map(|c| q[0][c].max(q[1][c]).max(q[2][c]) + SLACK);
+        let a0 = (lo[0] * mf - 0.5).ceil() as i64;
+        let a1 = (hi[0] * mf - 0.5).floor() as i64;
+        let b0 = (lo[1] * mf - 0.5).ceil() as i64;
+        let b1 = (hi[1] * mf - 0.5).floor() as i64;
+        for b in b0..=b1 {
+            let y = (b as f64 + 0.5) / mf;
+            let row = b.rem_euclid(mi) as usize * m;
+            // Narrow boxes test every texel of the row (the exact test decides); wide ones
+            // first clip the row to the triangle's scanline span.
+            let (a_lo, a_hi) = if a1 - a0 < SCANLINE_MIN_WIDTH {
+                (a0, a1)
+            } else {
+                match scanline(&q, y) {
+                    // Generous margin for the barycentric slack and rounding (half a texel).
+                    Some((xl, xr)) => (
+                        a0.max(((xl - 0.5 / mf) * mf - 0.5).ceil() as i64),
+                        a1.min(((xr + 0.5 / mf) * mf - 0.5).floor() as i64),
+                    ),
+                    None => continue,
+                }
+            };
+            if a_lo > a_hi {
+                continue;
+            }
+            // The row's texels a_lo..=a_hi as contiguous runs of wrapped columns.
+            let mut a = a_lo;
+            while a <= a_hi {
+                let col = a.rem_euclid(mi) as usize;
+                let len = ((a_hi - a + 1) as usize).min(m - col);
+                raster_run(&tri, a, y, inv, &mut out[row + col..row + col + len]);
+                a += len as i64;
+            }
+        }
+    }
+    out
+}
+
+/// Keeps in `cells[k]` the highest of its height and the triangle's height at foot
+/// `((a + k + 0.5) inv, y)` where the foot lies inside (the exact test of
+/// [`ProjTri::locate`]): a branch-free loop.
+#[inline]
+fn raster_run(tri: &ProjTri, a: i64, y: f64, inv: f64, cells: &mut [f32]) {
+    let ry = y - tri.a[1];
+    let (m0, m1, m2, m3) = (tri.m[0], tri.m[1], tri.m[2], tri.m[3]);
+    let (wy1, wy2) = (m1 * ry, m3 * ry);
+    for (k, cell) in cells.iter_mut().enumerate() {
+        let x = ((a + k as i64) as f64 + 0.5) * inv;
+        let rx = x - tri.a[0];
+        // The operations of `locate` and `height`, in the same order.
+        let w1 = m0 * rx + wy1;
+        let w2 = m2 * rx + wy2;
+        let inside = (w1 >= -SLACK) & (w2 >= -SLACK) & (w1 + w2 <= 1.0 + SLACK);
+        let z = tri.height(w1, w2) as f32;
+        *cell = if inside & (z > *cell) { z } else { *cell };
+    }
 }
 
 /// Exact ray caster for all rays of one direction over the periodic tile.
@@ -107,20 +235,11 @@ impl ParallelCaster {
         let mut projected: Vec<([[f64; 2]; 3], f64)> = Vec::with_capacity(ntri);
         for (ti, t) in triangles.iter().enumerate() {
             let p = t.map(|i| positions[i as usize]);
-            let q = p.map(|v| [v.x - v.z * slope[0], v.y - v.z * slope[1]]);
-            let e1 = [q[1][0] - q[0][0], q[1][1] - q[0][1]];
-            let e2 = [q[2][0] - q[0][0], q[2][1] - q[0][1]];
-            let det = e1[0] * e2[1] - e1[1] * e2[0];
-            let valid = det.abs() > MIN_DET && det.is_finite();
-            let inv = if valid { 1.0 / det } else { 0.0 };
-            tris.push(ProjTri {
-                a: q[0],
-                m: [e2[1] * inv, -e2[0] * inv, -e1[1] * inv, e1[0] * inv],
-                z: [p[0].z, p[1].z - p[0].z, p[2].z - p[0].z],
-            });
-            if !valid {
+            let (tri, q, det) = project(p, slope);
+            tris.push(tri);
+            let Some(det) = det else {
                 continue;
-            }
+            };
             let lo = [0, 1].map(|c| q[0][c].min(q[1][c]).min(q[2][c]) - SLACK);
             let hi = [0, 1].map(|c| q[0][c].max(q[1][c]).max(q[2][c]) + SLACK);
             let zmax = p[0].z.max(p[1].z).max(p[2].z);
@@ -136,11 +255,19 @@ impl ParallelCaster {
         }
         // Grid: the finest whose bins hold about ENTRIES_PER_TRIANGLE entries per triangle
         // (bisection on the bounding-box cell count), so memory stays O(triangles).
+        // Chunked sums in a fixed order (deterministic, whatever rayon's scheduling).
         let entries_at = |g: f64| -> f64 {
-            boxes
-                .iter()
-                .map(|(_, lo, hi, _)| ((hi[0] - lo[0]) * g + 1.0) * ((hi[1] - lo[1]) * g + 1.0))
-                .sum()
+            let parts: Vec<f64> = boxes
+                .par_chunks(PAR_CHUNK)
+                .map(|c| {
+                    c.iter()
+                        .map(|(_, lo, hi, _)| {
+                            ((hi[0] - lo[0]) * g + 1.0) * ((hi[1] - lo[1]) * g + 1.0)
+                        })
+                        .sum::<f64>()
+                })
+                .collect();
+            parts.iter().sum()
         };
         let target = (ENTRIES_PER_TRIANGLE * boxes.len() as f64).min(MAX_ENTRIES);
         let (mut glo, mut ghi) = (1.0f64, 2048.0f64);
@@ -159,46 +286,56 @@ impl ParallelCaster {
         // (cell, entry) of every cell a projected triangle overlaps (exact separating-axis
         // test of the triangle against the cell square, so thin slanted triangles do not
         // fill their whole bounding box).
-        let mut binned: Vec<(u32, Entry)> = Vec::with_capacity((target * 1.2) as usize);
-        for (&(ti, lo, hi, zmax), &(q, det)) in boxes.iter().zip(&projected) {
-            let base = lo.map(|c| c.floor() as i64);
-            let cx = [
-                ((lo[0] - base[0] as f64) * g).floor() as i64,
-                ((hi[0] - base[0] as f64) * g).floor() as i64,
-            ];
-            let cy = [
-                ((lo[1] - base[1] as f64) * g).floor() as i64,
-                ((hi[1] - base[1] as f64) * g).floor() as i64,
-            ];
-            let sign = det.signum();
-            let tol = -2.0 * SLACK * det.abs();
-            // Edge functions in the shifted frame: sign * e_k(p) >= 0 inside.
-            let v = q.map(|p| [p[0] - base[0] as f64, p[1] - base[1] as f64]);
-            let edges = [(v[0], v[1]), (v[1], v[2]), (v[2], v[0])];
-            for y in cy[0]..=cy[1] {
-                for x in cx[0]..=cx[1] {
-                    let (x0, y0) = (x as f64 / g, y as f64 / g);
-                    let (x1, y1) = ((x + 1) as f64 / g, (y + 1) as f64 / g);
-                    let separated = edges.iter().any(|(a, b)| {
-                        let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
-                        let f = |px: f64, py: f64| sign * (ex * (py - a[1]) - ey * (px - a[0]));
-                        f(x0, y0).max(f(x1, y0)).max(f(x0, y1)).max(f(x1, y1)) < tol
-                    });
-                    if separated {
-                        continue;
+        // Binned in parallel over chunks of triangles, concatenated in triangle order.
+        let bin = |boxes: &[(u32, [f64; 2], [f64; 2], f32)], projected: &[([[f64; 2]; 3], f64)]| {
+            let mut binned: Vec<(u32, Entry)> = Vec::with_capacity(boxes.len() * 16);
+            for (&(ti, lo, hi, zmax), &(q, det)) in boxes.iter().zip(projected) {
+                let base = lo.map(|c| c.floor() as i64);
+                let cx = [
+                    ((lo[0] - base[0] as f64) * g).floor() as i64,
+                    ((hi[0] - base[0] as f64) * g).floor() as i64,
+                ];
+                let cy = [
+                    ((lo[1] - base[1] as f64) * g).floor() as i64,
+                    ((hi[1] - base[1] as f64) * g).floor() as i64,
+                ];
+                let sign = det.signum();
+                let tol = -2.0 * SLACK * det.abs();
+                // Edge functions in the shifted frame: sign * e_k(p) >= 0 inside.
+                let v = q.map(|p| [p[0] - base[0] as f64, p[1] - base[1] as f64]);
+                let edges = [(v[0], v[1]), (v[1], v[2]), (v[2], v[0])];
+                for y in cy[0]..=cy[1] {
+                    for x in cx[0]..=cx[1] {
+                        let (x0, y0) = (x as f64 / g, y as f64 / g);
+                        let (x1, y1) = ((x + 1) as f64 / g, (y + 1) as f64 / g);
+                        let separated = edges.iter().any(|(a, b)| {
+                            let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
+                            let f = |px: f64, py: f64| sign * (ex * (py - a[1]) - ey * (px - a[0]));
+                            f(x0, y0).max(f(x1, y0)).max(f(x0, y1)).max(f(x1, y1)) < tol
+                        });
+                        if separated {
+                            continue;
+                        }
+                        let cell = (y % gi * gi + x % gi) as u32;
+                        binned.push((
+                            cell,
+                            Entry {
+                                tri: ti,
+                                zmax,
+                                off: [(x / gi + base[0]) as i32, (y / gi + base[1]) as i32],
+                            },
+                        ));
                     }
-                    let cell = (y % gi * gi + x % gi) as u32;
-                    binned.push((
-                        cell,
-                        Entry {
-                            tri: ti,
-                            zmax,
-                            off: [(x / gi + base[0]) as i32, (y / gi + base[1]) as i32],
-                        },
-                    ));
                 }
             }
-        }
+            binned
+        };
+        let binned: Vec<(u32, Entry)> = boxes
+            .par_chunks(PAR_CHUNK)
+            .zip(projected.par_chunks(PAR_CHUNK))
+            .map(|(b, p)| bin(b, p))
+            .collect::<Vec<_>>()
+            .concat();
         let mut starts = vec![0u32; grid * grid + 1];
         for (c, _) in &binned {
             starts[*c as usize + 1] += 1;
@@ -219,10 +356,18 @@ impl ParallelCaster {
             entries[fill[c as usize] as usize] = e;
             fill[c as usize] += 1;
         }
+        // Each cell by decreasing zmax, the cells in parallel (disjoint slices).
+        let mut cells: Vec<&mut [Entry]> = Vec::with_capacity(grid * grid);
+        let mut rest: &mut [Entry] = &mut entries;
         for k in 0..grid * grid {
-            entries[starts[k] as usize..starts[k + 1] as usize]
-                .sort_unstable_by(|a, b| b.zmax.total_cmp(&a.zmax));
+            let (cell, tail) = rest.split_at_mut((starts[k + 1] - starts[k]) as usize);
+            cells.push(cell);
+            rest = tail;
         }
+        cells
+            .par_iter_mut()
+            .with_min_len(256)
+            .for_each(|c| c.sort_unstable_by(|a, b| b.zmax.total_cmp(&a.zmax)));
         Self {
             dir,
             slope,
@@ -245,83 +390,9 @@ impl ParallelCaster {
     }
 
     /// The height field of the first surface met along `-dir` at the centres of an `m x m`
-    /// grid of feet over the unit square (row-major, `-inf` where the line misses), i.e.
-    /// `first_hit(x, y).z` at `x = (a + 0.5) / m`, `y = (b + 0.5) / m`, computed by
-    /// RASTERIZING the projected triangles (keeping the highest) instead of one query per
-    /// texel: O(triangles + covered texels) instead of O(m² · candidates).
+    /// grid of feet over the unit square: [`project_heights`] of this caster's direction.
     pub fn heights(&self, tracer: &PeriodicTracer, m: usize) -> Vec<f32> {
-        let m = m.max(1);
-        let mut out = vec![f64::NEG_INFINITY; m * m];
-        let (positions, triangles) = tracer.mesh_data();
-        let mf = m as f64;
-        let mi = m as i64;
-        for (ti, t) in triangles.iter().enumerate() {
-            let p = t.map(|i| positions[i as usize]);
-            let q = p.map(|v| [v.x - v.z * self.slope[0], v.y - v.z * self.slope[1]]);
-            let e1 = [q[1][0] - q[0][0], q[1][1] - q[0][1]];
-            let e2 = [q[2][0] - q[0][0], q[2][1] - q[0][1]];
-            let det = e1[0] * e2[1] - e1[1] * e2[0];
-            if !(det.abs() > MIN_DET && det.is_finite()) {
-                continue;
-            }
-            let tri = &self.tris[ti];
-            let lo = [0, 1].map(|c| q[0][c].min(q[1][c]).min(q[2][c]) - SLACK);
-            let hi = [0, 1].map(|c| q[0][c].max(q[1][c]).max(q[2][c]) + SLACK);
-            let a0 = (lo[0] * mf - 0.5).ceil() as i64;
-            let a1 = (hi[0] * mf - 0.5).floor() as i64;
-            let b0 = (lo[1] * mf - 0.5).ceil() as i64;
-            let b1 = (hi[1] * mf - 0.5).floor() as i64;
-            for b in b0..=b1 {
-                let y = (b as f64 + 0.5) / mf;
-                let row = b.rem_euclid(mi) as usize * m;
-                // Scanline: the x-range where the row crosses the triangle (the exact test
-                // below decides; this only skips the bounding box's empty corners).
-                let (mut xl, mut xr) = (f64::INFINITY, f64::NEG_INFINITY);
-                for (p0, p1) in [(q[0], q[1]), (q[1], q[2]), (q[2], q[0])] {
-                    let (ylo, yhi) = (p0[1].min(p1[1]), p0[1].max(p1[1]));
-                    if y < ylo - SLACK || y > yhi + SLACK {
-                        continue;
-                    }
-                    let dy = p1[1] - p0[1];
-                    let x = if dy.abs() > 1e-300 {
-                        p0[0] + ((y - p0[1]) / dy).clamp(0.0, 1.0) * (p1[0] - p0[0])
-                    } else {
-                        xl = xl.min(p0[0].min(p1[0]));
-                        xr = xr.max(p0[0].max(p1[0]));
-                        continue;
-                    };
-                    xl = xl.min(x);
-                    xr = xr.max(x);
-                }
-                if xl > xr {
-                    continue;
-                }
-                // Generous margin for the barycentric slack and rounding (half a texel).
-                let a_lo = a0.max(((xl - 0.5 / mf) * mf - 0.5).ceil() as i64);
-                let a_hi = a1.min(((xr + 0.5 / mf) * mf - 0.5).floor() as i64);
-                if a_lo > a_hi {
-                    continue;
-                }
-                // Wrapped column, advanced incrementally (no integer division per texel).
-                let mut col = a_lo.rem_euclid(mi) as usize;
-                let inv = 1.0 / mf;
-                for a in a_lo..=a_hi {
-                    let x = (a as f64 + 0.5) * inv;
-                    if let Some((w1, w2)) = tri.locate(x, y) {
-                        let z = tri.height(w1, w2);
-                        let cell = &mut out[row + col];
-                        if z > *cell {
-                            *cell = z;
-                        }
-                    }
-                    col += 1;
-                    if col == m {
-                        col = 0;
-                    }
-                }
-            }
-        }
-        out.into_iter().map(|z| z as f32).collect()
+        project_heights(tracer, self.dir, m)
     }
 
     /// Wraps a foot point into [0, 1)²: (wrapped point, floor offset, cell entries).

@@ -14,6 +14,7 @@ use std::sync::Arc;
 use crate::brdf::Shader;
 use crate::direct::{self, BlockVisibility, Sample};
 use crate::error::{Result, SynthError, check_direction};
+use crate::lanes::{BrdfLanes, Lanes, LanesRef};
 use crate::parallel::ParallelCaster;
 use crate::scene::{Scene, SurfacePoint};
 use crate::shadow_map::ShadowMap;
@@ -25,9 +26,11 @@ pub enum Visibility {
     #[default]
     Exact,
     /// The FAST mode: per-light orthographic depth maps of the periodic tile, built by
-    /// rasterizing the projected triangles (about 10 ms per 1024² map) and looked up once per
-    /// (point, light) with a slope-scaled bias ([`crate::shadow_map`]). Approximate within
-    /// about one map texel of shadow edges; 1024 is the resolution measured at paper scale.
+    /// rasterizing the projected triangles (about 3 ms per 256² map, 12 ms per 1024² one on
+    /// one core) and looked up once per (point, light) with a slope-scaled bias
+    /// ([`crate::shadow_map`]). Approximate within about one map texel of shadow edges; at
+    /// paper scale (reference 256²) resolution 256 was both the fastest and the closest to
+    /// exact shadows of 128..1024 (BENCHMARKS.md).
     ShadowMap {
         /// Map resolution (texels per side).
         resolution: usize,
@@ -198,19 +201,53 @@ impl LightVisibility {
     }
 }
 
-impl BlockVisibility for LightVisibility {
-    fn lit_block(&self, li: usize, _: usize, samples: &[Sample], gl: &[f64], lit: &mut [bool]) {
-        match self {
-            Self::Exact(c) => {
-                let c = &c[li];
-                for ((s, g), out) in samples.iter().zip(gl).zip(lit) {
-                    if *g > 0.0 {
-                        *out = c.sees_at(s.position, s.ng, s.triangle);
-                    }
-                }
+/// Exact shadow rays as the kernel's visibility.
+struct ExactVisibility<'a>(&'a [Arc<ParallelCaster>]);
+
+impl BlockVisibility for ExactVisibility<'_> {
+    fn lit_block(
+        &self,
+        li: usize,
+        _: usize,
+        samples: &[Sample],
+        _: &LanesRef<'_>,
+        gl: &[f32],
+        raw: &mut [f32],
+        _: &mut Vec<u32>,
+    ) {
+        let c = &self.0[li];
+        for ((s, g), out) in samples.iter().zip(gl).zip(raw) {
+            if *g > 0.0 {
+                *out = f32::from(u8::from(c.sees_at(s.position, s.ng, s.triangle)));
             }
-            Self::Maps(m) => m[li].lit_block(samples, gl, lit),
         }
+    }
+}
+
+/// Shadow maps as the kernel's visibility: depths gathered per block, tested per lane.
+struct MapVisibility<'a>(&'a [Arc<ShadowMap>]);
+
+impl BlockVisibility for MapVisibility<'_> {
+    fn lit_block(
+        &self,
+        li: usize,
+        _: usize,
+        _: &[Sample],
+        lanes: &LanesRef<'_>,
+        _: &[f32],
+        raw: &mut [f32],
+        scratch: &mut Vec<u32>,
+    ) {
+        self.0[li].code_lanes(lanes, scratch, raw);
+    }
+
+    fn light_param(&self, li: usize) -> [f32; 3] {
+        self.0[li].lane_params()
+    }
+
+    #[inline(always)]
+    fn lit(raw: f32, gl: f32, z: f32, param: [f32; 3]) -> f32 {
+        ShadowMap::lit_from_code(raw, gl, z, param)
     }
 }
 
@@ -290,12 +327,23 @@ fn render_view_into(
     let s = params.samples_per_axis;
     let v = DVec3::from_array(view.to_vec());
     let (samples, invisible) = primary_samples(scene, v, n, s);
-    let shader = Shader::new(&scene.material().brdf);
+    let brdf = BrdfLanes::new(&scene.material().brdf);
     let len = lights.len() * n * n;
     // Every value is written by the kernel: only growth needs initializing.
     out.values.truncate(len);
     out.values.resize(len, [0.0; 3]);
-    direct::shade(&samples, s * s, lights, v, &shader, &mut out.values, vis);
+    let mut lanes = Lanes::default();
+    let values = &mut out.values;
+    match vis {
+        LightVisibility::Exact(c) => {
+            let vis = ExactVisibility(c);
+            direct::shade(&samples, &mut lanes, s * s, lights, v, &brdf, values, &vis);
+        }
+        LightVisibility::Maps(m) => {
+            let vis = MapVisibility(m);
+            direct::shade(&samples, &mut lanes, s * s, lights, v, &brdf, values, &vis);
+        }
+    }
     out.invisible_samples = invisible;
 }
 

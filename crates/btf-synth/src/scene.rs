@@ -4,7 +4,7 @@
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, MutexGuard};
 
-use btf_meso::{Material, Mesh, Rgb};
+use btf_meso::{AlbedoSampler, Material, Mesh, Rgb};
 use glam::DVec3;
 use rayon::prelude::*;
 
@@ -48,6 +48,8 @@ pub struct Scene {
     normals: Vec<DVec3>,
     triangles: Vec<[u32; 3]>,
     material: Material,
+    /// The material's albedo prepared for the tile's z range (bit-identical to `at`).
+    albedo: AlbedoSampler,
     indirect: Indirect,
     caches: Arc<Caches>,
 }
@@ -75,10 +77,18 @@ impl Scene {
     pub fn new(mesh: &Mesh, material: Material) -> Result<Self> {
         brdf::validate(&material.brdf)?;
         let tracer = PeriodicTracer::new(mesh)?;
+        let (zmin, zmax) = mesh
+            .positions
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+                (a.min(p[2]), b.max(p[2]))
+            });
+        let albedo = AlbedoSampler::new(&material.albedo, zmin, zmax);
         Ok(Self {
             tracer,
             normals: mesh.normals.iter().map(|n| DVec3::from_array(*n)).collect(),
             triangles: mesh.triangles.clone(),
+            albedo,
             material,
             indirect: Indirect::default(),
             caches: Arc::default(),
@@ -188,7 +198,7 @@ impl Scene {
             shading_normal: n.try_normalize().unwrap_or(geometric_normal),
             geometric_normal,
             triangle: hit.triangle,
-            albedo: self.material.albedo.at(hit.local_position),
+            albedo: self.albedo.at(hit.local_position),
         }
     }
 

@@ -11,16 +11,16 @@
 //! `(1 + 2 tan θ_ng) / m` tile units, so shadow edges are blurred to about one map texel and
 //! surfaces within the bias under an occluder count as lit (no acne on the lit side).
 //!
-//! Speed: besides the map, 16-bit conservative bounds of the depths of each 8 × 8 block of
-//! texels (64 KiB a light at 1024², so the bounds of all 81 lights stay in cache) decide most
-//! lookups of the block lookup (`lit_block`) without reading the map; only points within the bias
-//! of a block's depth range read it. Architecture invariant: the bounds are conservative
-//! (checked when built) and float subtraction is monotone, so every path gives the answer of
-//! the plain per-texel test (tested).
+//! Speed: the block lookup ([`ShadowMap::lit_lanes`]) runs in f32 over a block of samples in
+//! three loops — texel indices (vectorized), the depth gather, the biased depth test
+//! (vectorized) — so the map's cache misses overlap and no branch depends on the data.
+//! Architecture invariant: it answers the f64 point test [`ShadowMap::lit_at`] except where
+//! f32 rounding moves a foot across a texel edge or a depth across the bias (tested: a
+//! fraction of the lookups below 1e-3).
 
 use glam::DVec3;
 
-use crate::direct::Sample;
+use crate::lanes::LanesRef;
 use crate::parallel::fast_floor;
 use crate::scene::{Scene, SurfacePoint};
 
@@ -29,112 +29,93 @@ use crate::scene::{Scene, SurfacePoint};
 pub struct ShadowMap {
     resolution: usize,
     light: DVec3,
-    /// Height of the first surface per texel (row-major), `-inf` where the light ray misses.
-    depth: Vec<f32>,
-    /// Conservative bounds of the depths of each `BLOCK x BLOCK` block of texels.
-    bounds: Bounds,
+    /// Height of the first surface per texel (row-major) as a 16-bit code ([`Depths`]).
+    depth: Depths,
 }
 
-/// Side of the blocks of [`Bounds`] (texels).
-const BLOCK: usize = 8;
-
-/// Conservative 16-bit bounds `(lo, hi)` of the depths of each block of a map (row-major,
-/// `ceil(m / BLOCK)` blocks a side): `decode(lo) <= depth <= decode(hi)` for every texel of
-/// the block (checked when built), code 0 = `-inf`. A quarter of the memory of the map for
-/// 1/16 of its texels: most lookups are decided from the bounds, in cache, without the map.
+/// Depths quantized to 16 bits over the map's height range, rounded UP (so a stored depth is
+/// never below the surface): code 0 = `-inf` (the light meets nothing), code `c >= 1` =
+/// `zlo + (c - 1) step`, `step = (zhi - zlo) / 65534`. Half the memory of f32 depths, so
+/// twice as many lookups hit the cache; the step (3e-6 tile units for a tile 0.2 high) is
+/// far below the smallest bias `1 / m`.
 #[derive(Debug, Clone, PartialEq)]
-struct Bounds {
-    side: usize,
-    zlo: f64,
-    step: f64,
-    codes: Vec<[u16; 2]>,
+struct Depths {
+    codes: Vec<u16>,
+    zlo: f32,
+    step: f32,
 }
 
-impl Bounds {
-    fn new(depth: &[f32], m: usize) -> Self {
-        let finite = depth
+impl Depths {
+    fn new(depth: &[f32]) -> Self {
+        let (zlo, zhi) = depth
             .iter()
             .filter(|d| d.is_finite())
-            .map(|&d| f64::from(d));
-        let (zlo, zhi) = finite.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), d| {
-            (a.min(d), b.max(d))
-        });
+            .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &d| {
+                (a.min(d), b.max(d))
+            });
         let (zlo, step) = if zlo <= zhi {
-            (zlo, ((zhi - zlo) / 65_000.0).max(1e-12))
+            (zlo, ((zhi - zlo) / 65_534.0).max(f32::MIN_POSITIVE))
         } else {
             (0.0, 1.0)
         };
-        let side = m.div_ceil(BLOCK);
-        let mut b = Bounds {
-            side,
+        let mut d = Depths {
+            codes: vec![0; depth.len()],
             zlo,
             step,
-            codes: vec![[0, 0]; side * side],
         };
-        for by in 0..side {
-            for bx in 0..side {
-                let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-                for y in by * BLOCK..((by + 1) * BLOCK).min(m) {
-                    for x in bx * BLOCK..((bx + 1) * BLOCK).min(m) {
-                        let d = f64::from(depth[y * m + x]);
-                        lo = lo.min(d);
-                        hi = hi.max(d);
-                    }
-                }
-                b.codes[by * side + bx] = [b.code_below(lo), b.code_above(hi)];
+        // ceil((z - zlo) / step) + 1 in a vector loop (`floor_lanes`, no libm call), then
+        // rounded up for sure: the decoded depth is never below `z`.
+        let inv = 1.0 / step;
+        for (c, &z) in d.codes.iter_mut().zip(depth) {
+            let t = ((z - zlo) * inv).clamp(0.0, 65_534.0);
+            let code = (1 - floor_lanes(-t)).clamp(1, 65_535) as u16;
+            *c = if z.is_finite() { code } else { 0 };
+        }
+        let decode = |c: u16| zlo + f32::from(c - 1) * step;
+        for (c, &z) in d.codes.iter_mut().zip(depth) {
+            while *c != 0 && *c < u16::MAX && decode(*c) < z {
+                *c += 1;
             }
         }
-        b
+        d
     }
 
     #[inline(always)]
-    fn decode(&self, c: u16) -> f64 {
+    fn decode(&self, c: u16) -> f32 {
         if c == 0 {
-            f64::NEG_INFINITY
+            f32::NEG_INFINITY
         } else {
-            self.zlo + f64::from(c - 1) * self.step
+            self.zlo + f32::from(c - 1) * self.step
         }
     }
 
-    /// The largest code whose value is <= `d`.
-    fn code_below(&self, d: f64) -> u16 {
-        if !d.is_finite() {
-            return 0;
-        }
-        let mut c = (((d - self.zlo) / self.step).floor() + 1.0).clamp(1.0, 65_535.0) as u16;
-        while c > 0 && self.decode(c) > d {
-            c -= 1;
-        }
-        c
+    #[inline(always)]
+    fn at(&self, texel: usize) -> f32 {
+        self.decode(self.codes[texel])
     }
+}
 
-    /// The smallest code whose value is >= `d` (`-inf` gives 0).
-    fn code_above(&self, d: f64) -> u16 {
-        if !d.is_finite() {
-            return 0;
-        }
-        let mut c = (((d - self.zlo) / self.step).ceil() + 1.0).clamp(1.0, 65_535.0) as u16;
-        while c < u16::MAX && self.decode(c) < d {
-            c += 1;
-        }
-        c
-    }
+/// `floor(x)` as an integer for |x| < 2^22, exactly, in arithmetic that vectorizes on the
+/// baseline x86-64 target: `x + 1.5 * 2^23` rounds x to the nearest integer `r` in the low
+/// mantissa bits, and `r - 1` where `r > x`.
+#[inline(always)]
+fn floor_lanes(x: f32) -> i32 {
+    const MAGIC: f32 = 12_582_912.0; // 1.5 * 2^23
+    let r = (x + MAGIC).to_bits() as i32 - MAGIC.to_bits() as i32;
+    r - i32::from(r as f32 > x)
 }
 
 impl ShadowMap {
     /// Builds the `resolution x resolution` map of light `l` (unit, z > 0) by rasterizing the
-    /// triangles projected along `l` ([`crate::parallel::ParallelCaster::heights`]: the same heights as one
+    /// triangles projected along `l` ([`crate::parallel::project_heights`]: the same heights as one
     /// exact reference ray per texel, at a fraction of the cost).
     pub fn new(scene: &Scene, l: DVec3, resolution: usize) -> Self {
         let m = resolution.max(1);
-        let caster = scene.caster(l);
-        let depth = caster.heights(scene.tracer(), m);
-        let bounds = Bounds::new(&depth, m);
+        let depth = Depths::new(&crate::parallel::project_heights(scene.tracer(), l, m));
         Self {
             resolution: m,
             light: l,
             depth,
-            bounds,
         }
     }
 
@@ -156,7 +137,7 @@ impl ShadowMap {
         if ng_dot_l <= 0.0 {
             return false;
         }
-        let depth = f64::from(self.depth[self.texel_of(position)]);
+        let depth = f64::from(self.depth.at(self.texel_of(position)));
         // The bias (1 + 2 tan) / m lies in [1/m, 101/m] (tan <= 50); float division and
         // subtraction are monotone, so the two cheap tests of `test` give the full answer.
         self.test(position.z, depth, ng_dot_l)
@@ -204,56 +185,61 @@ impl ShadowMap {
         (1.0 + 2.0 * tan) / self.resolution as f64
     }
 
-    /// [`ShadowMap::lit_at`] of a block: `lit[j]` for every `j` with `gl[j] > 0`. The texel
-    /// indices are computed first and the depths gathered in a loop without branches, so
-    /// the (cache-missing) loads overlap.
-    pub(crate) fn lit_block(&self, samples: &[Sample], gl: &[f64], lit: &mut [bool]) {
-        const CHUNK: usize = 64;
-        let m = self.resolution as f64;
-        let (near, far) = (1.0 / m, 101.0 / m);
-        let side = self.bounds.side;
-        let mut idx = [0usize; CHUNK];
-        let mut block = [[0u16; 2]; CHUNK];
-        for ((smp, g), out) in samples
-            .chunks(CHUNK)
-            .zip(gl.chunks(CHUNK))
-            .zip(lit.chunks_mut(CHUNK))
-        {
-            let k = smp.len();
-            for j in 0..k {
-                let (a, b) = if g[j] > 0.0 {
-                    self.texel_xy(smp[j].position)
-                } else {
-                    (0, 0)
-                };
-                idx[j] = b * self.resolution + a;
-                block[j] = self.bounds.codes[(b / BLOCK) * side + a / BLOCK];
-            }
-            for j in 0..k {
-                if g[j] <= 0.0 {
-                    continue;
-                }
-                let z = smp[j].position.z;
-                // Every depth d of the block lies in [lo, hi] and the bias in [1/m, 101/m]:
-                // z >= hi - 1/m means lit, z < lo - 101/m shadowed, whatever the texel.
-                let [lo, hi] = block[j];
-                out[j] = if z >= self.bounds.decode(hi) - near {
-                    true
-                } else if z < self.bounds.decode(lo) - far {
-                    false
-                } else {
-                    // The same bounds with this sample's bias before reading the map.
-                    let bias = self.bias(g[j]);
-                    if z >= self.bounds.decode(hi) - bias {
-                        true
-                    } else if z < self.bounds.decode(lo) - bias {
-                        false
-                    } else {
-                        z >= f64::from(self.depth[idx[j]]) - bias
-                    }
-                };
-            }
+    /// The depth codes of a block of samples, the first step of [`ShadowMap::lit_at`] on
+    /// lanes: `code[j]` = the map's 16-bit depth code at the foot of sample `j`, as f32;
+    /// [`ShadowMap::lit_from_code`] completes the test. `idx` is scratch.
+    pub(crate) fn code_lanes(&self, s: &LanesRef<'_>, idx: &mut Vec<u32>, code: &mut [f32]) {
+        let n = code.len();
+        let l = self.light;
+        let slope = [(l.x / l.z) as f32, (l.y / l.z) as f32];
+        let m = self.resolution;
+        let (mf, last) = (m as f32, (m - 1) as i32);
+        idx.resize(n, 0);
+        // Texel of the foot q = p_xy - p_z l_xy / l_z (mod 1), in arithmetic that vectorizes:
+        // `floor_lanes` instead of saturating float-to-int casts, integer clamps.
+        for (((i, &x), &y), &z) in idx.iter_mut().zip(s.p[0]).zip(s.p[1]).zip(s.p[2]) {
+            let qx = x - z * slope[0];
+            let qy = y - z * slope[1];
+            let a = floor_lanes((qx - floor_lanes(qx) as f32) * mf).clamp(0, last);
+            let b = floor_lanes((qy - floor_lanes(qy) as f32) * mf).clamp(0, last);
+            *i = (b * m as i32 + a) as u32;
         }
+        // The plain gather (decoding happens in the vector loop of `lit_from_code`).
+        let codes = &self.depth.codes;
+        for (d, &i) in code.iter_mut().zip(idx.iter()) {
+            *d = f32::from(codes[i as usize]);
+        }
+    }
+
+    /// `[1 / resolution, zlo, step]`: the constants of [`ShadowMap::lit_from_code`].
+    pub(crate) fn lane_params(&self) -> [f32; 3] {
+        let d = &self.depth;
+        [1.0 / self.resolution as f32, d.zlo, d.step]
+    }
+
+    /// The biased depth test of [`ShadowMap::lit_at`] in f32 from a depth code (as f32) and
+    /// [`ShadowMap::lane_params`]: 1 when `z >= depth - (1 + 2 tan θ) / m` with `cos θ =
+    /// n_g.l = gl` (clamped to [1e-3, 1], tan at most 50), else 0; code 0 (nothing above) is lit.
+    #[inline(always)]
+    pub(crate) fn lit_from_code(code: f32, gl: f32, z: f32, param: [f32; 3]) -> f32 {
+        let [inv_m, zlo, step] = param;
+        // Depths::decode in f32 (the same operations, so the same depth).
+        let depth = zlo + (code - 1.0) * step;
+        let lit = Self::lit_from_depth(depth, gl, z, inv_m);
+        if code == 0.0 { 1.0 } else { lit }
+    }
+
+    /// The biased depth test of [`ShadowMap::lit_at`] in f32: 1 when `z >= depth - (1 + 2
+    /// tan θ) / m` with `cos θ = n_g.l = gl` (clamped to [1e-3, 1], tan at most 50), else 0.
+    #[inline(always)]
+    pub(crate) fn lit_from_depth(depth: f32, gl: f32, z: f32, inv_m: f32) -> f32 {
+        // clamp(gl, 1e-3, 1) as plain selects (vector min/max).
+        let cos = if gl > 1.0 { 1.0 } else { gl };
+        let cos = if cos < 1e-3 { 1e-3 } else { cos };
+        let tan = (1.0 - cos * cos).sqrt() / cos;
+        let tan = if tan > 50.0 { 50.0 } else { tan };
+        let bias = (1.0 + 2.0 * tan) * inv_m;
+        if z >= depth - bias { 1.0 } else { 0.0 }
     }
 
     /// The original test of [`ShadowMap::lit`], kept as the oracle of [`ShadowMap::lit_at`].
@@ -273,6 +259,28 @@ impl ShadowMap {
         let cos = p.geometric_normal.dot(l).clamp(1e-3, 1.0);
         let tan = ((1.0 - cos * cos).sqrt() / cos).min(50.0);
         let bias = (1.0 + 2.0 * tan) / m;
-        p.position.z >= f64::from(self.depth[b * self.resolution + a]) - bias
+        p.position.z >= f64::from(self.depth.at(b * self.resolution + a)) - bias
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::floor_lanes;
+
+    #[test]
+    fn floor_lanes_is_floor_at_integers_halves_and_between() {
+        let mut x = -5000.0f32;
+        let mut checked = 0;
+        while x < 5000.0 {
+            for y in [x, x + 0.5, x + 0.25, x.next_up(), x.next_down()] {
+                assert_eq!(floor_lanes(y), y.floor() as i32, "x {y}");
+                checked += 1;
+            }
+            x += 0.75;
+        }
+        assert!(checked > 60_000);
+        for y in [0.0f32, -0.0, 1.0 - f32::EPSILON, 4_194_303.5, -4_194_303.5] {
+            assert_eq!(floor_lanes(y), y.floor() as i32, "x {y}");
+        }
     }
 }

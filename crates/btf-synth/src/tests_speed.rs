@@ -13,6 +13,7 @@ use crate::reference::{
     LightVisibility, ReferenceData, ReferenceParams, Visibility, reference_view,
     reference_view_into, render_view, view_key,
 };
+use crate::shadow_map::ShadowMap;
 use crate::test_scenes::{geometry_image, plateau};
 
 fn deg(t: f64, p: f64) -> Direction {
@@ -46,6 +47,25 @@ fn max_diff(a: &[[f32; 3]], b: &[[f32; 3]]) -> f32 {
         .zip(b)
         .flat_map(|(x, y)| (0..3).map(move |c| (x[c] - y[c]).abs()))
         .fold(0.0, f32::max)
+}
+
+/// How many values of `a` differ from `b` by more than f32 rounding of the f32 kernel
+/// (1e-5 relative to max(1, |b|)), and the largest such relative difference of the others.
+fn f32_mismatches(a: &[[f32; 3]], b: &[[f32; 3]]) -> (usize, f32) {
+    assert_eq!(a.len(), b.len());
+    let mut count = 0;
+    let mut worst = 0.0f32;
+    for (x, y) in a.iter().zip(b) {
+        let rel = (0..3)
+            .map(|c| (x[c] - y[c]).abs() / y[c].abs().max(1.0))
+            .fold(0.0, f32::max);
+        if rel > 1e-5 {
+            count += 1;
+        } else {
+            worst = worst.max(rel);
+        }
+    }
+    (count, worst)
 }
 
 #[test]
@@ -95,8 +115,19 @@ fn reference_kernel_equals_the_per_pair_loop() {
                 for v in views() {
                     reference_view_into(scene, v, &lights, &params, &mut fast).unwrap();
                     let old = render_view(scene, view_key(v), v, &lvec, &params, &vis);
-                    let d = max_diff(&fast.values, &old.values);
-                    assert!(d <= 1e-5, "{visibility:?} spp {spp}: values differ by {d}");
+                    // The f32 kernel against the f64 per-pair loop: f32 rounding, and with
+                    // shadow maps a few f32 feet or depths on the other side of a texel edge
+                    // or of the bias (this box scene has its edges on exact map texel
+                    // edges: 0.2 % of the values flip, the same ground points in every view).
+                    let (count, worst) = f32_mismatches(&fast.values, &old.values);
+                    let allowed = match visibility {
+                        Visibility::Exact => 0,
+                        Visibility::ShadowMap { .. } => fast.values.len() / 100,
+                    };
+                    assert!(
+                        count <= allowed,
+                        "{visibility:?} spp {spp}: {count} values differ (worst of the others {worst})"
+                    );
                     assert_eq!(fast.invisible_samples, old.invisible_samples);
                     lit_values += old.values.iter().filter(|c| c[0] > 0.0).count();
                     assert_eq!(reference_view(scene, v, &lights, &params).unwrap(), fast);
@@ -127,8 +158,8 @@ fn flat_kernel_equals_the_per_pair_loop() {
         let fast = builder.view(v).unwrap();
         let old = builder.view_keyed_pairs(v, view_key(v));
         assert_eq!(fast.mask, old.mask);
-        let d = max_diff(&fast.values, &old.values);
-        assert!(d <= 1e-5, "values differ by {d}");
+        let (count, worst) = f32_mismatches(&fast.values, &old.values);
+        assert_eq!(count, 0, "values differ (worst {worst})");
         assert!(old.values.iter().filter(|c| c[0] > 0.0).count() > 500);
         builder.view_into(v, &mut reused).unwrap();
         assert_eq!(reused, fast);
@@ -145,7 +176,7 @@ fn flat_kernel_equals_the_per_pair_loop() {
 }
 
 #[test]
-fn shadow_map_block_lookup_equals_the_point_test() {
+fn shadow_map_lane_lookup_agrees_with_the_f64_point_test() {
     let button = btf_meso::models::build(
         Model::Button,
         &ModelParams {
@@ -161,25 +192,40 @@ fn shadow_map_block_lookup_equals_the_point_test() {
         .iter()
         .map(|p| crate::direct::Sample::new(p.as_ref(), v))
         .collect();
-    let (mut lit, mut shadowed) = (0, 0);
+    let mut lanes = crate::lanes::Lanes::default();
+    lanes.fill_from(&samples);
+    let ln = lanes.slice(0..samples.len());
+    let (mut lit, mut shadowed, mut differ, mut tested) = (0, 0, 0, 0);
+    let mut idx = Vec::new();
     for l in lights() {
         let l = DVec3::from_array(l.to_vec());
         let map = scene.shadow_map(l, 64);
-        let gl: Vec<f64> = samples.iter().map(|s| s.ng.dot(l)).collect();
-        let mut block = vec![false; samples.len()];
-        map.lit_block(&samples, &gl, &mut block);
+        let mut code = vec![0.0f32; samples.len()];
+        map.code_lanes(&ln, &mut idx, &mut code);
+        let param = map.lane_params();
         for (k, p) in points.iter().enumerate() {
             let Some(p) = p else { continue };
+            let gl = p.geometric_normal.dot(l);
             let expected = map.lit_full(p);
             assert_eq!(map.lit(p), expected);
-            if gl[k] > 0.0 {
-                assert_eq!(block[k], expected, "point {k}");
+            if gl <= 0.0 {
+                continue;
             }
+            let z = ln.p[2][k];
+            let got = ShadowMap::lit_from_code(code[k], gl as f32, z, param);
+            assert!(got == 0.0 || got == 1.0);
+            tested += 1;
+            differ += usize::from((got == 1.0) != expected);
             lit += usize::from(expected);
-            shadowed += usize::from(!expected && gl[k] > 0.0);
+            shadowed += usize::from(!expected);
         }
     }
     assert!(lit > 1000 && shadowed > 50, "lit {lit} shadowed {shadowed}");
+    // f32 feet and depths may move a lookup across a texel edge or the bias: rarely.
+    assert!(
+        differ * 1000 <= tested,
+        "{differ} of {tested} lookups differ"
+    );
 }
 
 /// A deterministic pseudo-random sequence in [0, 1).
