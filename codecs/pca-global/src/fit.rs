@@ -252,6 +252,7 @@ fn right_singular_vectors(bt: MatRef<'_, f64>, k: usize) -> (Mat<f64>, Vec<f64>)
     if !finite {
         return fallback();
     }
+    codec_pca_view::linalg::sequential_faer();
     let Ok(svd) = bt.thin_svd() else {
         return fallback();
     };

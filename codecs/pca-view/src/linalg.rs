@@ -245,6 +245,7 @@ pub fn top_eigen(g: &Mat<f64>, k: usize) -> (Vec<f64>, Mat<f64>) {
     if !finite {
         return fallback();
     }
+    sequential_faer();
     let Ok(evd) = g.self_adjoint_eigen(Side::Lower) else {
         return fallback();
     };
@@ -284,7 +285,16 @@ pub fn fix_signs(m: &mut Mat<f64>) {
 
 /// An orthonormal basis (thin Q of a Householder QR) of the columns of `y` (`n × l`, `l ≤ n`).
 pub fn orthonormalize(y: MatRef<'_, f64>) -> Mat<f64> {
+    sequential_faer();
     y.qr().compute_thin_Q()
+}
+
+/// Sets faer's global parallelism to `Par::Seq` (process-wide, on purpose) before one of
+/// faer's decompositions (eigen, QR, SVD), which read it: these matrices are small, they run
+/// inside our own rayon tasks, and faer's rayon path left every later rayon job of the
+/// process about 1.7× slower (measured for sparse LU, eigen, SVD and QR; BENCHMARKS.md).
+pub fn sequential_faer() {
+    faer::set_global_parallelism(Par::Seq);
 }
 
 /// Converts to f32.

@@ -164,16 +164,15 @@ pub fn mean_value(mesh: &Mesh) -> Result<Parameterization, ParamError> {
             detail: format!("could not assemble the {m}x{m} matrix: {e:?}"),
         }
     })?;
-    // Sequential on purpose: faer's rayon-parallel sparse LU left the rayon pool about 1.7x
-    // slower for every later job of the process (measured: the reference BTF after
-    // `mean_value`, BENCHMARKS.md), and this system takes milliseconds either way.
-    let par = faer::get_global_parallelism();
+    // Sequential on purpose (process-wide, like the PCA codecs): faer's rayon-parallel sparse
+    // LU left the rayon pool about 1.7x slower for every later job of the process (measured:
+    // the reference BTF after `mean_value`, BENCHMARKS.md), and this system takes
+    // milliseconds either way.
     faer::set_global_parallelism(faer::Par::Seq);
     let lu = a.sp_lu();
     if let Ok(lu) = &lu {
         lu.solve_in_place(rhs.as_mut());
     }
-    faer::set_global_parallelism(par);
     lu.map_err(|e| ParamError::SingularSystem {
         detail: format!("sparse LU of the {m}x{m} matrix failed: {e}"),
     })?;
