@@ -5,8 +5,11 @@ all ubo81 x ubo81 slices at 256 x 256, 1 sample per texel.
 Needs the release binary and example of flatbtf:
     cargo build --release -p experiments && cargo build --release -p btf-synth --example paper_scale
 Usage:
-    python3 scripts/mitsuba/side_by_side.py --model isba [--mesh-resolution 96] [--skip-timing]
-Prints one JSON object with the pixel comparison and both timings.
+    python3 scripts/mitsuba/side_by_side.py --model isba [--mesh-resolution 96] [--shadow-map 256]
+        [--skip-timing]
+Prints one JSON object with the pixel comparison and the timings: Mitsuba, flatbtf's fast mode
+alone in a fresh process ("flatbtf_fast_alone"), and one flatbtf run with the exact reference,
+the fast mode compared against it and the Flat-BTF pipeline ("flatbtf").
 """
 import argparse
 import json

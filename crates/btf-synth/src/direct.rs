@@ -86,14 +86,14 @@ pub(crate) trait BlockVisibility: Sync {
     );
 
     /// Per-light constants of [`BlockVisibility::lit`].
-    fn light_param(&self, _li: usize) -> [f32; 3] {
-        [0.0; 3]
+    fn light_param(&self, _li: usize) -> [f32; 4] {
+        [0.0; 4]
     }
 
-    /// The lit factor (1 lit, 0 shadowed) of a sample from its raw value, `n_g.l` and height
-    /// `z`: by default the raw value is the factor.
+    /// The lit factor (1 lit, 0 shadowed) of a sample from its raw value, `n_g.l`, height
+    /// `z` and `n_g.z`: by default the raw value is the factor.
     #[inline(always)]
-    fn lit(raw: f32, _gl: f32, _z: f32, _param: [f32; 3]) -> f32 {
+    fn lit(raw: f32, _gl: f32, _z: f32, _ngz: f32, _param: [f32; 4]) -> f32 {
         raw
     }
 }
@@ -116,10 +116,16 @@ fn facing_lanes(s: &LanesRef<'_>, l: [f32; 3], nl: &mut [f32], gl: &mut [f32]) {
 /// The slices are separate arguments so the compiler knows they do not alias (and
 /// vectorizes).
 #[inline(always)]
-fn lit_factors<V: BlockVisibility>(raw: &mut [f32], gl: &[f32], z: &[f32], param: [f32; 3]) {
-    let n = raw.len().min(gl.len()).min(z.len());
+fn lit_factors<V: BlockVisibility>(
+    raw: &mut [f32],
+    gl: &[f32],
+    z: &[f32],
+    ngz: &[f32],
+    param: [f32; 4],
+) {
+    let n = raw.len().min(gl.len()).min(z.len()).min(ngz.len());
     for j in 0..n {
-        let lit = V::lit(raw[j], gl[j], z[j], param);
+        let lit = V::lit(raw[j], gl[j], z[j], ngz[j], param);
         raw[j] = if gl[j] > 0.0 { lit } else { 0.0 };
     }
 }
@@ -235,7 +241,7 @@ fn shade_with<V: BlockVisibility, B: LaneBrdf>(
             for (li, part) in parts.iter_mut().enumerate() {
                 facing_lanes(&ln, l32[li], &mut sc.nl, &mut sc.gl);
                 vis.lit_block(li, s0, smp, &ln, &sc.gl, &mut sc.raw, &mut sc.idx);
-                lit_factors::<V>(&mut sc.raw, &sc.gl, ln.p[2], vis.light_param(li));
+                lit_factors::<V>(&mut sc.raw, &sc.gl, ln.p[2], ln.ng[2], vis.light_param(li));
                 let [r, g, bl] = &mut sc.rgb;
                 brdf.shade_lanes(&ln, &sc.nl, lv[li], &sc.raw, &mut sc.brdf, [r, g, bl]);
                 let [r, g, bl] = &sc.rgb;

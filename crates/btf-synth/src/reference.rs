@@ -241,13 +241,13 @@ impl BlockVisibility for MapVisibility<'_> {
         self.0[li].code_lanes(lanes, scratch, raw);
     }
 
-    fn light_param(&self, li: usize) -> [f32; 3] {
+    fn light_param(&self, li: usize) -> [f32; 4] {
         self.0[li].lane_params()
     }
 
     #[inline(always)]
-    fn lit(raw: f32, gl: f32, z: f32, param: [f32; 3]) -> f32 {
-        ShadowMap::lit_from_code(raw, gl, z, param)
+    fn lit(raw: f32, gl: f32, z: f32, ngz: f32, param: [f32; 4]) -> f32 {
+        ShadowMap::lit_from_code(raw, gl, z, ngz, param)
     }
 }
 

@@ -2,21 +2,26 @@
 //!
 //! All shadow rays of a directional light are parallel, so a point `p` is lit when no surface
 //! lies above it along `l`. The map is indexed by the foot `q = p_xy - (p_z / l_z) l_xy`
-//! (mod 1) of the light line through `p` on the plane z = 0, and stores the height of the first
-//! surface met by the light coming down that line, built by rasterizing the triangles projected along `l`
-//! (equal to one exact reference ray per texel). Lookup: nearest texel, slope-scaled bias.
+//! (mod 1) of the light line through `p` on the plane z = 0, and stores the height of the
+//! first surface met by the light coming down that line, built by rasterizing the triangles
+//! projected along `l` ([`crate::parallel::project_heights`]: one exact reference ray per
+//! texel), as 16-bit codes rounded up over the map's height range. Lookup: nearest texel,
+//! slope-scaled bias.
 //!
 //! Approximation (the FAST visibility mode, [`crate::reference::Visibility::ShadowMap`]):
 //! a point is compared with the depth at the nearest texel of its foot, minus a bias of
-//! `(1 + 2 tan θ_ng) / m` tile units, so shadow edges are blurred to about one map texel and
-//! surfaces within the bias under an occluder count as lit (no acne on the lit side).
+//! `(0.5 + 0.75 s) / m` height units, `s` the slope of the map's height field at the point
+//! (`|n_xy| l_z / (n . l)` for its geometric normal `n`: 0 on a floor whatever the light,
+//! large on walls facing away from it). Shadow edges blur to about one map texel; surfaces
+//! within the bias under an occluder count as lit (no acne on the lit side).
 //!
-//! Speed: the block lookup ([`ShadowMap::lit_lanes`]) runs in f32 over a block of samples in
-//! three loops — texel indices (vectorized), the depth gather, the biased depth test
-//! (vectorized) — so the map's cache misses overlap and no branch depends on the data.
+//! Speed: the lookup of a block of samples ([`ShadowMap::code_lanes`], then
+//! [`ShadowMap::lit_from_code`] per lane) runs in f32 in three loops — texel indices
+//! (vectorized), the code gather, the biased test (vectorized) — so the map's cache misses
+//! overlap and no branch depends on the data.
 //! Architecture invariant: it answers the f64 point test [`ShadowMap::lit_at`] except where
-//! f32 rounding moves a foot across a texel edge or a depth across the bias (tested: a
-//! fraction of the lookups below 1e-3).
+//! f32 rounding moves a foot across a texel edge or a depth across the bias (tested: at most
+//! 1 in 1000 lookups on Button).
 
 use glam::DVec3;
 
@@ -105,6 +110,38 @@ fn floor_lanes(x: f32) -> i32 {
     r - i32::from(r as f32 > x)
 }
 
+/// Largest height-field slope of the bias (grazing receivers).
+const MAX_SLOPE: f64 = 50.0;
+
+/// The bias is `(BIAS_CONST + BIAS_SLOPE * slope) / m` height units (`slope`:
+/// [`height_slope`]): the slope term covers the nearest-texel error on a planar receiver
+/// (at most the slope times half a texel diagonal, 0.71), the constant the 16-bit codes and
+/// curvature. Chosen on Button and Sponge (BENCHMARKS.md): smaller values bring acne back,
+/// larger ones leak light into Sponge's pits.
+const BIAS_CONST: f64 = 0.5;
+/// See [`BIAS_CONST`].
+const BIAS_SLOPE: f64 = 0.75;
+
+#[inline(always)]
+fn bias_const() -> f64 {
+    BIAS_CONST
+}
+
+#[inline(always)]
+fn bias_slope() -> f64 {
+    BIAS_SLOPE
+}
+
+/// The slope of the map's height field at a receiver with unit geometric normal `n` (given
+/// as `n.z` and `n . l`) under light `l` (given as `l.z`): heights change by
+/// `|n_xy| l_z / (n . l)` per unit of foot displacement, so the nearest texel's depth is off
+/// by at most that times half a texel diagonal. Flat floors have slope 0 whatever the light.
+#[inline]
+fn height_slope(nz: f64, nl: f64, lz: f64) -> f64 {
+    let nxy = (1.0 - nz * nz).max(0.0).sqrt();
+    (nxy * lz / nl.max(1e-6)).min(MAX_SLOPE)
+}
+
 impl ShadowMap {
     /// Builds the `resolution x resolution` map of light `l` (unit, z > 0) by rasterizing the
     /// triangles projected along `l` ([`crate::parallel::project_heights`]: the same heights as one
@@ -126,21 +163,30 @@ impl ShadowMap {
 
     /// Whether `p` is lit (the caller tests the facing of the normals separately).
     pub fn lit(&self, p: &SurfacePoint) -> bool {
-        self.lit_at(p.position, p.geometric_normal.dot(self.light))
+        self.lit_at(p.position, p.geometric_normal)
     }
 
-    /// [`ShadowMap::lit`] from the point's position and `n_g . l` (the dot product of its
-    /// geometric normal with the light): the same answer, with the slope-scaled bias computed
-    /// only when the point lies within the largest bias of the stored depth.
+    /// [`ShadowMap::lit`] from the point's position and unit geometric normal `ng`: lit when
+    /// `n_g . l > 0` and `z >= depth - bias`, with the stored depth of the nearest texel of
+    /// the point's foot and the bias of [`height_slope`].
     #[inline]
-    pub fn lit_at(&self, position: DVec3, ng_dot_l: f64) -> bool {
-        if ng_dot_l <= 0.0 {
+    pub fn lit_at(&self, position: DVec3, ng: DVec3) -> bool {
+        let gl = ng.dot(self.light);
+        if gl <= 0.0 {
             return false;
         }
         let depth = f64::from(self.depth.at(self.texel_of(position)));
-        // The bias (1 + 2 tan) / m lies in [1/m, 101/m] (tan <= 50); float division and
-        // subtraction are monotone, so the two cheap tests of `test` give the full answer.
-        self.test(position.z, depth, ng_dot_l)
+        let m = self.resolution as f64;
+        // Cheap tests first: the bias lies in [B0 / m, (B0 + B1 MAX_SLOPE) / m].
+        let z = position.z;
+        if z >= depth - bias_const() / m {
+            return true;
+        }
+        if z < depth - (bias_const() + bias_slope() * MAX_SLOPE) / m {
+            return false;
+        }
+        let g = height_slope(ng.z, gl, self.light.z);
+        z >= depth - (bias_const() + bias_slope() * g) / m
     }
 
     /// The map texel of the foot of the light line through `position`.
@@ -162,27 +208,6 @@ impl ShadowMap {
         let a = ((qx * m) as usize).min(self.resolution - 1);
         let b = ((qy * m) as usize).min(self.resolution - 1);
         (a, b)
-    }
-
-    /// The depth test of [`ShadowMap::lit_at`] against the stored `depth`.
-    #[inline(always)]
-    fn test(&self, z: f64, depth: f64, ng_dot_l: f64) -> bool {
-        let m = self.resolution as f64;
-        if z >= depth - 1.0 / m {
-            return true;
-        }
-        if z < depth - 101.0 / m {
-            return false;
-        }
-        z >= depth - self.bias(ng_dot_l)
-    }
-
-    /// The slope-scaled bias `(1 + 2 tan θ) / m` of a point with `n_g . l = ng_dot_l`.
-    #[inline(always)]
-    fn bias(&self, ng_dot_l: f64) -> f64 {
-        let cos = ng_dot_l.clamp(1e-3, 1.0);
-        let tan = ((1.0 - cos * cos).sqrt() / cos).min(50.0);
-        (1.0 + 2.0 * tan) / self.resolution as f64
     }
 
     /// The depth codes of a block of samples, the first step of [`ShadowMap::lit_at`] on
@@ -211,35 +236,40 @@ impl ShadowMap {
         }
     }
 
-    /// `[1 / resolution, zlo, step]`: the constants of [`ShadowMap::lit_from_code`].
-    pub(crate) fn lane_params(&self) -> [f32; 3] {
+    /// `[1 / resolution, zlo, step, l_z]`: the constants of [`ShadowMap::lit_from_code`].
+    pub(crate) fn lane_params(&self) -> [f32; 4] {
         let d = &self.depth;
-        [1.0 / self.resolution as f32, d.zlo, d.step]
+        [
+            1.0 / self.resolution as f32,
+            d.zlo,
+            d.step,
+            self.light.z as f32,
+        ]
     }
 
-    /// The biased depth test of [`ShadowMap::lit_at`] in f32 from a depth code (as f32) and
-    /// [`ShadowMap::lane_params`]: 1 when `z >= depth - (1 + 2 tan θ) / m` with `cos θ =
-    /// n_g.l = gl` (clamped to [1e-3, 1], tan at most 50), else 0; code 0 (nothing above) is lit.
+    /// The biased depth test of [`ShadowMap::lit_at`] in f32 from a depth code (as f32), the
+    /// sample's `n_g.l = gl`, height `z`, `n_g.z = ngz` and [`ShadowMap::lane_params`]: 1 when
+    /// `z >= depth - bias` (code 0, nothing above, is lit), else 0. Plain selects, so the
+    /// loop calling it vectorizes.
     #[inline(always)]
-    pub(crate) fn lit_from_code(code: f32, gl: f32, z: f32, param: [f32; 3]) -> f32 {
-        let [inv_m, zlo, step] = param;
+    pub(crate) fn lit_from_code(code: f32, gl: f32, z: f32, ngz: f32, param: [f32; 4]) -> f32 {
+        let [inv_m, zlo, step, lz] = param;
         // Depths::decode in f32 (the same operations, so the same depth).
         let depth = zlo + (code - 1.0) * step;
-        let lit = Self::lit_from_depth(depth, gl, z, inv_m);
+        // height_slope in f32, as plain selects (f32::max and a branch around the division
+        // kept this loop scalar).
+        let t = 1.0 - ngz * ngz;
+        let nxy = (if t > 0.0 { t } else { 0.0 }).sqrt();
+        let den = if gl > 1e-6 { gl } else { 1e-6 };
+        let g = nxy * lz / den;
+        let g = if g > MAX_SLOPE as f32 {
+            MAX_SLOPE as f32
+        } else {
+            g
+        };
+        let bias = (bias_const() as f32 + bias_slope() as f32 * g) * inv_m;
+        let lit = if z >= depth - bias { 1.0 } else { 0.0 };
         if code == 0.0 { 1.0 } else { lit }
-    }
-
-    /// The biased depth test of [`ShadowMap::lit_at`] in f32: 1 when `z >= depth - (1 + 2
-    /// tan θ) / m` with `cos θ = n_g.l = gl` (clamped to [1e-3, 1], tan at most 50), else 0.
-    #[inline(always)]
-    pub(crate) fn lit_from_depth(depth: f32, gl: f32, z: f32, inv_m: f32) -> f32 {
-        // clamp(gl, 1e-3, 1) as plain selects (vector min/max).
-        let cos = if gl > 1.0 { 1.0 } else { gl };
-        let cos = if cos < 1e-3 { 1e-3 } else { cos };
-        let tan = (1.0 - cos * cos).sqrt() / cos;
-        let tan = if tan > 50.0 { 50.0 } else { tan };
-        let bias = (1.0 + 2.0 * tan) * inv_m;
-        if z >= depth - bias { 1.0 } else { 0.0 }
     }
 
     /// The original test of [`ShadowMap::lit`], kept as the oracle of [`ShadowMap::lit_at`].
@@ -256,9 +286,9 @@ impl ShadowMap {
         let (qx, qy) = (qx - fast_floor(qx), qy - fast_floor(qy));
         let a = ((qx * m) as usize).min(self.resolution - 1);
         let b = ((qy * m) as usize).min(self.resolution - 1);
-        let cos = p.geometric_normal.dot(l).clamp(1e-3, 1.0);
-        let tan = ((1.0 - cos * cos).sqrt() / cos).min(50.0);
-        let bias = (1.0 + 2.0 * tan) / m;
+        let ng = p.geometric_normal;
+        let g = height_slope(ng.z, ng.dot(l), l.z);
+        let bias = (bias_const() + bias_slope() * g) / m;
         p.position.z >= f64::from(self.depth.at(b * self.resolution + a)) - bias
     }
 }

@@ -212,7 +212,7 @@ fn shadow_map_lane_lookup_agrees_with_the_f64_point_test() {
                 continue;
             }
             let z = ln.p[2][k];
-            let got = ShadowMap::lit_from_code(code[k], gl as f32, z, param);
+            let got = ShadowMap::lit_from_code(code[k], gl as f32, z, ln.ng[2][k], param);
             assert!(got == 0.0 || got == 1.0);
             tested += 1;
             differ += usize::from((got == 1.0) != expected);
