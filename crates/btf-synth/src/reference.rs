@@ -26,11 +26,11 @@ pub enum Visibility {
     #[default]
     Exact,
     /// The FAST mode: per-light orthographic depth maps of the periodic tile, built by
-    /// rasterizing the projected triangles (about 3 ms per 256² map, 12 ms per 1024² one on
-    /// one core) and looked up once per (point, light) with a slope-scaled bias
-    /// ([`crate::shadow_map`]). Approximate within about one map texel of shadow edges; at
-    /// paper scale (reference 256²) resolution 256 was both the fastest and the closest to
-    /// exact shadows of 128..1024 (BENCHMARKS.md).
+    /// rasterizing the projected triangles (about 23 ms of one core per 1024² map, a few ms
+    /// at 256², Button) and looked up once per (point, light) with a slope-scaled bias
+    /// ([`crate::shadow_map`]). Approximate within about one map texel of shadow edges. At
+    /// paper scale (reference 256²), 256 is the fast setting and 1024 the accurate one: ΔE
+    /// against exact shadows 0.010–0.65 and 0.014–0.22 over the four models (BENCHMARKS.md).
     ShadowMap {
         /// Map resolution (texels per side).
         resolution: usize,

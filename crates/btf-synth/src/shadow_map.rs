@@ -41,8 +41,8 @@ pub struct ShadowMap {
 /// Depths quantized to 16 bits over the map's height range, rounded UP (so a stored depth is
 /// never below the surface): code 0 = `-inf` (the light meets nothing), code `c >= 1` =
 /// `zlo + (c - 1) step`, `step = (zhi - zlo) / 65534`. Half the memory of f32 depths, so
-/// twice as many lookups hit the cache; the step (3e-6 tile units for a tile 0.2 high) is
-/// far below the smallest bias `1 / m`.
+/// twice as many lookups hit the cache; the step (3e-6 tile units for a tile 0.2 high, at
+/// most 1.5e-5 in the tile box) is far below the smallest bias `0.5 / m`.
 #[derive(Debug, Clone, PartialEq)]
 struct Depths {
     codes: Vec<u16>,
@@ -122,16 +122,6 @@ const BIAS_CONST: f64 = 0.5;
 /// See [`BIAS_CONST`].
 const BIAS_SLOPE: f64 = 0.75;
 
-#[inline(always)]
-fn bias_const() -> f64 {
-    BIAS_CONST
-}
-
-#[inline(always)]
-fn bias_slope() -> f64 {
-    BIAS_SLOPE
-}
-
 /// The slope of the map's height field at a receiver with unit geometric normal `n` (given
 /// as `n.z` and `n . l`) under light `l` (given as `l.z`): heights change by
 /// `|n_xy| l_z / (n . l)` per unit of foot displacement, so the nearest texel's depth is off
@@ -177,16 +167,16 @@ impl ShadowMap {
         }
         let depth = f64::from(self.depth.at(self.texel_of(position)));
         let m = self.resolution as f64;
-        // Cheap tests first: the bias lies in [B0 / m, (B0 + B1 MAX_SLOPE) / m].
+        // Cheap tests first: the bias lies in [BIAS_CONST, BIAS_CONST + BIAS_SLOPE MAX_SLOPE] / m.
         let z = position.z;
-        if z >= depth - bias_const() / m {
+        if z >= depth - BIAS_CONST / m {
             return true;
         }
-        if z < depth - (bias_const() + bias_slope() * MAX_SLOPE) / m {
+        if z < depth - (BIAS_CONST + BIAS_SLOPE * MAX_SLOPE) / m {
             return false;
         }
         let g = height_slope(ng.z, gl, self.light.z);
-        z >= depth - (bias_const() + bias_slope() * g) / m
+        z >= depth - (BIAS_CONST + BIAS_SLOPE * g) / m
     }
 
     /// The map texel of the foot of the light line through `position`.
@@ -267,7 +257,7 @@ impl ShadowMap {
         } else {
             g
         };
-        let bias = (bias_const() as f32 + bias_slope() as f32 * g) * inv_m;
+        let bias = (BIAS_CONST as f32 + BIAS_SLOPE as f32 * g) * inv_m;
         let lit = if z >= depth - bias { 1.0 } else { 0.0 };
         if code == 0.0 { 1.0 } else { lit }
     }
@@ -288,7 +278,7 @@ impl ShadowMap {
         let b = ((qy * m) as usize).min(self.resolution - 1);
         let ng = p.geometric_normal;
         let g = height_slope(ng.z, ng.dot(l), l.z);
-        let bias = (bias_const() + bias_slope() * g) / m;
+        let bias = (BIAS_CONST + BIAS_SLOPE * g) / m;
         p.position.z >= f64::from(self.depth.at(b * self.resolution + a)) - bias
     }
 }
