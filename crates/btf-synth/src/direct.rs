@@ -173,7 +173,7 @@ pub(crate) fn light_major_blocks(
 /// `lights` into `out` (`lights.len()` images of `samples.len() / per_texel` texels,
 /// light-major): the mean over subsamples of `pi f_r max(0, n.l)` where `n_s.l > 0`,
 /// `n_g.l > 0` and `vis` says lit, else 0. Every value of `out` is written. The shading runs
-/// in f32 over [`Lanes`] ([`BrdfLanes`]); `lanes` is a reused buffer.
+/// in f32 over [`Lanes`] ([`BrdfLanes`]); `lanes` receives the f32 copy of `samples`.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn shade<V: BlockVisibility>(
     samples: &[Sample],
