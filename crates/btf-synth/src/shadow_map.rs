@@ -15,8 +15,8 @@
 //! large on walls facing away from it). Shadow edges blur to about one map texel; surfaces
 //! within the bias under an occluder count as lit (no acne on the lit side).
 //!
-//! Speed: the lookup of a block of samples ([`ShadowMap::code_lanes`], then
-//! [`ShadowMap::lit_from_code`] per lane) runs in f32 in three loops — texel indices
+//! Speed: the lookup of a block of samples (`ShadowMap::code_lanes`, then
+//! `ShadowMap::lit_from_code` per lane) runs in f32 in three loops — texel indices
 //! (vectorized), the code gather, the biased test (vectorized) — so the map's cache misses
 //! overlap and no branch depends on the data.
 //! Architecture invariant: it answers the f64 point test [`ShadowMap::lit_at`] except where
@@ -158,7 +158,7 @@ impl ShadowMap {
 
     /// [`ShadowMap::lit`] from the point's position and unit geometric normal `ng`: lit when
     /// `n_g . l > 0` and `z >= depth - bias`, with the stored depth of the nearest texel of
-    /// the point's foot and the bias of [`height_slope`].
+    /// the point's foot and the slope-scaled bias of the module docs.
     #[inline]
     pub fn lit_at(&self, position: DVec3, ng: DVec3) -> bool {
         let gl = ng.dot(self.light);
