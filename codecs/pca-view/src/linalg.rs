@@ -173,7 +173,7 @@ const GRAM_SPLIT: usize = 4;
 
 /// `xᵀ x` (`d × d`, f64) of the row-major `rows × d` matrix `x`: f32 products over blocks of
 /// [`GRAM_BLOCK`] rows, summed in f64 (lower triangle), then symmetrized. Only the lower
-/// triangle's column-band blocks are multiplied (full gemms on [`GRAM_SPLIT`] bands; faer's
+/// triangle's column-band blocks are multiplied (full gemms on `GRAM_SPLIT` bands; faer's
 /// full gemm measured 3× faster here than its triangular product).
 pub fn gram(x: &[f32], d: usize, par: Par) -> Mat<f64> {
     let rows = x.len() / d.max(1);
