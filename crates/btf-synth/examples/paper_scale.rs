@@ -26,6 +26,10 @@ use btf_synth::pipeline::{ViewError, compare_lab, compare_view, lab_view, recons
 use btf_synth::reference::{ReferenceData, ReferenceParams, Visibility, reference_view_into};
 use btf_synth::vdim::{VdimParams, vdim_view};
 
+#[path = "common/cpu.rs"]
+mod cpu;
+use cpu::cpu_seconds;
+
 type AnyResult<T> = Result<T, Box<dyn std::error::Error>>;
 
 struct Args {
@@ -51,7 +55,9 @@ fn parse_visibility(s: &str) -> AnyResult<Visibility> {
     }
     if let Some(rest) = s.strip_prefix("shadowmap") {
         let resolution = match rest.strip_prefix(':') {
-            Some(r) => r.parse()?,
+            Some(r) => r.parse().map_err(|_| {
+                format!("invalid --visibility {s}: map resolution {r:?} (expected a whole number)")
+            })?,
             None if rest.is_empty() => 256,
             None => return Err(format!("invalid --visibility {s}").into()),
         };
@@ -123,22 +129,6 @@ fn peak_rss_mb() -> f64 {
             })
         })
         .map_or(f64::NAN, |kb| kb / 1024.0)
-}
-
-/// Process CPU seconds (user + system, all threads) from /proc/self/stat (clock ticks of
-/// 1/100 s, the Linux USER_HZ).
-fn cpu_seconds() -> f64 {
-    std::fs::read_to_string("/proc/self/stat")
-        .ok()
-        .and_then(|s| {
-            // Fields after the ")" of the command name: state is field 3, utime 14, stime 15.
-            let rest = s.rsplit_once(')')?.1;
-            let f: Vec<&str> = rest.split_whitespace().collect();
-            let u: f64 = f.get(11)?.parse().ok()?;
-            let k: f64 = f.get(12)?.parse().ok()?;
-            Some((u + k) / 100.0)
-        })
-        .unwrap_or(f64::NAN)
 }
 
 /// Wall and CPU seconds of one stage.

@@ -15,21 +15,11 @@ use btf_synth::Scene;
 use btf_synth::flat::FlatBtfBuilder;
 use btf_synth::reference::{ReferenceData, ReferenceParams, Visibility, reference_view_into};
 
-type AnyResult<T> = Result<T, Box<dyn std::error::Error>>;
+#[path = "common/cpu.rs"]
+mod cpu;
+use cpu::cpu_seconds;
 
-/// Process CPU seconds (user + system) from /proc/self/stat.
-fn cpu_seconds() -> f64 {
-    std::fs::read_to_string("/proc/self/stat")
-        .ok()
-        .and_then(|s| {
-            let rest = s.rsplit_once(')')?.1;
-            let f: Vec<&str> = rest.split_whitespace().collect();
-            let u: f64 = f.get(11)?.parse().ok()?;
-            let k: f64 = f.get(12)?.parse().ok()?;
-            Some((u + k) / 100.0)
-        })
-        .unwrap_or(f64::NAN)
-}
+type AnyResult<T> = Result<T, Box<dyn std::error::Error>>;
 
 fn timed<T>(name: &str, pairs: f64, f: impl FnOnce() -> AnyResult<T>) -> AnyResult<T> {
     let (t0, c0) = (Instant::now(), cpu_seconds());
