@@ -28,7 +28,7 @@ fn run_file(dir: &Path, text: &str) -> (Output, PathBuf) {
     (output, out)
 }
 
-const GOOD: &str = "table = \"table3\"\nmodels = [\"isba\"]\n";
+const GOOD: &str = "experiment = \"table3\"\nmodels = [\"isba\"]\n";
 
 #[test]
 fn bad_experiment_files_give_one_line_exit_2_and_no_results() {

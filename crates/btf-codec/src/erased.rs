@@ -15,10 +15,6 @@ pub trait DynCodec: Send + Sync {
     fn name(&self) -> &'static str;
     /// The parameters as a TOML table (every key, defaults included).
     fn params_toml(&self) -> toml::Table;
-    /// The parameters as the CSV `setting` column: `key=value` pairs joined by `;`, in key order.
-    fn setting(&self) -> String {
-        setting_of(&self.params_toml())
-    }
     /// Encodes (see [`Codec::encode`]).
     fn encode(&self, input: &EncodeInput<'_>) -> Result<Vec<u8>>;
     /// Opens a stream of this codec (see [`Codec::open`]).
@@ -63,22 +59,6 @@ pub fn codec_from_toml<C: Codec>(table: toml::Table) -> Result<C> {
                 message: e.message().trim().to_string(),
             })?;
     C::new(params)
-}
-
-/// `key=value;key=value` of a parameter table, keys sorted, strings unquoted.
-pub fn setting_of(table: &toml::Table) -> String {
-    let mut keys: Vec<&String> = table.keys().collect();
-    keys.sort();
-    keys.iter()
-        .map(|k| {
-            let v = match &table[k.as_str()] {
-                toml::Value::String(s) => s.clone(),
-                other => other.to_string(),
-            };
-            format!("{k}={v}")
-        })
-        .collect::<Vec<_>>()
-        .join(";")
 }
 
 type Make = fn(toml::Table) -> Result<Box<dyn DynCodec>>;

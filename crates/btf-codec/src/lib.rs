@@ -88,7 +88,7 @@ pub mod rng;
 pub mod stream;
 
 pub use codec::{CheckedDecoded, Codec, Decoded, decode_all, decode_view_checked, view_len};
-pub use erased::{DynCodec, Registry, codec_from_toml, params_to_toml, setting_of};
+pub use erased::{DynCodec, Registry, codec_from_toml, params_to_toml};
 pub use error::{CodecError, Result};
 pub use input::EncodeInput;
 pub use metrics::{ErrorStats, compare};

@@ -11,21 +11,29 @@
 //! the polar angle.
 
 use super::figures::{Series, line_plot};
-use super::rows::Row;
+use super::rows::{Row, Setting};
 use super::schema::Plan;
 use super::setup::setup;
-use super::{Experiment, Job};
+use super::{Experiment, Job, JobContext};
 use anyhow::{Result, bail};
 use btf_core::{Direction, RunningStats, Sampling};
 use btf_synth::vdim::{VdimEncoding, VdimParams, VdimView, vdim_view};
-use indicatif::ProgressBar;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
-use std::path::Path;
 use std::time::Instant;
 
 /// The Figure 10 experiment.
-pub struct Fig10;
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Fig10 {
+    /// Samples per axis of the VDIMs (default 2, quick 1).
+    pub vdim_spp: usize,
+    /// The view samplings whose VDIM interpolation is measured (default `grid:8x32`,
+    /// `grid:16x16`, `ubo81`; quick `grid:3x8@80`, `grid:5x4@80`).
+    pub samplings: Vec<Sampling>,
+    /// The test views: a `grid:PxA@T` whose directions are offset by half a step in both
+    /// angles from the grid's own (default `grid:24x48@80`, quick `grid:4x6@80`).
+    pub test_views: Sampling,
+}
 
 /// Curve colours, in sampling order.
 pub const COLORS: [([u8; 3], &str); 6] = [
@@ -75,21 +83,22 @@ fn round2(x: f64) -> f64 {
 }
 
 impl Experiment for Fig10 {
-    fn run(&self, plan: &Plan, job: &Job, figures: &Path, bar: &ProgressBar) -> Result<Vec<Row>> {
+    fn run(&self, plan: &Plan, job: &Job, cx: &JobContext<'_>) -> Result<Vec<Row>> {
+        let (figures, bar) = (cx.figures, cx.bar);
         let mut rows = Vec::new();
         let s = setup(plan, job.model, &mut rows)?;
         let model = job.model.to_string();
         let n = plan.resolution;
         let params = VdimParams {
             resolution: n,
-            samples_per_axis: plan.vdim_spp,
+            samples_per_axis: self.vdim_spp,
         };
-        let tests = test_directions(&plan.test_views);
-        let sampled: usize = plan.samplings.iter().map(Sampling::len).sum();
+        let tests = test_directions(&self.test_views);
+        let sampled: usize = self.samplings.iter().map(Sampling::len).sum();
         bar.set_length((sampled + tests.len() + 1) as u64);
         bar.set_message("sampled VDIMs");
-        let row = |rep: &str, setting: String, metric: &str, value: f64| Row {
-            table: plan.table.clone(),
+        let row = |rep: &str, setting: Setting, metric: &str, value: f64| Row {
+            table: plan.kind().to_string(),
             model: model.clone(),
             representation: rep.into(),
             codec: String::new(),
@@ -106,7 +115,7 @@ impl Experiment for Fig10 {
         )?;
         bar.inc(1);
         let mut encodings = Vec::new();
-        for sampling in &plan.samplings {
+        for sampling in &self.samplings {
             let clock = Instant::now();
             let mut maps: Vec<VdimView> = Vec::with_capacity(sampling.len());
             for d in sampling.directions() {
@@ -117,7 +126,7 @@ impl Experiment for Fig10 {
             drop(maps);
             rows.push(row(
                 "vdim",
-                format!("sampling={sampling};stage=encode"),
+                Setting::of("sampling", sampling).with("stage", "encode"),
                 "seconds",
                 clock.elapsed().as_secs_f64(),
             ));
@@ -138,11 +147,9 @@ impl Experiment for Fig10 {
                 let interp = enc.evaluate_view(d);
                 let e = indirection_error(&interp, &direct.coords, &direct.hit, n);
                 t_interp += clock.elapsed().as_secs_f64();
-                let setting = format!(
-                    "sampling={name};theta={};phi={}",
-                    round2(theta),
-                    round2(phi)
-                );
+                let setting = Setting::of("sampling", name)
+                    .with("theta", round2(theta))
+                    .with("phi", round2(phi));
                 let (mean, max) = if e.is_empty() {
                     (0.0, 0.0)
                 } else {
@@ -163,7 +170,7 @@ impl Experiment for Fig10 {
             bail!("no sampling to measure (expected at least one in 'samplings')");
         }
         for (&(si, _), &(theta, sum, count, max)) in &rings {
-            let setting = format!("sampling={};theta={}", encodings[si].0, round2(theta));
+            let setting = Setting::of("sampling", &encodings[si].0).with("theta", round2(theta));
             rows.push(row(
                 "vdim",
                 setting.clone(),
@@ -172,8 +179,18 @@ impl Experiment for Fig10 {
             ));
             rows.push(row("vdim", setting, "ring_err_max", max));
         }
-        rows.push(row("vdim", "stage=direct".into(), "seconds", t_direct));
-        rows.push(row("vdim", "stage=interpolate".into(), "seconds", t_interp));
+        rows.push(row(
+            "vdim",
+            Setting::of("stage", "direct"),
+            "seconds",
+            t_direct,
+        ));
+        rows.push(row(
+            "vdim",
+            Setting::of("stage", "interpolate"),
+            "seconds",
+            t_interp,
+        ));
 
         // The plots: ring mean (and ring max) against θ, one curve per sampling.
         for (metric, suffix) in [(2usize, ""), (3, "_max")] {
@@ -193,7 +210,7 @@ impl Experiment for Fig10 {
             canvas.save(&figures.join(format!("{model}{suffix}.png")))?;
             rows.push(row(
                 "",
-                format!("figure={model}{suffix}"),
+                Setting::of("figure", format!("{model}{suffix}")),
                 "plot_ymax",
                 ymax,
             ));
@@ -202,7 +219,7 @@ impl Experiment for Fig10 {
     }
 
     fn report(&self, plan: &Plan, rows: &[Row]) -> String {
-        let names: Vec<String> = plan.samplings.iter().map(|s| s.to_string()).collect();
+        let names: Vec<String> = self.samplings.iter().map(|s| s.to_string()).collect();
         let mut out = format!(
             "# Figure 10: interpolation error of the indirection\n\n\
              VDIMs ({}×{} texels, {}×{} rays averaged per texel) of the samplings {} are encoded \
@@ -215,14 +232,14 @@ impl Experiment for Fig10 {
              beyond a sampling's last ring (ubo81: 75°) are clamped to that ring.\n\n",
             plan.resolution,
             plan.resolution,
-            plan.vdim_spp,
-            plan.vdim_spp,
+            self.vdim_spp,
+            self.vdim_spp,
             names
                 .iter()
                 .map(|n| format!("`{n}`"))
                 .collect::<Vec<_>>()
                 .join(", "),
-            plan.test_views
+            self.test_views
         );
         for m in &plan.models {
             let model = m.to_string();
@@ -239,7 +256,7 @@ impl Experiment for Fig10 {
             for r in rows {
                 if r.model == model
                     && r.metric == "ring_err_mean"
-                    && let Some(t) = r.setting.split(';').find_map(|p| p.strip_prefix("theta="))
+                    && let Some(t) = r.setting.get("theta")
                     && !thetas.iter().any(|x| x == t)
                 {
                     thetas.push(t.to_string());
@@ -250,7 +267,7 @@ impl Experiment for Fig10 {
                     .find(|r| {
                         r.model == model
                             && r.metric == metric
-                            && r.setting == format!("sampling={sampling};theta={theta}")
+                            && r.setting == Setting::of("sampling", sampling).with("theta", theta)
                     })
                     .map(|r| r.value)
             };
@@ -273,7 +290,7 @@ impl Experiment for Fig10 {
                     .filter(|r| {
                         r.model == model
                             && r.metric == "indirection_err_mean"
-                            && r.setting.starts_with(&format!("sampling={n};"))
+                            && r.setting.has("sampling", n)
                     })
                     .map(|r| r.value)
                     .collect();
@@ -283,7 +300,7 @@ impl Experiment for Fig10 {
             out.push_str("\n\n");
             let ymax = |fig: &str| {
                 rows.iter()
-                    .find(|r| r.model == model && r.setting == format!("figure={fig}"))
+                    .find(|r| r.model == model && r.setting == Setting::of("figure", fig))
                     .map(|r| r.value)
                     .unwrap_or(0.0)
             };
@@ -352,7 +369,9 @@ mod tests {
                     .filter(|r| {
                         r.model == model
                             && r.metric == "ring_err_mean"
-                            && r.setting.starts_with(&format!("sampling={sampling};"))
+                            && r.setting
+                                .get("sampling")
+                                .is_some_and(|s| s.starts_with(sampling))
                     })
                     .map(|r| r.value)
                     .collect();

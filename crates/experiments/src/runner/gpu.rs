@@ -14,10 +14,10 @@
 //! The GPU material has one Phong lobe per tile: the codec's per-texel k_s is averaged over
 //! the texels (recorded as `ks_mean`).
 
-use super::rows::Row;
+use super::rows::{Row, Setting};
 use super::schema::Plan;
 use super::setup::setup;
-use super::{Experiment, Job};
+use super::{Experiment, Job, JobContext};
 use anyhow::{Context, Result};
 use btf_codec::{Codec, EncodeInput};
 use btf_core::{Btf, BtfShape, Direction, ImageMask, Mask, PushPull, Sampling};
@@ -31,18 +31,28 @@ use btf_synth::vdim::{VdimEncoding, VdimParams, vdim_view};
 use codec_normal_diffuse::{NormalDiffuse, NormalDiffuseParams, Specular};
 use indicatif::ProgressBar;
 use std::fmt::Write as _;
-use std::path::Path;
 use std::time::Instant;
 
 /// The GPU experiment.
-pub struct Gpu;
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Gpu {
+    /// Samples per axis of the VDIMs (default 2, quick 1).
+    pub vdim_spp: usize,
+    /// Frames per frames-per-second measurement (default 200, quick 5).
+    pub frames: usize,
+    /// Image width and height in pixels (default 800, quick 128).
+    pub image_size: usize,
+    /// The `grid:PxA@T` view sampling of the packed VDIM (default `grid:8x16@80`, quick
+    /// `grid:3x6@80`).
+    pub packed: Sampling,
+}
 
 /// The two lights of the figures (θ, φ in degrees, world frame).
 pub const LIGHTS: [(f32, f32); 2] = [(40.0, 30.0), (65.0, 330.0)];
 
-fn row(plan: &Plan, job: &Job, codec: &str, setting: String, metric: &str, value: f64) -> Row {
+fn row(plan: &Plan, job: &Job, codec: &str, setting: Setting, metric: &str, value: f64) -> Row {
     Row {
-        table: plan.table.clone(),
+        table: plan.kind().to_string(),
         model: job.model.to_string(),
         representation: "fbtf-vdim".into(),
         codec: codec.into(),
@@ -54,6 +64,7 @@ fn row(plan: &Plan, job: &Job, codec: &str, setting: String, metric: &str, value
 
 /// The Flat-BTF material and packed VDIM of a model.
 fn material(
+    cfg: &Gpu,
     plan: &Plan,
     job: &Job,
     rows: &mut Vec<Row>,
@@ -85,7 +96,7 @@ fn material(
         plan,
         job,
         "",
-        "stage=flat_btf".into(),
+        Setting::of("stage", "flat_btf"),
         "seconds",
         clock.elapsed().as_secs_f64(),
     ));
@@ -103,7 +114,7 @@ fn material(
         plan,
         job,
         "normal-diffuse",
-        "stage=fit".into(),
+        Setting::of("stage", "fit"),
         "seconds",
         clock.elapsed().as_secs_f64(),
     ));
@@ -111,7 +122,7 @@ fn material(
         plan,
         job,
         "normal-diffuse",
-        String::new(),
+        Setting::new(),
         "bytes",
         stream.len() as f64,
     ));
@@ -126,7 +137,7 @@ fn material(
         plan,
         job,
         "normal-diffuse",
-        String::new(),
+        Setting::new(),
         "ks_mean",
         ks,
     ));
@@ -145,13 +156,13 @@ fn material(
         polar,
         azimuth,
         theta_max_deg,
-    } = plan.packed
+    } = cfg.packed
     else {
-        anyhow::bail!("the packed VDIM needs a grid sampling, got {}", plan.packed);
+        anyhow::bail!("the packed VDIM needs a grid sampling, got {}", cfg.packed);
     };
     let vparams = VdimParams {
         resolution: plan.resolution,
-        samples_per_axis: plan.vdim_spp,
+        samples_per_axis: cfg.vdim_spp,
     };
     let r = vdim_view(
         &s.scene,
@@ -159,7 +170,7 @@ fn material(
         Direction::from_degrees(0.0, 0.0),
         &vparams,
     )?;
-    let dirs = plan.packed.directions();
+    let dirs = cfg.packed.directions();
     bar.set_length(dirs.len() as u64);
     bar.set_position(0);
     bar.set_message("VDIM");
@@ -175,17 +186,17 @@ fn material(
         plan,
         job,
         "",
-        "stage=packed_vdim".into(),
+        Setting::of("stage", "packed_vdim"),
         "seconds",
         clock.elapsed().as_secs_f64(),
     ));
     Ok((mat, vdim))
 }
 
-fn settings(plan: &Plan, light: (f32, f32), vdim: bool) -> RenderSettings {
+fn settings(cfg: &Gpu, light: (f32, f32), vdim: bool) -> RenderSettings {
     RenderSettings {
-        width: plan.image_size as u32,
-        height: plan.image_size as u32,
+        width: cfg.image_size as u32,
+        height: cfg.image_size as u32,
         camera: Camera::default(),
         light: Light {
             theta_deg: light.0,
@@ -198,17 +209,14 @@ fn settings(plan: &Plan, light: (f32, f32), vdim: bool) -> RenderSettings {
 }
 
 impl Experiment for Gpu {
-    fn run(&self, plan: &Plan, job: &Job, figures: &Path, bar: &ProgressBar) -> Result<Vec<Row>> {
+    fn run(&self, plan: &Plan, job: &Job, cx: &JobContext<'_>) -> Result<Vec<Row>> {
+        let (figures, bar) = (cx.figures, cx.bar);
         let mut rows = Vec::new();
-        let (mat, vdim) = material(plan, job, &mut rows, bar)?;
+        let (mat, vdim) = material(self, plan, job, &mut rows, bar)?;
         let renderer = Renderer::new()
             .context("no GPU adapter (on CPU-only machines install mesa-vulkan-drivers)")?;
         let info = renderer.adapter_info();
-        let adapter = format!(
-            "adapter={} ({:?})",
-            info.name.replace([';', ','], " "),
-            info.backend
-        );
+        let adapter = format!("{} ({:?})", info.name.replace(',', " "), info.backend);
         let gm = renderer.upload_material(&mat, &vdim)?;
         let model = job.model.to_string();
         let meshes = [
@@ -226,7 +234,7 @@ impl Experiment for Gpu {
                     if !on && k > 0 {
                         continue;
                     }
-                    let s = settings(plan, light, on);
+                    let s = settings(self, light, on);
                     let name = format!(
                         "{model}-{}-light{k}{}.png",
                         mesh.name,
@@ -245,27 +253,28 @@ impl Experiment for Gpu {
                 let fps = renderer.measure_fps(
                     &gmesh,
                     &gm,
-                    &settings(plan, LIGHTS[0], on),
-                    plan.frames,
+                    &settings(self, LIGHTS[0], on),
+                    self.frames,
                 )?;
-                let setting = format!(
-                    "mesh={};vdim={on};size={};frames={};{adapter}",
-                    mesh.name, plan.image_size, fps.frames
-                );
+                let setting = Setting::of("mesh", &mesh.name)
+                    .with("vdim", on)
+                    .with("size", self.image_size)
+                    .with("frames", fps.frames)
+                    .with("adapter", &adapter);
                 rows.push(row(plan, job, "normal-diffuse", setting, "fps", fps.fps));
             }
             bar.inc(1);
         }
         // GPU against the CPU reference renderer (same formulas and filtering).
-        let size = plan.image_size.min(256) as u32;
-        let mut s = settings(plan, LIGHTS[0], true);
+        let size = self.image_size.min(256) as u32;
+        let mut s = settings(self, LIGHTS[0], true);
         s.width = size;
         s.height = size;
         let gmesh = renderer.upload_mesh(&meshes[0]);
         let gpu = renderer.render(&gmesh, &gm, &s)?;
         let cpu = render_cpu(&meshes[0], &mat, &vdim, &s)?;
         let diff = gpu.compare(&cpu.image)?;
-        let setting = format!("mesh=sphere;size={size}");
+        let setting = Setting::of("mesh", "sphere").with("size", size);
         rows.push(row(
             plan,
             job,
@@ -302,21 +311,15 @@ impl Experiment for Gpu {
              for the GPU), VDIM {n} × {n} packed at `{}`, images {s} × {s}, {} frames per measurement. \
              Figures: `{}/MODEL-MESH-lightK.png` (VDIM on) and `-novdim` (plain normal mapping).\n\n\
              | model | mesh | VDIM | fps | setting |\n| --- | --- | --- | ---: | --- |",
-            plan.packed,
-            plan.frames,
+            self.packed,
+            self.frames,
             plan.name,
             m = plan.flat_resolution,
             n = plan.resolution,
-            s = plan.image_size,
+            s = self.image_size,
         );
         for r in rows.iter().filter(|r| r.metric == "fps") {
-            let get = |k: &str| {
-                r.setting
-                    .split(';')
-                    .find_map(|kv| kv.strip_prefix(&format!("{k}=")))
-                    .unwrap_or("")
-                    .to_string()
-            };
+            let get = |k: &str| r.setting.get(k).unwrap_or("").to_string();
             let _ = writeln!(
                 md,
                 "| {} | {} | {} | {:.1} | {} |",

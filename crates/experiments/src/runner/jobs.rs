@@ -17,11 +17,19 @@ pub struct JobStore {
 impl JobStore {
     /// Opens the store of experiment `name` under `out`. Without `resume`, earlier fragments are
     /// discarded; with it, they are kept only when they belong to the same plan `fingerprint`.
-    pub fn open(out: &Path, name: &str, fingerprint: &str, resume: bool) -> Result<(Self, bool)> {
+    /// The store's `PLAN` file holds the fingerprint on its first line and the plan's canonical
+    /// text (what was hashed) after it, for people comparing two stores.
+    pub fn open(
+        out: &Path,
+        name: &str,
+        fingerprint: &str,
+        canonical: &str,
+        resume: bool,
+    ) -> Result<(Self, bool)> {
         let dir = out.join(format!(".{name}.jobs"));
         let print = dir.join("PLAN");
         let same_plan = std::fs::read_to_string(&print)
-            .map(|s| s == fingerprint)
+            .map(|s| s.lines().next() == Some(fingerprint))
             .unwrap_or(false);
         if dir.exists() && !(resume && same_plan) {
             std::fs::remove_dir_all(&dir)
@@ -30,7 +38,7 @@ impl JobStore {
         let resumed = resume && same_plan;
         std::fs::create_dir_all(&dir)
             .with_context(|| format!("cannot create {}", dir.display()))?;
-        write_atomic(&print, fingerprint.as_bytes())?;
+        write_atomic(&print, format!("{fingerprint}\n{canonical}\n").as_bytes())?;
         Ok((Self { dir }, resumed))
     }
 

@@ -18,9 +18,10 @@ mod table2;
 mod table3;
 
 use anyhow::{Context, Result};
+use btf_codec::Registry;
 use indicatif::{ProgressBar, ProgressStyle};
 use jobs::JobStore;
-use rows::{Row, markdown_table, to_csv, write_atomic};
+use rows::{Row, Setting, markdown_table, to_csv, write_atomic};
 use schema::{Plan, Scale};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -41,6 +42,31 @@ pub struct RunArgs {
     scale: Scale,
 }
 
+/// How a run is carried out (what `experiments run` takes besides the file).
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// Output folder: `OUT/NAME.csv`, `OUT/NAME.md`, figures in `OUT/NAME/`.
+    pub out: PathBuf,
+    /// Skip the jobs an interrupted run of the same plan already finished.
+    pub resume: bool,
+    /// The scale of the plan.
+    pub scale: Scale,
+    /// Print the Markdown report and the written paths on stdout when done.
+    pub print_report: bool,
+}
+
+impl RunOptions {
+    /// Paper scale into `out`, no resume, report printed.
+    pub fn new(out: impl Into<PathBuf>) -> Self {
+        Self {
+            out: out.into(),
+            resume: false,
+            scale: Scale::Paper,
+            print_report: true,
+        }
+    }
+}
+
 /// One unit of work: a model of an experiment. Its rows are saved when it finishes.
 pub struct Job {
     /// Unique id within the plan, e.g. `table3/button`.
@@ -49,7 +75,18 @@ pub struct Job {
     pub model: btf_meso::models::Model,
 }
 
-/// What an experiment kind provides.
+/// What a running job may use besides its plan.
+pub struct JobContext<'a> {
+    /// The figure folder of the run (`OUT/NAME/`).
+    pub figures: &'a Path,
+    /// Progress of the job.
+    pub bar: &'a ProgressBar,
+    /// The codecs `[[codecs]]` entries name.
+    pub registry: &'a Registry,
+}
+
+/// What an experiment kind provides. Each kind's validated configuration
+/// ([`schema::ExperimentConfig`]) implements it.
 pub trait Experiment {
     /// The jobs of a plan, in output order: one per model unless an experiment says otherwise.
     fn jobs(&self, plan: &Plan) -> Vec<Job> {
@@ -61,8 +98,8 @@ pub trait Experiment {
             })
             .collect()
     }
-    /// Runs one job; `out` is the figure folder (staged), `bar` shows progress.
-    fn run(&self, plan: &Plan, job: &Job, figures: &Path, bar: &ProgressBar) -> Result<Vec<Row>>;
+    /// Runs one job.
+    fn run(&self, plan: &Plan, job: &Job, cx: &JobContext<'_>) -> Result<Vec<Row>>;
     /// Figures drawn from all the rows of a run (after every job; also by `experiments report`).
     fn figures(&self, _plan: &Plan, _rows: &[Row], _dir: &Path) -> Result<()> {
         Ok(())
@@ -71,22 +108,6 @@ pub trait Experiment {
     fn report(&self, plan: &Plan, rows: &[Row]) -> String {
         format!("# {}\n\n{}", plan.name, markdown_table(rows))
     }
-}
-
-fn experiment(table: &str) -> Box<dyn Experiment> {
-    match table {
-        "table1" => Box::new(table1::Table1),
-        "table2" => Box::new(table2::Table2),
-        "fig10" => Box::new(fig10::Fig10),
-        "rd" => Box::new(rd::Rd),
-        "gpu" => Box::new(gpu::Gpu),
-        _ => Box::new(table3::Table3),
-    }
-}
-
-/// A stable fingerprint of the plan: resumed jobs must come from the same plan.
-fn fingerprint(plan: &Plan) -> String {
-    format!("{plan:?}")
 }
 
 /// Test aid: `EXPERIMENTS_JOB_DELAY_MS` pauses after each saved job, so that a test can
@@ -100,13 +121,41 @@ fn job_delay() {
     }
 }
 
-/// Runs `experiments run`.
-pub fn run(args: &RunArgs) -> Result<()> {
-    let plan = schema::load(&args.file, args.scale)?;
-    let exp = experiment(&plan.table);
-    let jobs = exp.jobs(&plan);
-    let (store, resumed) = JobStore::open(&args.out, &plan.name, &fingerprint(&plan), args.resume)?;
-    let figures = args.out.join(&plan.name);
+/// Runs `experiments run` with the codecs of `registry`.
+pub fn run(args: &RunArgs, registry: &Registry) -> Result<()> {
+    let options = RunOptions {
+        out: args.out.clone(),
+        resume: args.resume,
+        scale: args.scale,
+        print_report: true,
+    };
+    run_file(&args.file, &options, registry).map(|_| ())
+}
+
+/// Validates the experiment file, runs every job that is not finished yet, writes
+/// `OUT/NAME.csv`, `OUT/NAME.md` and the figures, and returns the plan and all its rows.
+pub fn run_file(
+    file: &Path,
+    options: &RunOptions,
+    registry: &Registry,
+) -> Result<(Plan, Vec<Row>)> {
+    let plan = schema::load(file, options.scale, registry)?;
+    let rows = run_plan(&plan, options, registry)?;
+    Ok((plan, rows))
+}
+
+/// Runs a validated plan (see [`run_file`]).
+pub fn run_plan(plan: &Plan, options: &RunOptions, registry: &Registry) -> Result<Vec<Row>> {
+    let exp = plan.experiment.experiment();
+    let jobs = exp.jobs(plan);
+    let (store, resumed) = JobStore::open(
+        &options.out,
+        &plan.name,
+        &plan.fingerprint(),
+        &plan.canonical(),
+        options.resume,
+    )?;
+    let figures = options.out.join(&plan.name);
     std::fs::create_dir_all(&figures)
         .with_context(|| format!("cannot create {}", figures.display()))?;
     eprintln!(
@@ -133,16 +182,21 @@ pub fn run(args: &RunArgs) -> Result<()> {
         );
         bar.set_prefix(job.id.clone());
         let clock = Instant::now();
+        let cx = JobContext {
+            figures: &figures,
+            bar: &bar,
+            registry,
+        };
         let mut rows = exp
-            .run(&plan, job, &figures, &bar)
+            .run(plan, job, &cx)
             .with_context(|| format!("job {} failed", job.id))?;
         bar.finish_and_clear();
         rows.push(Row {
-            table: plan.table.clone(),
+            table: plan.kind().to_string(),
             model: job.model.to_string(),
             representation: String::new(),
             codec: String::new(),
-            setting: "stage=job".into(),
+            setting: Setting::of("stage", "job"),
             metric: "seconds".into(),
             value: clock.elapsed().as_secs_f64(),
         });
@@ -155,16 +209,18 @@ pub fn run(args: &RunArgs) -> Result<()> {
         );
         all.extend(rows);
     }
-    exp.figures(&plan, &all, &figures)?;
-    let csv_path = args.out.join(format!("{}.csv", plan.name));
+    exp.figures(plan, &all, &figures)?;
+    let csv_path = options.out.join(format!("{}.csv", plan.name));
     write_atomic(&csv_path, to_csv(&all)?.as_bytes())?;
-    let md = exp.report(&plan, &all);
-    let md_path = args.out.join(format!("{}.md", plan.name));
+    let md = exp.report(plan, &all);
+    let md_path = options.out.join(format!("{}.md", plan.name));
     write_atomic(&md_path, md.as_bytes())?;
     store.close()?;
-    println!("{md}");
-    println!("wrote {} and {}", csv_path.display(), md_path.display());
-    Ok(())
+    if options.print_report {
+        println!("{md}");
+        println!("wrote {} and {}", csv_path.display(), md_path.display());
+    }
+    Ok(all)
 }
 
 /// Arguments of `experiments report`.
@@ -181,9 +237,9 @@ pub struct ReportArgs {
 }
 
 /// Runs `experiments report`: reads `OUT/NAME.csv`, redraws the figures, rewrites `OUT/NAME.md`.
-pub fn report(args: &ReportArgs) -> Result<()> {
-    let plan = schema::load(&args.file, args.scale)?;
-    let exp = experiment(&plan.table);
+pub fn report(args: &ReportArgs, registry: &Registry) -> Result<()> {
+    let plan = schema::load(&args.file, args.scale, registry)?;
+    let exp = plan.experiment.experiment();
     let csv_path = args.out.join(format!("{}.csv", plan.name));
     let text = std::fs::read_to_string(&csv_path).with_context(|| {
         format!(
@@ -218,15 +274,16 @@ pub(crate) fn run_quick(file: &str) -> (PathBuf, Vec<Row>) {
         std::process::id()
     ));
     let _ = std::fs::remove_dir_all(&out);
-    let args = RunArgs {
-        file: Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../../experiments")
-            .join(file),
+    let options = RunOptions {
         out: out.clone(),
         resume: false,
         scale: Scale::Quick,
+        print_report: false,
     };
-    run(&args).expect("quick run");
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../experiments")
+        .join(file);
+    run_file(&path, &options, &crate::codecs::registry()).expect("quick run");
     let stem = file.trim_end_matches(".toml");
     let text = std::fs::read_to_string(out.join(format!("{stem}.csv"))).expect("csv");
     (out, rows::from_csv(&text).expect("rows"))

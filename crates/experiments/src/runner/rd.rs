@@ -14,10 +14,10 @@
 //! slice's holes by push-pull from the stored mask (timed as decoding) before the VDIM lookup. The baseline `raw8_bytes` is views · lights · N² · 3 (8-bit RGB).
 
 use super::figures::Canvas;
-use super::rows::Row;
-use super::schema::{Plan, Representation};
+use super::rows::{Row, Setting};
+use super::schema::{CodecSpec, Plan, Representation};
 use super::setup::setup;
-use super::{Experiment, Job};
+use super::{Experiment, Job, JobContext};
 use anyhow::{Context, Result};
 use btf_codec::{DynCodec, EncodeInput, view_len};
 use btf_core::Filler;
@@ -38,7 +38,28 @@ use std::path::Path;
 use std::time::Instant;
 
 /// The rate–distortion experiment.
-pub struct Rd;
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Rd {
+    /// Samples per axis of the VDIMs (default 2, quick 1).
+    pub vdim_spp: usize,
+    /// How the VDIMs are stored (`vdim_reference`, `vdim_bits`).
+    #[serde(serialize_with = "storage_fields")]
+    pub vdim: vdim_store::VdimStorage,
+    /// The codecs (`[[codecs]]`), each with its sweep.
+    pub codecs: Vec<CodecSpec>,
+}
+
+fn storage_fields<S: serde::Serializer>(
+    v: &vdim_store::VdimStorage,
+    s: S,
+) -> Result<S::Ok, S::Error> {
+    use serde::Serialize as _;
+    let reference = match v.reference {
+        vdim_store::ReferencePrecision::F16 => "f16",
+        vdim_store::ReferencePrecision::U16 => "u16",
+    };
+    (reference, v.delta_bits).serialize(s)
+}
 
 /// What every codec is evaluated against, for one model.
 struct Data {
@@ -95,7 +116,7 @@ fn set_view(b: &mut Btf, v: usize, values: &[Rgb], size: usize) -> Result<()> {
     Ok(())
 }
 
-fn build(plan: &Plan, job: &Job, rows: &mut Vec<Row>, bar: &ProgressBar) -> Result<Data> {
+fn build(cfg: &Rd, plan: &Plan, job: &Job, rows: &mut Vec<Row>, bar: &ProgressBar) -> Result<Data> {
     let s = setup(plan, job.model, rows)?;
     let n = plan.resolution;
     let views = plan.views.directions();
@@ -107,7 +128,7 @@ fn build(plan: &Plan, job: &Job, rows: &mut Vec<Row>, bar: &ProgressBar) -> Resu
     let mut mask = Mask::new(views.len(), m, m, false)?;
     let vparams = VdimParams {
         resolution: n,
-        samples_per_axis: plan.vdim_spp,
+        samples_per_axis: cfg.vdim_spp,
     };
     let rparams = ReferenceParams {
         resolution: n,
@@ -137,7 +158,7 @@ fn build(plan: &Plan, job: &Job, rows: &mut Vec<Row>, bar: &ProgressBar) -> Resu
     }
     let enc = VdimEncoding::encode(&r, &maps)?;
     drop(maps);
-    let stored = vdim_store::store(&enc, plan.vdim)?;
+    let stored = vdim_store::store(&enc, cfg.vdim)?;
     let back = vdim_store::load(&stored)?;
     let coords = (0..views.len())
         .map(|v| (0..n * n).map(|t| back.sample(v, t)).collect())
@@ -151,7 +172,7 @@ fn build(plan: &Plan, job: &Job, rows: &mut Vec<Row>, bar: &ProgressBar) -> Resu
         job,
         "",
         "",
-        "stage=synthesis".into(),
+        Setting::of("stage", "synthesis"),
         "seconds",
         t,
     ));
@@ -175,12 +196,12 @@ fn row(
     job: &Job,
     representation: &str,
     codec: &str,
-    setting: String,
+    setting: Setting,
     metric: &str,
     value: f64,
 ) -> Row {
     Row {
-        table: plan.table.clone(),
+        table: plan.kind().to_string(),
         model: job.model.to_string(),
         representation: representation.into(),
         codec: codec.into(),
@@ -290,17 +311,26 @@ fn psnr(mse: f64) -> f64 {
 }
 
 impl Experiment for Rd {
-    fn run(&self, plan: &Plan, job: &Job, figures: &Path, bar: &ProgressBar) -> Result<Vec<Row>> {
+    fn run(&self, plan: &Plan, job: &Job, cx: &JobContext<'_>) -> Result<Vec<Row>> {
+        let (figures, bar) = (cx.figures, cx.bar);
         let mut rows = Vec::new();
-        let d = build(plan, job, &mut rows, bar)?;
+        let d = build(self, plan, job, &mut rows, bar)?;
         let raw8 = (d.views.len() * d.lights.len() * d.n * d.n * 3) as f64;
-        rows.push(row(plan, job, "btf", "", String::new(), "raw8_bytes", raw8));
+        rows.push(row(
+            plan,
+            job,
+            "btf",
+            "",
+            Setting::new(),
+            "raw8_bytes",
+            raw8,
+        ));
         rows.push(row(
             plan,
             job,
             "fbtf-vdim",
             "",
-            String::new(),
+            Setting::new(),
             "vdim_bytes",
             d.vdim_bytes as f64,
         ));
@@ -309,7 +339,7 @@ impl Experiment for Rd {
             job,
             "fbtf-vdim",
             "",
-            String::new(),
+            Setting::new(),
             "mask_bytes",
             d.mask_bytes as f64,
         ));
@@ -333,25 +363,25 @@ impl Experiment for Rd {
                 job,
                 "fbtf-vdim",
                 "none",
-                String::new(),
+                Setting::new(),
                 metric,
                 value,
             ));
         }
-        let registry = crate::codecs::registry();
-        let total: usize = plan
+        let registry = cx.registry;
+        let total: usize = self
             .codecs
             .iter()
             .map(|c| c.settings.len() * c.representations.len())
             .sum();
         bar.set_length(total as u64);
         bar.set_position(0);
-        for spec in &plan.codecs {
+        for spec in &self.codecs {
             for setting in &spec.settings {
                 let codec = registry
                     .create(&spec.name, setting.clone())
                     .with_context(|| format!("codec {}", spec.name))?;
-                let key = codec.setting();
+                let key = Setting::of_params(&codec.params_toml());
                 for &rep in &spec.representations {
                     bar.set_message(format!("{} {} {key}", spec.name, rep.name()));
                     let p = evaluate(&d, codec.as_ref(), rep, plan.seed).with_context(|| {
@@ -424,7 +454,7 @@ fn curves_of(rows: &[Row]) -> Curves {
                 r.model.clone(),
                 r.codec.clone(),
                 r.representation.clone(),
-                r.setting.clone(),
+                r.setting.to_string(),
             ))
             .or_insert((f64::NAN, f64::NAN));
         match r.metric.as_str() {
@@ -617,7 +647,7 @@ fn value(
             r.model == model
                 && r.representation == rep
                 && r.codec == codec
-                && r.setting == setting
+                && r.setting.to_string() == setting
                 && r.metric == metric
         })
         .map(|r| r.value)

@@ -4,6 +4,91 @@ use anyhow::{Context, Result};
 use std::fmt::Write as _;
 use std::path::Path;
 
+/// The CSV's `setting` column (DESIGN §6): `key=value` pairs in a fixed order, written joined
+/// by `;`. A key is never empty and neither a key nor a value contains `=` or `;` (such
+/// characters in a value become `_`, so the column always parses back).
+#[derive(Debug, Clone, PartialEq, Eq, Default, Hash)]
+pub struct Setting(Vec<(String, String)>);
+
+impl Setting {
+    /// No pairs (an empty column).
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// One pair, `key=value`.
+    pub fn of(key: &str, value: impl std::fmt::Display) -> Self {
+        Self::new().with(key, value)
+    }
+
+    /// This setting with `key=value` appended.
+    pub fn with(mut self, key: &str, value: impl std::fmt::Display) -> Self {
+        let clean = |t: String| t.replace(['=', ';'], "_");
+        self.0
+            .push((clean(key.to_string()), clean(value.to_string())));
+        self
+    }
+
+    /// A codec's parameter table: keys sorted, strings unquoted.
+    pub fn of_params(table: &toml::Table) -> Self {
+        let mut keys: Vec<&String> = table.keys().collect();
+        keys.sort();
+        keys.into_iter()
+            .fold(Self::new(), |s, k| match &table[k.as_str()] {
+                toml::Value::String(v) => s.with(k, v),
+                other => s.with(k, other),
+            })
+    }
+
+    /// The value of `key`, if present.
+    pub fn get(&self, key: &str) -> Option<&str> {
+        self.0
+            .iter()
+            .find(|(k, _)| k == key)
+            .map(|(_, v)| v.as_str())
+    }
+
+    /// Whether `key=value` is one of the pairs.
+    pub fn has(&self, key: &str, value: &str) -> bool {
+        self.get(key) == Some(value)
+    }
+
+    /// Whether there are no pairs.
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+
+    /// Parses the column's text (`""`, `k=v`, `k=v;k2=v2`).
+    pub fn parse(text: &str) -> Result<Self> {
+        if text.is_empty() {
+            return Ok(Self::new());
+        }
+        text.split(';')
+            .map(|pair| match pair.split_once('=') {
+                Some((k, v)) if !k.is_empty() && !v.contains('=') => {
+                    Ok((k.to_string(), v.to_string()))
+                }
+                _ => anyhow::bail!(
+                    "setting {text:?}: pair {pair:?} is not key=value (expected k=v pairs joined by ';')"
+                ),
+            })
+            .collect::<Result<Vec<_>>>()
+            .map(Self)
+    }
+}
+
+impl std::fmt::Display for Setting {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        for (i, (k, v)) in self.0.iter().enumerate() {
+            if i > 0 {
+                f.write_str(";")?;
+            }
+            write!(f, "{k}={v}")?;
+        }
+        Ok(())
+    }
+}
+
 /// One measured number.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Row {
@@ -15,8 +100,8 @@ pub struct Row {
     pub representation: String,
     /// Codec name (empty when none).
     pub codec: String,
-    /// `key=value` pairs joined by `;` (empty when none).
-    pub setting: String,
+    /// The setting of this number (parameters, stage, direction, …).
+    pub setting: Setting,
     /// Metric name: `bytes`, `de_mean`, `seconds`, …
     pub metric: String,
     /// The value (seconds, bytes, ΔE, …).
@@ -41,12 +126,13 @@ pub fn to_csv(rows: &[Row]) -> Result<String> {
     w.write_record(HEADER.split(','))?;
     for r in rows {
         let value = format_value(r.value);
+        let setting = r.setting.to_string();
         w.write_record([
             &r.table,
             &r.model,
             &r.representation,
             &r.codec,
-            &r.setting,
+            &setting,
             &r.metric,
             &value,
         ])?;
@@ -71,7 +157,7 @@ pub fn from_csv(text: &str) -> Result<Vec<Row>> {
             model: get(1),
             representation: get(2),
             codec: get(3),
-            setting: get(4),
+            setting: Setting::parse(&get(4)).with_context(|| format!("row {}", k + 2))?,
             metric: get(5),
             value,
         });
@@ -96,7 +182,7 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
 /// metric, in first-seen order.
 pub fn markdown_table(rows: &[Row]) -> String {
     let mut metrics: Vec<&str> = Vec::new();
-    let mut keys: Vec<(&str, &str, &str, &str)> = Vec::new();
+    let mut keys: Vec<(&str, &str, &str, &Setting)> = Vec::new();
     for r in rows {
         if !metrics.contains(&r.metric.as_str()) {
             metrics.push(&r.metric);
@@ -105,7 +191,7 @@ pub fn markdown_table(rows: &[Row]) -> String {
             r.model.as_str(),
             r.representation.as_str(),
             r.codec.as_str(),
-            r.setting.as_str(),
+            &r.setting,
         );
         if !keys.contains(&k) {
             keys.push(k);
@@ -128,7 +214,7 @@ pub fn markdown_table(rows: &[Row]) -> String {
                     r.model.as_str(),
                     r.representation.as_str(),
                     r.codec.as_str(),
-                    r.setting.as_str(),
+                    &r.setting,
                 ) == *k
                     && r.metric == *m
             });
@@ -165,13 +251,20 @@ mod tests {
             model: "button".into(),
             representation: "fbtf".into(),
             codec: "png".into(),
-            setting: "texel=1;q=\"x,y\"".into(),
+            setting: Setting::of("texel", 1).with("q", "\"x,y\""),
             metric: "bytes".into(),
             value: 0.1 + 0.2,
         };
         let back = from_csv(&to_csv(std::slice::from_ref(&r)).unwrap()).unwrap();
         assert_eq!(back, vec![r]);
         assert_eq!(format_value(3400.0), "3400");
+        // A value that would break the column is made safe, and the column parses back.
+        let s = Setting::of("a", "x=y;z").with("b", 2);
+        assert_eq!(s.to_string(), "a=x_y_z;b=2");
+        assert_eq!(Setting::parse(&s.to_string()).unwrap(), s);
+        assert_eq!(s.get("b"), Some("2"));
+        assert!(Setting::parse("a=1;b").is_err() && Setting::parse("=1").is_err());
+        assert!(Setting::parse("").unwrap().is_empty());
     }
 
     #[test]
@@ -181,7 +274,7 @@ mod tests {
             model: "m".into(),
             representation: "btf".into(),
             codec: String::new(),
-            setting: String::new(),
+            setting: Setting::new(),
             metric: m.into(),
             value: v,
         };

@@ -3,15 +3,21 @@
 //! Every error names the file, the line, the key, the value and what was expected, e.g.
 //! `experiments/table3.toml:7: key 'resolution': invalid value 0 (expected 8..=4096)`.
 
+use super::Experiment;
+use super::fig10::Fig10;
+use super::gpu::Gpu;
+use super::rd::Rd;
+use super::table1::Table1;
+use super::table2::Table2;
+use super::table3::Table3;
+use btf_codec::Registry;
 use btf_core::sampling::Sampling;
 use btf_meso::models::Model;
-use serde::Deserialize;
+use btf_synth::vdim_store::{ReferencePrecision, VdimStorage};
+use serde::{Deserialize, Serialize};
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 use toml::Spanned;
-
-/// The experiment kinds the runner knows.
-pub const TABLES: [&str; 6] = ["table1", "table2", "table3", "fig10", "rd", "gpu"];
 
 /// How large a run is: the file's own values, or small values for tests (the file's `[quick]`
 /// table, else built-in defaults: 32 × 32 texels, mesh resolution 32, `grid:3x6@60` views and
@@ -43,11 +49,14 @@ struct RawOverrides {
     packed: Option<Spanned<String>>,
 }
 
-/// The file as written.
+/// The file as written: every key any experiment kind knows. Which keys a kind accepts is
+/// checked by [`check_keys`]; each kind's typed configuration is built by its own function.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawExperiment {
-    table: Spanned<String>,
+    experiment: Option<Spanned<String>>,
+    /// The old name of `experiment`, still accepted.
+    table: Option<Spanned<String>>,
     models: Spanned<Vec<Spanned<String>>>,
     seed: Option<Spanned<i64>>,
     mesh_resolution: Option<Spanned<i64>>,
@@ -55,10 +64,10 @@ struct RawExperiment {
     views: Option<Spanned<String>>,
     lights: Option<Spanned<String>>,
     spp: Option<Spanned<i64>>,
+    flat_resolution: Option<Spanned<i64>>,
     texel1: Option<Spanned<[f64; 2]>>,
     texel2: Option<Spanned<[f64; 2]>>,
     vdim_spp: Option<Spanned<i64>>,
-    flat_resolution: Option<Spanned<i64>>,
     samplings: Option<Spanned<Vec<Spanned<String>>>>,
     test_views: Option<Spanned<String>>,
     vdim_reference: Option<Spanned<String>>,
@@ -81,11 +90,13 @@ struct RawCodec {
 }
 
 /// The input a codec is given in a rate–distortion experiment.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub enum Representation {
     /// The reference BTF itself.
+    #[serde(rename = "btf")]
     Btf,
     /// The push-pull filled Flat-BTF with its mask; the stored VDIM is added to its size.
+    #[serde(rename = "fbtf-vdim")]
     FbtfVdim,
 }
 
@@ -100,7 +111,7 @@ impl Representation {
 }
 
 /// A validated `[[codecs]]` entry: every setting of its sweep, each already accepted by the codec.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct CodecSpec {
     /// The registry name.
     pub name: String,
@@ -110,57 +121,141 @@ pub struct CodecSpec {
     pub representations: Vec<Representation>,
 }
 
+/// The validated configuration of each experiment kind: the keys that kind reads, and no
+/// others (a key of another kind is an error naming the kinds that take it).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ExperimentConfig {
+    /// Report Table 1 (reconstruction error of Flat-BTF ∘ VDIM).
+    Table1(Table1),
+    /// Report Table 2 (coherency variance).
+    Table2(Table2),
+    /// Report Table 3 (PNG/JPEG sizes of ABRDF images).
+    Table3(Table3),
+    /// Report Figure 10 (VDIM interpolation error per sampling).
+    Fig10(Fig10),
+    /// Rate–distortion of codecs on BTF against Flat-BTF + VDIM input.
+    Rd(Rd),
+    /// The GPU decoder: renders and frames per second.
+    Gpu(Gpu),
+}
+
+impl ExperimentConfig {
+    /// The kind's name, as written after `experiment =` and in the CSV's `table` column.
+    pub fn name(&self) -> &'static str {
+        match self {
+            ExperimentConfig::Table1(_) => "table1",
+            ExperimentConfig::Table2(_) => "table2",
+            ExperimentConfig::Table3(_) => "table3",
+            ExperimentConfig::Fig10(_) => "fig10",
+            ExperimentConfig::Rd(_) => "rd",
+            ExperimentConfig::Gpu(_) => "gpu",
+        }
+    }
+
+    /// The experiment that runs this configuration.
+    pub fn experiment(&self) -> &dyn Experiment {
+        match self {
+            ExperimentConfig::Table1(e) => e,
+            ExperimentConfig::Table2(e) => e,
+            ExperimentConfig::Table3(e) => e,
+            ExperimentConfig::Fig10(e) => e,
+            ExperimentConfig::Rd(e) => e,
+            ExperimentConfig::Gpu(e) => e,
+        }
+    }
+}
+
+/// The experiment kinds the runner knows.
+pub const KINDS: [&str; 6] = ["table1", "table2", "table3", "fig10", "rd", "gpu"];
+
+/// The kind-specific keys and the kinds that take them (every other key is common to all).
+const KIND_KEYS: [(&str, &[&str]); 11] = [
+    ("texel1", &["table3"]),
+    ("texel2", &["table3"]),
+    ("vdim_spp", &["table1", "fig10", "rd", "gpu"]),
+    ("samplings", &["fig10"]),
+    ("test_views", &["fig10"]),
+    ("vdim_reference", &["rd"]),
+    ("vdim_bits", &["rd"]),
+    ("codecs", &["rd"]),
+    ("frames", &["gpu"]),
+    ("image_size", &["gpu"]),
+    ("packed", &["gpu"]),
+];
+
 /// A validated experiment: every value checked, ready to run.
-#[derive(Debug, Clone, PartialEq)]
+///
+/// Its [`fingerprint`](Plan::fingerprint) hashes everything that decides the rows (not the
+/// file's path nor the scale's name, only the values they led to).
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Plan {
     /// The experiment file.
+    #[serde(skip)]
     pub file: PathBuf,
     /// The experiment's name (the file stem), used for output files.
     pub name: String,
-    /// The experiment kind (`table3`, …).
-    pub table: String,
     /// Models, in file order.
+    #[serde(serialize_with = "as_strings")]
     pub models: Vec<Model>,
     /// Seed of the procedural models and of every random choice.
     pub seed: u64,
     /// Mesh resolution of the procedural models (grid cells per side).
     pub mesh_resolution: usize,
-    /// BTF and Flat-BTF resolution N (N × N texels).
+    /// BTF resolution N (N × N texels).
     pub resolution: usize,
+    /// Flat-BTF (geometry image) resolution M (M × M texels); defaults to `resolution`.
+    pub flat_resolution: usize,
     /// View directions.
     pub views: Sampling,
     /// Light directions.
     pub lights: Sampling,
-    /// Samples per texel (S × S).
+    /// Samples per texel (S × S) of the reference.
     pub spp: usize,
-    /// Texel 1 of Table 3, as a fraction of the image (x, y) in [0, 1).
-    pub texel1: [f64; 2],
-    /// Texel 2 of Table 3, as a fraction of the image (x, y) in [0, 1).
-    pub texel2: [f64; 2],
-    /// Samples per axis of the VDIMs (S x S unwrapped coordinates averaged per texel; report
-    /// Table 1 and Figure 10 oversample: default 2, quick 1).
-    pub vdim_spp: usize,
-    /// Flat-BTF (geometry image) resolution M (M × M texels); defaults to `resolution`.
-    pub flat_resolution: usize,
-    /// The view samplings whose VDIM interpolation Figure 10 measures (default `grid:8x32`,
-    /// `grid:16x16`, `ubo81`; quick `grid:3x8@80`, `grid:5x4@80`).
-    pub samplings: Vec<Sampling>,
-    /// Figure 10's test views: a `grid:PxA@T` whose directions are offset by half a step in
-    /// both angles from the grid's own (default `grid:24x48@80`, quick `grid:4x6@80`).
-    pub test_views: Sampling,
     /// The scale this plan was built for.
+    #[serde(skip)]
     pub scale: Scale,
-    /// How a rate–distortion run stores its VDIMs (`vdim_reference`, `vdim_bits`).
-    pub vdim: btf_synth::vdim_store::VdimStorage,
-    /// The codecs of a rate–distortion run (`[[codecs]]`).
-    pub codecs: Vec<CodecSpec>,
-    /// GPU runs: frames per frames-per-second measurement (default 200, quick 5).
-    pub frames: usize,
-    /// GPU runs: image width and height in pixels (default 800, quick 128).
-    pub image_size: usize,
-    /// GPU runs: the `grid:PxA@T` view sampling of the packed VDIM (default `grid:8x16@80`,
-    /// quick `grid:3x6@80`).
-    pub packed: Sampling,
+    /// The kind and its own configuration.
+    pub experiment: ExperimentConfig,
+}
+
+fn as_strings<S: serde::Serializer, T: std::fmt::Display>(
+    items: &[T],
+    s: S,
+) -> Result<S::Ok, S::Error> {
+    s.collect_seq(items.iter().map(ToString::to_string))
+}
+
+/// Version of the fingerprint's canonical form; bump it when a change to the runner changes
+/// rows without changing any plan value, so that `--resume` never mixes old and new rows.
+const FINGERPRINT_VERSION: u32 = 1;
+
+impl Plan {
+    /// The experiment kind's name (`table3`, `rd`, …): the CSV's `table` column.
+    pub fn kind(&self) -> &'static str {
+        self.experiment.name()
+    }
+
+    /// The canonical text of the plan: JSON of every value that decides the rows, in a fixed
+    /// key order (struct order; codec parameter tables sorted by key).
+    pub fn canonical(&self) -> String {
+        let body = serde_json::to_string(self).unwrap_or_default();
+        format!("{{\"fingerprint_version\":{FINGERPRINT_VERSION},\"plan\":{body}}}")
+    }
+
+    /// A stable fingerprint: FNV-1a (64 bits) of [`Plan::canonical`], as 16 hex digits. The
+    /// same plan gives the same fingerprint in every build and on every machine; resume,
+    /// shards and caches compare it.
+    pub fn fingerprint(&self) -> String {
+        format!("{:016x}", fnv1a64(self.canonical().as_bytes()))
+    }
+}
+
+/// FNV-1a, 64 bits.
+fn fnv1a64(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    })
 }
 
 /// A bad experiment file.
@@ -197,7 +292,10 @@ pub fn resolve(file: &Path) -> PathBuf {
 struct Ctx<'a> {
     file: String,
     text: &'a str,
+    quick: bool,
 }
+
+type Key<T> = Option<Spanned<T>>;
 
 impl Ctx<'_> {
     fn line(&self, span: &Range<usize>) -> usize {
@@ -211,6 +309,15 @@ impl Ctx<'_> {
             file: self.file.clone(),
             line: self.line(span),
             message,
+        }
+    }
+    /// The value that applies at this scale: at quick scale the `[quick]` value (never the
+    /// paper value), else the file's.
+    fn pick<'k, T>(&self, over: &'k Key<T>, base: &'k Key<T>) -> Option<&'k Spanned<T>> {
+        if self.quick {
+            over.as_ref()
+        } else {
+            base.as_ref()
         }
     }
     fn int(
@@ -233,10 +340,45 @@ impl Ctx<'_> {
             ))
         }
     }
+    /// An integer key with its paper and quick defaults.
+    fn int_or(
+        &self,
+        (over, base): (&Key<i64>, &Key<i64>),
+        key: &str,
+        range: std::ops::RangeInclusive<i64>,
+        paper: usize,
+        small: usize,
+    ) -> Result<usize, PlanError> {
+        match self.pick(over, base) {
+            Some(v) => self.int(v, key, range),
+            None => Ok(if self.quick { small } else { paper }),
+        }
+    }
     fn sampling(&self, v: &Spanned<String>, key: &str) -> Result<Sampling, PlanError> {
         v.get_ref()
             .parse::<Sampling>()
             .map_err(|e| self.err(&v.span(), format!("key '{key}': {e}")))
+    }
+    /// A `grid:PxA@T` key, or `default` (paper, quick) when absent.
+    fn grid_or(
+        &self,
+        (over, base): (&Key<String>, &Key<String>),
+        key: &str,
+        example: &str,
+        default: (Sampling, Sampling),
+    ) -> Result<Sampling, PlanError> {
+        match self.pick(over, base) {
+            Some(v) => match self.sampling(v, key)? {
+                g @ Sampling::Grid { .. } => Ok(g),
+                other => Err(self.err(
+                    &v.span(),
+                    format!(
+                        "key '{key}': invalid value {other} (expected a grid, e.g. '{example}')"
+                    ),
+                )),
+            },
+            None => Ok(if self.quick { default.1 } else { default.0 }),
+        }
     }
     fn models(&self, v: &Spanned<Vec<Spanned<String>>>) -> Result<Vec<Model>, PlanError> {
         if v.get_ref().is_empty() {
@@ -257,8 +399,17 @@ impl Ctx<'_> {
     }
 }
 
-/// Reads and validates an experiment file for a scale.
-pub fn load(file: &Path, scale: Scale) -> Result<Plan, PlanError> {
+fn grid(polar: usize, azimuth: usize, theta_max_deg: f64) -> Sampling {
+    Sampling::Grid {
+        polar,
+        azimuth,
+        theta_max_deg,
+    }
+}
+
+/// Reads and validates an experiment file for a scale; `registry` holds the codecs that
+/// `[[codecs]]` entries may name.
+pub fn load(file: &Path, scale: Scale, registry: &Registry) -> Result<Plan, PlanError> {
     let path = resolve(file);
     let shown = path.display().to_string();
     let text = std::fs::read_to_string(&path).map_err(|e| PlanError {
@@ -266,106 +417,224 @@ pub fn load(file: &Path, scale: Scale) -> Result<Plan, PlanError> {
         line: 0,
         message: format!("cannot read the experiment file: {e} (expected a TOML file, e.g. experiments/table3.toml)"),
     })?;
-    parse(&text, &path, scale)
+    parse(&text, &path, scale, registry)
+}
+
+fn toml_error(ctx: &Ctx<'_>, e: &toml::de::Error) -> PlanError {
+    let text = ctx.text;
+    let message = e.message().trim().replace('\n', " ");
+    // Name the key of the offending line when the parser's message does not.
+    let key = e.span().and_then(|span| {
+        let start = text[..span.start.min(text.len())]
+            .rfind('\n')
+            .map_or(0, |i| i + 1);
+        let line = text[start..].lines().next()?;
+        let (key, _) = line.split_once('=')?;
+        let key = key.trim().trim_matches('"');
+        (!key.is_empty() && !message.contains(key)).then(|| key.to_string())
+    });
+    PlanError {
+        file: ctx.file.clone(),
+        line: e.span().map(|s| ctx.line(&s)).unwrap_or(0),
+        message: match key {
+            Some(k) => format!("key '{k}': {message}"),
+            None => message,
+        },
+    }
+}
+
+/// The kind-specific keys present in the file (top level and `[quick]`), with their spans.
+fn present_kind_keys(raw: &RawExperiment) -> Vec<(&'static str, Range<usize>)> {
+    fn at<T>(name: &'static str, k: &Key<T>) -> Option<(&'static str, Range<usize>)> {
+        k.as_ref().map(|v| (name, v.span()))
+    }
+    let q = raw.quick.as_ref();
+    [
+        at("texel1", &raw.texel1),
+        at("texel2", &raw.texel2),
+        at("vdim_spp", &raw.vdim_spp),
+        at("samplings", &raw.samplings),
+        at("test_views", &raw.test_views),
+        at("vdim_reference", &raw.vdim_reference),
+        at("vdim_bits", &raw.vdim_bits),
+        at("codecs", &raw.codecs),
+        at("frames", &raw.frames),
+        at("image_size", &raw.image_size),
+        at("packed", &raw.packed),
+        q.and_then(|q| at("vdim_spp", &q.vdim_spp)),
+        q.and_then(|q| at("samplings", &q.samplings)),
+        q.and_then(|q| at("test_views", &q.test_views)),
+        q.and_then(|q| at("frames", &q.frames)),
+        q.and_then(|q| at("image_size", &q.image_size)),
+        q.and_then(|q| at("packed", &q.packed)),
+    ]
+    .into_iter()
+    .flatten()
+    .collect()
+}
+
+/// Every key the file sets belongs to its experiment kind (an unused key is an error).
+fn check_keys(ctx: &Ctx<'_>, raw: &RawExperiment, kind: &str) -> Result<(), PlanError> {
+    for (key, span) in present_kind_keys(raw) {
+        let takers = KIND_KEYS
+            .iter()
+            .find(|(k, _)| *k == key)
+            .map_or(&[][..], |(_, t)| *t);
+        if !takers.contains(&kind) {
+            return Err(ctx.err(
+                &span,
+                format!(
+                    "key '{key}' is not read by experiment '{kind}' (it belongs to {})",
+                    takers.join(", ")
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Validates the text of an experiment file.
-pub fn parse(text: &str, path: &Path, scale: Scale) -> Result<Plan, PlanError> {
-    let ctx = Ctx {
+pub fn parse(
+    text: &str,
+    path: &Path,
+    scale: Scale,
+    registry: &Registry,
+) -> Result<Plan, PlanError> {
+    let mut ctx = Ctx {
         file: path.display().to_string(),
         text,
+        quick: false,
     };
-    let raw: RawExperiment = toml::from_str(text).map_err(|e| {
-        let message = e.message().trim().replace('\n', " ");
-        // Name the key of the offending line when the parser's message does not.
-        let key = e.span().and_then(|span| {
-            let start = text[..span.start.min(text.len())]
-                .rfind('\n')
-                .map_or(0, |i| i + 1);
-            let line = text[start..].lines().next()?;
-            let (key, _) = line.split_once('=')?;
-            let key = key.trim().trim_matches('"');
-            (!key.is_empty() && !message.contains(key)).then(|| key.to_string())
-        });
-        PlanError {
-            file: ctx.file.clone(),
-            line: e.span().map(|s| ctx.line(&s)).unwrap_or(0),
-            message: match key {
-                Some(k) => format!("key '{k}': {message}"),
-                None => message,
-            },
+    let raw: RawExperiment = toml::from_str(text).map_err(|e| toml_error(&ctx, &e))?;
+    let kind_key = match (&raw.experiment, &raw.table) {
+        (Some(k), None) | (None, Some(k)) => k,
+        (Some(_), Some(t)) => {
+            return Err(ctx.err(
+                &t.span(),
+                "key 'table': the old name of 'experiment' (expected only one of them)".into(),
+            ));
         }
-    })?;
-    let table = raw.table.get_ref().clone();
-    if !TABLES.contains(&table.as_str()) {
+        (None, None) => {
+            return Err(ctx.err(
+                &(0..0),
+                format!(
+                    "missing key 'experiment' (expected one of {})",
+                    KINDS.join(", ")
+                ),
+            ));
+        }
+    };
+    let kind = kind_key.get_ref().clone();
+    let key_name = if raw.experiment.is_some() {
+        "experiment"
+    } else {
+        "table"
+    };
+    if !KINDS.contains(&kind.as_str()) {
         return Err(ctx.err(
-            &raw.table.span(),
+            &kind_key.span(),
             format!(
-                "key 'table': unknown experiment {table:?} (expected one of {})",
-                TABLES.join(", ")
+                "key '{key_name}': unknown experiment {kind:?} (expected one of {})",
+                KINDS.join(", ")
             ),
         ));
     }
+    check_keys(&ctx, &raw, &kind)?;
+    ctx.quick = scale == Scale::Quick;
     let q = match scale {
-        Scale::Quick => raw.quick.unwrap_or_default(),
-        Scale::Paper => RawOverrides::default(),
+        Scale::Quick => raw.quick.as_ref(),
+        Scale::Paper => None,
     };
-    let quick = scale == Scale::Quick;
+    let none = RawOverrides::default();
+    let q = q.unwrap_or(&none);
     let models = ctx.models(q.models.as_ref().unwrap_or(&raw.models))?;
     let seed = match &raw.seed {
         Some(s) => ctx.int(s, "seed", 0..=i64::MAX)? as u64,
         None => 1,
     };
-    let pick_int = |over: &Option<Spanned<i64>>,
-                    base: &Option<Spanned<i64>>,
-                    key: &str,
-                    range,
-                    paper: usize,
-                    small: usize| {
-        // Quick scale: the `[quick]` value, else a built-in small one (never the paper value).
-        match if quick { over.as_ref() } else { base.as_ref() } {
-            Some(v) => ctx.int(v, key, range),
-            None => Ok(if quick { small } else { paper }),
-        }
-    };
-    let mesh_resolution = pick_int(
-        &q.mesh_resolution,
-        &raw.mesh_resolution,
+    let mesh_resolution = ctx.int_or(
+        (&q.mesh_resolution, &raw.mesh_resolution),
         "mesh_resolution",
         8..=1024,
         96,
         32,
     )?;
-    let resolution = pick_int(
-        &q.resolution,
-        &raw.resolution,
+    let resolution = ctx.int_or(
+        (&q.resolution, &raw.resolution),
         "resolution",
         8..=4096,
         256,
         32,
     )?;
-    let spp = pick_int(&q.spp, &raw.spp, "spp", 1..=16, 1, 1)?;
-    let pick_sampling = |over: &Option<Spanned<String>>,
-                         base: &Option<Spanned<String>>,
-                         key: &str| match if quick {
-        over.as_ref()
-    } else {
-        base.as_ref()
-    } {
-        Some(v) => ctx.sampling(v, key),
-        None => Ok(if quick {
-            Sampling::Grid {
-                polar: 3,
-                azimuth: 6,
-                theta_max_deg: 60.0,
-            }
-        } else {
-            Sampling::Ubo81
+    let spp = ctx.int_or((&q.spp, &raw.spp), "spp", 1..=16, 1, 1)?;
+    let small = grid(3, 6, 60.0);
+    let direction_sampling =
+        |over: &Key<String>, base: &Key<String>, key: &str| match ctx.pick(over, base) {
+            Some(v) => ctx.sampling(v, key),
+            None => Ok(if ctx.quick {
+                small.clone()
+            } else {
+                Sampling::Ubo81
+            }),
+        };
+    let views = direction_sampling(&q.views, &raw.views, "views")?;
+    let lights = direction_sampling(&q.lights, &raw.lights, "lights")?;
+    let flat_resolution = ctx.int_or(
+        (&q.flat_resolution, &raw.flat_resolution),
+        "flat_resolution",
+        8..=4096,
+        resolution,
+        resolution,
+    )?;
+    let vdim_spp = || ctx.int_or((&q.vdim_spp, &raw.vdim_spp), "vdim_spp", 1..=16, 2, 1);
+    let experiment = match kind.as_str() {
+        "table1" => ExperimentConfig::Table1(Table1 {
+            vdim_spp: vdim_spp()?,
+        }),
+        "table2" => ExperimentConfig::Table2(Table2),
+        "table3" => ExperimentConfig::Table3(table3_config(&ctx, &raw)?),
+        "fig10" => ExperimentConfig::Fig10(fig10_config(&ctx, &raw, q, vdim_spp()?)?),
+        "rd" => ExperimentConfig::Rd(rd_config(&ctx, &raw, kind_key, registry, vdim_spp()?)?),
+        _ => ExperimentConfig::Gpu(Gpu {
+            vdim_spp: vdim_spp()?,
+            frames: ctx.int_or((&q.frames, &raw.frames), "frames", 1..=100_000, 200, 5)?,
+            image_size: ctx.int_or(
+                (&q.image_size, &raw.image_size),
+                "image_size",
+                16..=8192,
+                800,
+                128,
+            )?,
+            packed: ctx.grid_or(
+                (&q.packed, &raw.packed),
+                "packed",
+                "grid:8x16@80",
+                (grid(8, 16, 80.0), grid(3, 6, 80.0)),
+            )?,
         }),
     };
-    let views = pick_sampling(&q.views, &raw.views, "views")?;
-    let lights = pick_sampling(&q.lights, &raw.lights, "lights")?;
-    let texel = |v: &Option<Spanned<[f64; 2]>>, key: &str, default: [f64; 2]| match v {
+    let name = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| kind.clone());
+    Ok(Plan {
+        file: path.to_path_buf(),
+        name,
+        models,
+        seed,
+        mesh_resolution,
+        resolution,
+        flat_resolution,
+        views,
+        lights,
+        spp,
+        scale,
+        experiment,
+    })
+}
+
+fn table3_config(ctx: &Ctx<'_>, raw: &RawExperiment) -> Result<Table3, PlanError> {
+    let texel = |v: &Key<[f64; 2]>, key: &str, default: [f64; 2]| match v {
         Some(t) if t.get_ref().iter().all(|c| (0.0..1.0).contains(c)) => Ok(*t.get_ref()),
         Some(t) => Err(ctx.err(
             &t.span(),
@@ -376,20 +645,19 @@ pub fn parse(text: &str, path: &Path, scale: Scale) -> Result<Plan, PlanError> {
         )),
         None => Ok(default),
     };
-    let vdim_spp = pick_int(&q.vdim_spp, &raw.vdim_spp, "vdim_spp", 1..=16, 2, 1)?;
-    let flat_resolution = pick_int(
-        &q.flat_resolution,
-        &raw.flat_resolution,
-        "flat_resolution",
-        8..=4096,
-        resolution,
-        resolution,
-    )?;
-    let samplings = match if quick {
-        q.samplings.as_ref()
-    } else {
-        raw.samplings.as_ref()
-    } {
+    Ok(Table3 {
+        texel1: texel(&raw.texel1, "texel1", [0.3, 0.6])?,
+        texel2: texel(&raw.texel2, "texel2", [0.7, 0.25])?,
+    })
+}
+
+fn fig10_config(
+    ctx: &Ctx<'_>,
+    raw: &RawExperiment,
+    q: &RawOverrides,
+    vdim_spp: usize,
+) -> Result<Fig10, PlanError> {
+    let samplings = match ctx.pick(&q.samplings, &raw.samplings) {
         Some(list) if list.get_ref().is_empty() => {
             return Err(ctx.err(
                 &list.span(),
@@ -402,46 +670,34 @@ pub fn parse(text: &str, path: &Path, scale: Scale) -> Result<Plan, PlanError> {
             .iter()
             .map(|v| ctx.sampling(v, "samplings"))
             .collect::<Result<Vec<_>, _>>()?,
-        None => {
-            let names: &[&str] = if quick {
-                &["grid:3x8@80", "grid:5x4@80"]
-            } else {
-                &["grid:8x32", "grid:16x16", "ubo81"]
-            };
-            names
-                .iter()
-                .map(|n| n.parse::<Sampling>())
-                .collect::<Result<Vec<_>, _>>()
-                .map_err(|e| ctx.err(&(0..0), format!("built-in samplings: {e}")))?
-        }
+        None if ctx.quick => vec![grid(3, 8, 80.0), grid(5, 4, 80.0)],
+        None => vec![grid(8, 32, 80.0), grid(16, 16, 80.0), Sampling::Ubo81],
     };
-    let test_views = match if quick {
-        q.test_views.as_ref()
-    } else {
-        raw.test_views.as_ref()
-    } {
-        Some(v) => match ctx.sampling(v, "test_views")? {
-            g @ Sampling::Grid { .. } => g,
-            other => {
-                return Err(ctx.err(
-                    &v.span(),
-                    format!(
-                        "key 'test_views': invalid value {other} (expected a grid, e.g. 'grid:24x48@80')"
-                    ),
-                ));
-            }
-        },
-        None => Sampling::Grid {
-            polar: if quick { 4 } else { 24 },
-            azimuth: if quick { 6 } else { 48 },
-            theta_max_deg: 80.0,
-        },
-    };
-    let mut vdim = btf_synth::vdim_store::VdimStorage::default();
+    let test_views = ctx.grid_or(
+        (&q.test_views, &raw.test_views),
+        "test_views",
+        "grid:24x48@80",
+        (grid(24, 48, 80.0), grid(4, 6, 80.0)),
+    )?;
+    Ok(Fig10 {
+        vdim_spp,
+        samplings,
+        test_views,
+    })
+}
+
+fn rd_config(
+    ctx: &Ctx<'_>,
+    raw: &RawExperiment,
+    kind_key: &Spanned<String>,
+    registry: &Registry,
+    vdim_spp: usize,
+) -> Result<Rd, PlanError> {
+    let mut vdim = VdimStorage::default();
     if let Some(v) = &raw.vdim_reference {
         vdim.reference = match v.get_ref().as_str() {
-            "f16" => btf_synth::vdim_store::ReferencePrecision::F16,
-            "u16" => btf_synth::vdim_store::ReferencePrecision::U16,
+            "f16" => ReferencePrecision::F16,
+            "u16" => ReferencePrecision::U16,
             other => {
                 return Err(ctx.err(
                     &v.span(),
@@ -457,82 +713,27 @@ pub fn parse(text: &str, path: &Path, scale: Scale) -> Result<Plan, PlanError> {
         Some(list) => list
             .get_ref()
             .iter()
-            .map(|c| codec_spec(&ctx, c, quick))
+            .map(|c| codec_spec(ctx, c, registry))
             .collect::<Result<Vec<_>, _>>()?,
         None => Vec::new(),
     };
-    if table == "rd" && codecs.is_empty() {
+    if codecs.is_empty() {
         return Err(ctx.err(
-            &raw.table.span(),
+            &kind_key.span(),
             "experiment 'rd' has no [[codecs]] entry (expected at least one, e.g. [[codecs]] name = \"pca-view\")".into(),
         ));
     }
-    let frames = pick_int(&q.frames, &raw.frames, "frames", 1..=100_000, 200, 5)?;
-    let image_size = pick_int(
-        &q.image_size,
-        &raw.image_size,
-        "image_size",
-        16..=8192,
-        800,
-        128,
-    )?;
-    let packed = match if quick {
-        q.packed.as_ref()
-    } else {
-        raw.packed.as_ref()
-    } {
-        Some(v) => {
-            match ctx.sampling(v, "packed")? {
-                g @ Sampling::Grid { .. } => g,
-                other => {
-                    return Err(ctx.err(
-                    &v.span(),
-                    format!("key 'packed': invalid value {other} (expected a grid, e.g. 'grid:8x16@80')"),
-                ));
-                }
-            }
-        }
-        None => Sampling::Grid {
-            polar: if quick { 3 } else { 8 },
-            azimuth: if quick { 6 } else { 16 },
-            theta_max_deg: 80.0,
-        },
-    };
-    let name = path
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| table.clone());
-    Ok(Plan {
-        file: path.to_path_buf(),
-        name,
-        table,
-        models,
-        seed,
-        mesh_resolution,
-        resolution,
-        views,
-        lights,
-        spp,
-        texel1: texel(&raw.texel1, "texel1", [0.3, 0.6])?,
-        texel2: texel(&raw.texel2, "texel2", [0.7, 0.25])?,
+    Ok(Rd {
         vdim_spp,
-        flat_resolution,
-        samplings,
-        test_views,
-        scale,
         vdim,
         codecs,
-        frames,
-        image_size,
-        packed,
     })
 }
 
 /// Validates one `[[codecs]]` entry: the codec exists, `sweep` has one key with a non-empty
 /// array, and every setting is accepted by the codec. Quick scale keeps the sweep's first and
 /// last values.
-fn codec_spec(ctx: &Ctx<'_>, c: &RawCodec, quick: bool) -> Result<CodecSpec, PlanError> {
-    let registry = crate::codecs::registry();
+fn codec_spec(ctx: &Ctx<'_>, c: &RawCodec, registry: &Registry) -> Result<CodecSpec, PlanError> {
     let name = c.name.get_ref().clone();
     let span = c.name.span();
     if !registry.names().contains(&name.as_str()) {
@@ -565,7 +766,7 @@ fn codec_spec(ctx: &Ctx<'_>, c: &RawCodec, quick: bool) -> Result<CodecSpec, Pla
                     ));
                 }
             };
-            let picked: Vec<toml::Value> = if quick && values.len() > 2 {
+            let picked: Vec<toml::Value> = if ctx.quick && values.len() > 2 {
                 vec![values[0].clone(), values[values.len() - 1].clone()]
             } else {
                 values
@@ -612,9 +813,10 @@ fn codec_spec(ctx: &Ctx<'_>, c: &RawCodec, quick: bool) -> Result<CodecSpec, Pla
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::codecs::registry;
 
     fn check(text: &str) -> String {
-        parse(text, Path::new("x.toml"), Scale::Paper)
+        parse(text, Path::new("x.toml"), Scale::Paper, &registry())
             .unwrap_err()
             .to_string()
     }
@@ -625,6 +827,7 @@ mod tests {
             "table = 'table3'\nmodels = ['isba']\n",
             Path::new("t3.toml"),
             Scale::Paper,
+            &registry(),
         )
         .unwrap();
         assert_eq!(
@@ -635,6 +838,7 @@ mod tests {
             "table = 'table3'\nmodels = ['isba']\n[quick]\nresolution = 16\n",
             Path::new("t3.toml"),
             Scale::Quick,
+            &registry(),
         )
         .unwrap();
         assert_eq!(q.resolution, 16);
@@ -671,12 +875,80 @@ mod tests {
                 "{e}"
             );
         }
-        let e = load(Path::new("no/such/file.toml"), Scale::Paper)
+        let e = load(Path::new("no/such/file.toml"), Scale::Paper, &registry())
             .unwrap_err()
             .to_string();
         assert!(
             e.starts_with("no/such/file.toml: cannot read") && e.contains("cannot read"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn experiment_key_old_name_and_keys_of_other_kinds() {
+        let plan = |text: &str| parse(text, Path::new("x.toml"), Scale::Paper, &registry());
+        let new = plan("experiment = 'table3'\nmodels = ['isba']\n").unwrap();
+        let old = plan("table = 'table3'\nmodels = ['isba']\n").unwrap();
+        assert_eq!(new, old);
+        assert_eq!(new.kind(), "table3");
+        let e = check("experiment = 'table3'\ntable = 'table3'\nmodels = ['isba']\n");
+        assert!(e.starts_with("x.toml:2:") && e.contains("only one"), "{e}");
+        let e = check("models = ['isba']\n");
+        assert!(
+            e.contains("missing key 'experiment'") && e.contains("fig10"),
+            "{e}"
+        );
+        let e = check("experiment = 'table4'\nmodels = ['isba']\n");
+        assert!(e.starts_with("x.toml:1:") && e.contains("table4"), "{e}");
+        // A key another kind reads is an error at its line, naming the kinds that take it.
+        let e = check("experiment = 'table3'\nmodels = ['isba']\npacked = 'grid:8x16@80'\n");
+        assert!(
+            e.starts_with("x.toml:3:") && e.contains("'packed'") && e.contains("gpu"),
+            "{e}"
+        );
+        let e = check("experiment = 'table2'\nmodels = ['isba']\n[quick]\nvdim_spp = 1\n");
+        assert!(e.starts_with("x.toml:4:") && e.contains("vdim_spp"), "{e}");
+        let e = check("experiment = 'rd'\nmodels = ['isba']\n");
+        assert!(e.contains("no [[codecs]] entry"), "{e}");
+    }
+
+    #[test]
+    fn fingerprint_is_stable_and_follows_every_value() {
+        let fp = |text: &str| {
+            parse(text, Path::new("dir/x.toml"), Scale::Paper, &registry())
+                .unwrap()
+                .fingerprint()
+        };
+        let base = "experiment = 'rd'\nmodels = ['isba']\n[[codecs]]\nname = 'pca-view'\nsweep = { components = [1, 2] }\n";
+        let a = fp(base);
+        assert_eq!(a.len(), 16);
+        // Same values, other spelling, other folder: same fingerprint.
+        let respelled = parse(
+            &base.replace("experiment = 'rd'", "table = \"rd\"\nseed = 1"),
+            Path::new("elsewhere/x.toml"),
+            Scale::Paper,
+            &registry(),
+        )
+        .unwrap()
+        .fingerprint();
+        assert_eq!(a, respelled);
+        // Any value that changes rows changes it.
+        for changed in [
+            base.replace("['isba']", "['pulli']"),
+            base.replace("[1, 2]", "[1, 4]"),
+            format!("seed = 2\n{base}"),
+            base.replace("models = ['isba']", "models = ['isba']\nvdim_bits = 10"),
+        ] {
+            assert_ne!(fp(&changed), a, "{changed}");
+        }
+        // The canonical form names the kind and its own keys only.
+        let p = parse(base, Path::new("x.toml"), Scale::Paper, &registry()).unwrap();
+        let c = p.canonical();
+        assert!(
+            c.contains("\"rd\"") && c.contains("\"codecs\"") && !c.contains("packed"),
+            "{c}"
+        );
+        // FNV-1a of a known text (published test vector: "a" -> af63dc4c8601ec8c).
+        assert_eq!(fnv1a64(b"a"), 0xaf63_dc4c_8601_ec8c);
     }
 }

@@ -1,6 +1,6 @@
 //! The per-model setup every experiment shares: tile, parameterization, geometry images, scene.
 
-use super::rows::Row;
+use super::rows::{Row, Setting};
 use super::schema::Plan;
 use anyhow::{Context, Result};
 use btf_meso::models::{MesoTile, Model, ModelParams, build};
@@ -31,11 +31,11 @@ pub struct ModelSetup {
 pub fn setup(plan: &Plan, model: Model, rows: &mut Vec<Row>) -> Result<ModelSetup> {
     let mut stage = |name: &str, clock: Instant| {
         rows.push(Row {
-            table: plan.table.clone(),
+            table: plan.kind().to_string(),
             model: model.to_string(),
             representation: String::new(),
             codec: String::new(),
-            setting: format!("stage={name}"),
+            setting: Setting::of("stage", name),
             metric: "seconds".into(),
             value: clock.elapsed().as_secs_f64(),
         });

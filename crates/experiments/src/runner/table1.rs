@@ -9,10 +9,10 @@
 use super::figures::{
     coords_image, delta_image, difference_image, linear_image, magnify, side_by_side, zoom_for,
 };
-use super::rows::Row;
+use super::rows::{Row, Setting};
 use super::schema::Plan;
 use super::setup::setup;
-use super::{Experiment, Job};
+use super::{Experiment, Job, JobContext};
 use anyhow::Result;
 use btf_core::{Direction, PushPull, Sampling};
 use btf_meso::Rgb;
@@ -20,14 +20,17 @@ use btf_synth::flat::FlatBtfBuilder;
 use btf_synth::pipeline::{ViewError, compare_view, reconstruct};
 use btf_synth::reference::{ReferenceParams, Visibility, reference_view};
 use btf_synth::vdim::{VdimParams, VdimView, vdim_view};
-use indicatif::ProgressBar;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
-use std::path::Path;
 use std::time::Instant;
 
 /// The Table 1 experiment.
-pub struct Table1;
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Table1 {
+    /// Samples per axis of the VDIMs (S × S unwrapped coordinates averaged per texel; the
+    /// report oversamples: default 2, quick 1).
+    pub vdim_spp: usize,
+}
 
 /// The report's Table 1: (model, average, max, variance) of ΔE.
 const REPORT: [(&str, f64, f64, f64); 4] = [
@@ -68,7 +71,8 @@ struct FigureView {
 }
 
 impl Experiment for Table1 {
-    fn run(&self, plan: &Plan, job: &Job, figures: &Path, bar: &ProgressBar) -> Result<Vec<Row>> {
+    fn run(&self, plan: &Plan, job: &Job, cx: &JobContext<'_>) -> Result<Vec<Row>> {
+        let (figures, bar) = (cx.figures, cx.bar);
         let mut rows = Vec::new();
         let s = setup(plan, job.model, &mut rows)?;
         let model = job.model.to_string();
@@ -78,7 +82,7 @@ impl Experiment for Table1 {
         let nl = lights.len();
         let vparams = VdimParams {
             resolution: n,
-            samples_per_axis: plan.vdim_spp,
+            samples_per_axis: self.vdim_spp,
         };
         let rparams = ReferenceParams {
             resolution: n,
@@ -167,8 +171,8 @@ impl Experiment for Table1 {
             bar.inc(1);
         }
 
-        let row = |setting: String, metric: &str, value: f64| Row {
-            table: plan.table.clone(),
+        let row = |setting: Setting, metric: &str, value: f64| Row {
+            table: plan.kind().to_string(),
             model: model.clone(),
             representation: "fbtf-vdim".into(),
             codec: String::new(),
@@ -176,25 +180,22 @@ impl Experiment for Table1 {
             metric: metric.into(),
             value,
         };
-        let setting = format!(
-            "vdim_spp={};flat_resolution={m};filter=bilinear",
-            plan.vdim_spp
-        );
+        let setting = Setting::of("vdim_spp", self.vdim_spp)
+            .with("flat_resolution", m)
+            .with("filter", "bilinear");
         rows.push(row(setting.clone(), "de_mean", total.de_mean));
         rows.push(row(setting.clone(), "de_max", total.de_max));
         rows.push(row(setting.clone(), "de_var", total.de_var));
         rows.push(row(setting, "values", total.count as f64));
         for (theta, e) in per_ring.values() {
-            let st = format!(
-                "vdim_spp={};flat_resolution={m};theta={}",
-                plan.vdim_spp,
-                round2(*theta)
-            );
+            let st = Setting::of("vdim_spp", self.vdim_spp)
+                .with("flat_resolution", m)
+                .with("theta", round2(*theta));
             rows.push(row(st.clone(), "de_mean", e.de_mean));
             rows.push(row(st, "de_max", e.de_max));
         }
         for (name, value) in &secs {
-            rows.push(row(format!("stage={name}"), "seconds", *value));
+            rows.push(row(Setting::of("stage", name), "seconds", *value));
         }
 
         let clock = Instant::now();
@@ -237,25 +238,22 @@ impl Experiment for Table1 {
         );
         side_by_side(&panels, 8).save(&figures.join(format!("{model}_fig6.png")))?;
         rows.push(row(
-            "stage=figures".into(),
+            Setting::of("stage", "figures"),
             "seconds",
             clock.elapsed().as_secs_f64(),
         ));
         rows.push(Row {
             representation: String::new(),
-            ..row("figure=6".into(), "delta_scale", scale)
+            ..row(Setting::of("figure", "6"), "delta_scale", scale)
         });
         Ok(rows)
     }
 
     fn report(&self, plan: &Plan, rows: &[Row]) -> String {
-        let get = |model: &str, setting_prefix: &str, metric: &str| {
+        let get = |model: &str, metric: &str| {
             rows.iter()
                 .find(|r| {
-                    r.model == model
-                        && r.metric == metric
-                        && r.setting.starts_with(setting_prefix)
-                        && r.setting.contains("filter=")
+                    r.model == model && r.metric == metric && r.setting.get("filter").is_some()
                 })
                 .map(|r| r.value)
         };
@@ -280,8 +278,8 @@ impl Experiment for Table1 {
             plan.resolution,
             plan.spp,
             plan.spp,
-            plan.vdim_spp,
-            plan.vdim_spp
+            self.vdim_spp,
+            self.vdim_spp
         );
         for m in &plan.models {
             let model = m.to_string();
@@ -295,22 +293,22 @@ impl Experiment for Table1 {
             };
             let secs = rows
                 .iter()
-                .find(|r| r.model == model && r.setting == "stage=job")
+                .find(|r| r.model == model && r.setting.has("stage", "job"))
                 .map(|r| format!("{:.1}", r.value))
                 .unwrap_or_default();
             let _ = writeln!(
                 out,
                 "| {model} | {} | {} | {} | {secs} |",
-                cell(get(&model, "vdim_spp", "de_mean"), rep.map(|r| r.1)),
-                cell(get(&model, "vdim_spp", "de_max"), rep.map(|r| r.2)),
-                cell(get(&model, "vdim_spp", "de_var"), rep.map(|r| r.3)),
+                cell(get(&model, "de_mean"), rep.map(|r| r.1)),
+                cell(get(&model, "de_max"), rep.map(|r| r.2)),
+                cell(get(&model, "de_var"), rep.map(|r| r.3)),
             );
         }
         out.push_str("\nMean ΔE per view ring (polar angle θ of the view):\n\n| model |");
         let mut thetas: Vec<String> = Vec::new();
         for r in rows {
             if r.metric == "de_mean"
-                && let Some(t) = r.setting.split(';').find_map(|p| p.strip_prefix("theta="))
+                && let Some(t) = r.setting.get("theta")
                 && !thetas.iter().any(|x| x == t)
             {
                 thetas.push(t.to_string());
@@ -331,7 +329,7 @@ impl Experiment for Table1 {
                 let v = rows.iter().find(|r| {
                     r.model == model
                         && r.metric == "de_mean"
-                        && r.setting.ends_with(&format!(";theta={t}"))
+                        && r.setting.get("theta") == Some(t.as_str())
                 });
                 let _ = write!(
                     out,
@@ -375,7 +373,7 @@ mod tests {
             let get = |metric: &str| {
                 rows.iter()
                     .find(|r| {
-                        r.model == model && r.metric == metric && r.setting.contains("filter=")
+                        r.model == model && r.metric == metric && r.setting.get("filter").is_some()
                     })
                     .map(|r| r.value)
                     .unwrap()

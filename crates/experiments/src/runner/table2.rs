@@ -17,21 +17,20 @@
 //! Streaming: per texel running sums of `L` (`lights × 3` f64) and of `‖L‖²` over views.
 
 use super::figures::{colorbar, log_map, magnify, side_by_side, zoom_for};
-use super::rows::Row;
+use super::rows::{Row, Setting};
 use super::schema::Plan;
 use super::setup::setup;
-use super::{Experiment, Job};
+use super::{Experiment, Job, JobContext};
 use anyhow::Result;
 use btf_core::{PushPull, rgb_to_lab};
 use btf_synth::flat::FlatBtfBuilder;
 use btf_synth::reference::{ReferenceParams, Visibility, reference_view};
-use indicatif::ProgressBar;
 use rayon::prelude::*;
 use std::fmt::Write as _;
-use std::path::Path;
 use std::time::Instant;
 
 /// The Table 2 experiment.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Table2;
 
 /// The report's Table 2: model, then (average, maximal) variance of btf, filled, visible.
@@ -129,7 +128,8 @@ pub fn summarize(vars: &[Option<f64>]) -> (f64, f64, usize) {
 }
 
 impl Experiment for Table2 {
-    fn run(&self, plan: &Plan, job: &Job, figures: &Path, bar: &ProgressBar) -> Result<Vec<Row>> {
+    fn run(&self, plan: &Plan, job: &Job, cx: &JobContext<'_>) -> Result<Vec<Row>> {
+        let (figures, bar) = (cx.figures, cx.bar);
         let mut rows = Vec::new();
         let s = setup(plan, job.model, &mut rows)?;
         let model = job.model.to_string();
@@ -206,8 +206,8 @@ impl Experiment for Table2 {
         let visible_var = visible_acc.variances();
         drop(visible_acc);
 
-        let row = |representation: &str, setting: String, metric: &str, value: f64| Row {
-            table: plan.table.clone(),
+        let row = |representation: &str, setting: Setting, metric: &str, value: f64| Row {
+            table: plan.kind().to_string(),
             model: model.clone(),
             representation: representation.into(),
             codec: String::new(),
@@ -222,20 +222,20 @@ impl Experiment for Table2 {
         {
             let (mean, max, skipped) = summarize(vars);
             hi = hi.max(max);
-            rows.push(row(rep, String::new(), "var_mean", mean));
-            rows.push(row(rep, String::new(), "var_max", max));
+            rows.push(row(rep, Setting::new(), "var_mean", mean));
+            rows.push(row(rep, Setting::new(), "var_max", max));
             rows.push(row(
                 rep,
-                String::new(),
+                Setting::new(),
                 "texels",
                 (vars.len() - skipped) as f64,
             ));
             if *rep == "fbtf-visible" {
-                rows.push(row(rep, String::new(), "skipped_texels", skipped as f64));
+                rows.push(row(rep, Setting::new(), "skipped_texels", skipped as f64));
             }
         }
         for (rep, name, secs) in stage {
-            rows.push(row(rep, format!("stage={name}"), "seconds", secs));
+            rows.push(row(rep, Setting::of("stage", name), "seconds", secs));
         }
 
         // Figure 11: log10 variance maps on one common scale, skipped texels magenta.
@@ -263,12 +263,12 @@ impl Experiment for Table2 {
         fig.save(&figures.join(format!("{model}_fig11.png")))?;
         rows.push(row(
             "",
-            "stage=figures".into(),
+            Setting::of("stage", "figures"),
             "seconds",
             clock.elapsed().as_secs_f64(),
         ));
-        rows.push(row("", "figure=11".into(), "log_lo", lo));
-        rows.push(row("", "figure=11".into(), "log_hi", hi));
+        rows.push(row("", Setting::of("figure", "11"), "log_lo", lo));
+        rows.push(row("", Setting::of("figure", "11"), "log_hi", hi));
         Ok(rows)
     }
 

@@ -13,10 +13,10 @@
 //! ABRDF image layout: row = view (sampling order), column = light (sampling order); values
 //! tone-mapped by clamping the linear reflectance factor to [0, 1] and sRGB-encoding to 8 bits.
 
-use super::rows::Row;
+use super::rows::{Row, Setting};
 use super::schema::Plan;
 use super::setup::setup;
-use super::{Experiment, Job};
+use super::{Experiment, Job, JobContext};
 use anyhow::{Context, Result};
 use btf_core::io::linear_to_srgb8;
 use btf_core::{Direction, PushPull};
@@ -28,11 +28,16 @@ use glam::DVec3;
 use image::ImageEncoder;
 use image::codecs::jpeg::JpegEncoder;
 use image::codecs::png::{CompressionType, FilterType, PngEncoder};
-use indicatif::ProgressBar;
 use std::path::Path;
 
 /// The Table 3 experiment.
-pub struct Table3;
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Table3 {
+    /// Texel 1, as a fraction of the image (x, y) in [0, 1) (default [0.3, 0.6]).
+    pub texel1: [f64; 2],
+    /// Texel 2, as a fraction of the image (x, y) in [0, 1) (default [0.7, 0.25]).
+    pub texel2: [f64; 2],
+}
 
 /// One texel's ABRDF: `views * lights` values and, per view, whether the value is defined.
 struct Abrdf {
@@ -172,7 +177,8 @@ fn figure(path: &Path, images: &[(&Abrdf, bool)], views: usize, lights: usize) -
 }
 
 impl Experiment for Table3 {
-    fn run(&self, plan: &Plan, job: &Job, figures: &Path, bar: &ProgressBar) -> Result<Vec<Row>> {
+    fn run(&self, plan: &Plan, job: &Job, cx: &JobContext<'_>) -> Result<Vec<Row>> {
+        let (figures, bar) = (cx.figures, cx.bar);
         let mut rows = Vec::new();
         let s = setup(plan, job.model, &mut rows)?;
         let n = plan.resolution;
@@ -189,13 +195,13 @@ impl Experiment for Table3 {
                 samples_per_axis: 1,
             },
         )?;
-        let ref1 = texel_of(plan.texel1, n);
-        let ref2 = texel_of(plan.texel2, n);
+        let ref1 = texel_of(self.texel1, n);
+        let ref2 = texel_of(self.texel2, n);
         let st = r.coords[ref1.1 * n + ref1.0];
         let m = s.gi.resolution;
         let wrap = |x: f64| ((x.rem_euclid(1.0) * m as f64).floor() as usize).min(m - 1);
         let flat1 = (wrap(st[0]), wrap(st[1]));
-        let flat2 = texel_of(plan.texel2, m);
+        let flat2 = texel_of(self.texel2, m);
         let btf = [
             btf_abrdf(&s.scene, n, ref1, &views, &lights),
             btf_abrdf(&s.scene, n, ref2, &views, &lights),
@@ -237,8 +243,8 @@ impl Experiment for Table3 {
         let model = job.model.to_string();
         let (w, h) = (lights.len() as u32, views.len() as u32);
         let row =
-            |representation: &str, codec: &str, setting: String, metric: &str, value: f64| Row {
-                table: plan.table.clone(),
+            |representation: &str, codec: &str, setting: Setting, metric: &str, value: f64| Row {
+                table: plan.kind().to_string(),
                 model: model.clone(),
                 representation: representation.into(),
                 codec: codec.into(),
@@ -264,7 +270,7 @@ impl Experiment for Table3 {
                     .context("cannot write ABRDF image")?;
                 std::fs::write(figures.join(format!("{base}.jpg")), &jpeg)
                     .context("cannot write ABRDF image")?;
-                let setting = format!("texel={k};col={};row={}", at.0, at.1);
+                let setting = Setting::of("texel", k).with("col", at.0).with("row", at.1);
                 rows.push(row(
                     representation,
                     "png",
@@ -291,8 +297,20 @@ impl Experiment for Table3 {
                 }
             }
         }
-        rows.push(row("btf", "", "stage=abrdf".into(), "seconds", t_btf));
-        rows.push(row("fbtf", "", "stage=abrdf".into(), "seconds", t_fbtf));
+        rows.push(row(
+            "btf",
+            "",
+            Setting::of("stage", "abrdf"),
+            "seconds",
+            t_btf,
+        ));
+        rows.push(row(
+            "fbtf",
+            "",
+            Setting::of("stage", "abrdf"),
+            "seconds",
+            t_fbtf,
+        ));
         figure(
             &figures.join(format!("{model}_abrdf.png")),
             &[
@@ -332,7 +350,7 @@ impl Experiment for Table3 {
                         && r.representation == rep
                         && r.codec == codec
                         && r.metric == "bytes"
-                        && r.setting.starts_with(&format!("texel={texel};"))
+                        && r.setting.get("texel") == Some(texel.to_string().as_str())
                 })
                 .map(|r| r.value)
         };
