@@ -112,7 +112,7 @@ fn interrupted_run_resumes_and_matches_an_uninterrupted_one() {
     let file = dir.join("t3.toml");
     std::fs::write(
         &file,
-        "table = \"table3\"\nmodels = [\"button\", \"isba\", \"pulli\"]\n[quick]\nresolution = 16\nmesh_resolution = 16\nviews = \"grid:3x4@60\"\nlights = \"grid:3x4@60\"\n",
+        "experiment = \"table3\"\nmodels = [\"button\", \"isba\", \"pulli\"]\n[quick]\nresolution = 16\nmesh_resolution = 16\nviews = \"grid:3x4@60\"\nlights = \"grid:3x4@60\"\n",
     )
     .unwrap();
     let quick = |out: &Path| {
@@ -131,21 +131,31 @@ fn interrupted_run_resumes_and_matches_an_uninterrupted_one() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let expected = std::fs::read_to_string(full.join("t3.csv")).unwrap();
 
-    // Interrupted after the first job, then resumed.
+    // Interrupted after the first job, then resumed: the child pauses after each saved job
+    // (test aid), and is killed as soon as it reports the first one done. No clock: the
+    // test waits for the line, and an exit before it (EOF) fails.
     let part = dir.join("part");
     let mut child = quick(&part)
-        .env("EXPERIMENTS_JOB_DELAY_MS", "60000")
+        .env("EXPERIMENTS_JOB_DELAY_MS", "600000")
+        .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
     let jobs = part.join(".t3.jobs");
-    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
-    while !(jobs.join("t3_button.csv").exists()) {
-        assert!(
-            std::time::Instant::now() < deadline,
-            "first job never finished"
-        );
-        std::thread::sleep(std::time::Duration::from_millis(20));
+    let stderr = std::io::BufReader::new(child.stderr.take().unwrap());
+    let mut seen = Vec::new();
+    for line in std::io::BufRead::lines(stderr) {
+        let line = line.unwrap();
+        let done = line.contains("t3/button done");
+        seen.push(line);
+        if done {
+            break;
+        }
     }
+    assert!(
+        seen.last().is_some_and(|l| l.contains("t3/button done")),
+        "the run ended before its first job: {seen:?}"
+    );
+    assert!(jobs.join("t3_button.csv").exists());
     child.kill().unwrap();
     child.wait().unwrap();
     assert!(

@@ -201,12 +201,12 @@ pub fn run_plan(plan: &Plan, options: &RunOptions, registry: &Registry) -> Resul
             value: clock.elapsed().as_secs_f64(),
         });
         store.save(&job.id, &rows)?;
-        job_delay();
         eprintln!(
             "  {} done in {:.1} s",
             job.id,
             clock.elapsed().as_secs_f64()
         );
+        job_delay();
         all.extend(rows);
     }
     exp.figures(plan, &all, &figures)?;
@@ -262,6 +262,28 @@ pub fn report(args: &ReportArgs, registry: &Registry) -> Result<()> {
         figures.display()
     );
     Ok(())
+}
+
+/// Test aid: runs the experiment `text` (named `name`) at paper scale, that is its own values,
+/// into a fresh temporary folder and returns the folder and its rows.
+#[cfg(test)]
+pub(crate) fn run_text(name: &str, text: &str) -> (PathBuf, Vec<Row>) {
+    let out = std::env::temp_dir().join(format!("flatbtf-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let registry = crate::codecs::registry();
+    let plan = schema::parse(
+        text,
+        &out.join(format!("{name}.toml")),
+        Scale::Paper,
+        &registry,
+    )
+    .expect("plan");
+    let options = RunOptions {
+        print_report: false,
+        ..RunOptions::new(&out)
+    };
+    let rows = run_plan(&plan, &options, &registry).expect("run");
+    (out, rows)
 }
 
 /// Test aid: runs an experiment file of `experiments/` at quick scale into a fresh temporary

@@ -379,9 +379,11 @@ mod tests {
                     .unwrap()
             };
             let (mean, max, var) = (get("de_mean"), get("de_max"), get("de_var"));
-            // ΔE statistics: 0 < mean <= max, variance >= 0, every value of 18 x 18 x 32 x 32.
+            // Magnitudes at 32 x 32 texels, M = N (measured 6.0-11.0 mean, 73-178 max): the
+            // resampling of the Flat-BTF costs a few ΔE; a broken VDIM or reconstruction puts
+            // the mean far above 20 (a black reconstruction: about 50).
             assert!(
-                mean > 0.0 && mean <= max && var >= 0.0,
+                (1.0..20.0).contains(&mean) && mean < max && max < 250.0 && var > 1.0,
                 "{model}: {mean} {max} {var}"
             );
             assert_eq!(get("values"), (18 * 18 * 32 * 32) as f64);
@@ -391,5 +393,49 @@ mod tests {
             }
         }
         let _ = std::fs::remove_dir_all(out);
+    }
+
+    #[test]
+    fn error_grows_towards_grazing_views_and_falls_with_flat_resolution() {
+        // The report's §4.2 risk: the indirection's error grows towards grazing views; and
+        // DESIGN §8: a finer Flat-BTF (M = 2N) lowers the resampling error.
+        let text = |m: usize| {
+            format!(
+                "experiment = 'table1'\nmodels = ['sponge', 'pulli']\nresolution = 64\n\
+                 flat_resolution = {m}\nmesh_resolution = 32\nviews = 'grid:4x6@75'\n\
+                 lights = 'grid:3x6@60'\nvdim_spp = 1\n"
+            )
+        };
+        let (out_fine, fine) = super::super::run_text("t1_fine", &text(128));
+        let (out_coarse, coarse) = super::super::run_text("t1_coarse", &text(64));
+        let get = |rows: &[super::Row], model: &str, theta: Option<&str>| {
+            rows.iter()
+                .find(|r| {
+                    r.model == model
+                        && r.metric == "de_mean"
+                        && match theta {
+                            Some(t) => r.setting.get("theta") == Some(t),
+                            None => r.setting.get("filter").is_some(),
+                        }
+                })
+                .map(|r| r.value)
+                .unwrap()
+        };
+        for model in ["sponge", "pulli"] {
+            // Measured at M = 128: sponge 2.15 / 3.82 / 5.91, pulli 3.02 / 4.35 / 8.99 at
+            // θ = 25 / 50 / 75 (the single nadir view, 3.1 and 4.8, is left out: it aliases).
+            let ring = |t: &str| get(&fine, model, Some(t));
+            assert!(
+                ring("25") < ring("50") && 1.5 * ring("25") < ring("75"),
+                "{model}: {} {} {}",
+                ring("25"),
+                ring("50"),
+                ring("75")
+            );
+            let (m2n, mn) = (get(&fine, model, None), get(&coarse, model, None));
+            assert!(m2n < 0.9 * mn, "{model}: M = 2N {m2n} vs M = N {mn}");
+        }
+        let _ = std::fs::remove_dir_all(out_fine);
+        let _ = std::fs::remove_dir_all(out_coarse);
     }
 }

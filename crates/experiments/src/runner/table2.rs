@@ -418,8 +418,6 @@ mod tests {
                 .map(|r| r.value)
                 .unwrap()
         };
-        assert!(get("pulli", "fbtf-visible", "var_max") < 1e-6);
-        assert!(get("pulli", "btf", "var_mean") > 1.0);
         for model in ["sponge", "button", "isba", "pulli"] {
             for rep in REPRESENTATIONS {
                 let (mean, max) = (get(model, rep, "var_mean"), get(model, rep, "var_max"));
@@ -427,6 +425,28 @@ mod tests {
                     mean >= 0.0 && mean <= max + 1e-12,
                     "{model} {rep}: {mean} {max}"
                 );
+            }
+            // Report Table 2's point: the Flat-BTF is more coherent across views than the
+            // BTF (measured: filled 26-573 against BTF 125-587), and its visible-only
+            // variance is 0 on the Lambertian models (Sponge, Isba, Pulli), not on Button's
+            // Phong (measured 371).
+            let (btf, filled, visible) = (
+                get(model, "btf", "var_mean"),
+                get(model, "fbtf-filled", "var_mean"),
+                get(model, "fbtf-visible", "var_mean"),
+            );
+            assert!(
+                btf > 50.0 && filled < btf && visible <= filled,
+                "{model}: {btf} {filled} {visible}"
+            );
+            let lambertian = model != "button";
+            assert_eq!(
+                get(model, "fbtf-visible", "var_max") < 1e-6,
+                lambertian,
+                "{model}: {visible}"
+            );
+            if model != "button" {
+                assert!(filled < 0.5 * btf, "{model}: {filled} vs {btf}");
             }
             assert!(
                 out.join("table2")
