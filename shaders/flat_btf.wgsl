@@ -67,7 +67,8 @@ fn srgb_encode(x: f32) -> f32 {
     return 1.055 * pow(x, 1.0 / 2.4) - 0.055;
 }
 
-// value = intensity (kd + ks (e+2)/2 max(0, r.v)^e) max(0, n.l); 0 if l.z <= 0 or n.l <= 0.
+// value = intensity (kd + ks (e+2)/2 max(0, r.v)^e) min(n.l, 1); 0 if l.z <= 0 or n.l <= 0.
+// Mirrors btf_core::brdf::phong (the one CPU home of the formula) via shading.rs: shade.
 fn shade(n: vec3<f32>, l: vec3<f32>, v: vec3<f32>, kd: vec3<f32>) -> vec3<f32> {
     let nl = dot(n, l);
     if (l.z <= 0.0 || nl <= 0.0) {
@@ -82,7 +83,7 @@ fn shade(n: vec3<f32>, l: vec3<f32>, v: vec3<f32>, kd: vec3<f32>) -> vec3<f32> {
             f = f + frame.specular.xyz * lobe;
         }
     }
-    return frame.light.w * f * nl;
+    return frame.light.w * (f * min(nl, 1.0));
 }
 
 @fragment

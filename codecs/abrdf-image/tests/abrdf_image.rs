@@ -1,12 +1,12 @@
 //! Conformance and must-show tests of the `abrdf-image` codec.
 
-use btf_codec::conformance::{Kit, Promise, fuzz_payload};
+use btf_codec::conformance::{Extreme, Kit, Promise, fuzz_payload};
 use btf_codec::fixtures::{self, Fixture};
-use btf_codec::rng::SplitMix64;
 use btf_codec::stream::read_container;
 use btf_codec::{Codec, EncodeInput, compare};
 use btf_core::BtfShape;
 use btf_core::color::{srgb_decode, srgb_encode};
+use btf_core::rng::SplitMix64;
 use codec_abrdf_image::{AbrdfImage, AbrdfImageParams, Format, White};
 
 fn codec(format: Format, quality: u32, k: u32) -> AbrdfImage {
@@ -42,6 +42,8 @@ fn conformance_png8() {
             abs: 6e-3,
             rel: 0.0,
         })
+        // the 6e-3 is of each texel's white, up to 1e4 here (measured rmse 0.003 × rms)
+        .extreme(Extreme::Range, Promise::RelativeRmse(0.01))
         .bad_params(BAD)
         .run();
     println!("{r}");
@@ -58,6 +60,8 @@ fn conformance_png16_per_texel() {
         abs: 3e-5,
         rel: 0.0,
     })
+    // the 3e-5 is of each texel's white, up to 1e4 here (measured rmse 1.1e-5 × rms)
+    .extreme(Extreme::Range, Promise::RelativeRmse(1e-4))
     .run();
     println!("{r}");
 }
@@ -72,6 +76,10 @@ fn conformance_jpeg() {
         ..Default::default()
     })
     .promise(Promise::RelativeRmse(0.1))
+    // one white for the stream: texels far below it lose their detail (measured 0.082 and
+    // 0.100 × rms)
+    .extreme(Extreme::Range, Promise::RelativeRmse(0.15))
+    .extreme(Extreme::RankK, Promise::RelativeRmse(0.15))
     .run();
     println!("{r}");
 }

@@ -5,22 +5,13 @@ use crate::fit::{FitSettings, ScaledFit, fit_scaled};
 use crate::model::PairGeometry;
 use crate::params::FitMode;
 use btf_codec::EncodeInput;
-use btf_core::Storage;
 use rayon::prelude::*;
 
 /// Reads the `3 · cols` values of row `r` of slice `(v, l)` into `out`, non-finite values as 0.
 fn read_row(input: &EncodeInput<'_>, v: usize, l: usize, r: usize, out: &mut [f32]) {
     let s = input.shape();
-    let start = 3 * s.index(v, l, r, 0);
-    let len = 3 * s.cols;
-    match input.values.storage() {
-        Storage::F32(d) => out.copy_from_slice(&d[start..start + len]),
-        Storage::F16(d) => {
-            for (o, x) in out.iter_mut().zip(&d[start..start + len]) {
-                *o = x.to_f32();
-            }
-        }
-    }
+    debug_assert_eq!(out.len(), 3 * s.cols);
+    input.values.read_f32(3 * s.index(v, l, r, 0), out);
     for x in out.iter_mut() {
         if !x.is_finite() {
             *x = 0.0;

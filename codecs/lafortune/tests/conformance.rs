@@ -1,6 +1,6 @@
 //! The shared conformance kit on the main settings.
 
-use btf_codec::conformance::{Kit, Promise};
+use btf_codec::conformance::{Extreme, Kit, Promise};
 use codec_lafortune::{FitMode, Lafortune, LafortuneParams, Precision};
 
 const BAD: &[(&str, &str)] = &[
@@ -16,6 +16,10 @@ const BAD: &[(&str, &str)] = &[
 fn run(params: LafortuneParams, promise: f64) {
     let report = Kit::<Lafortune>::new(params.clone())
         .promise(Promise::RelativeRmse(promise))
+        // A constant ABRDF (not proportional to l.z) and the rank-2 fixture's random ABRDFs are
+        // outside the model family (measured 0.30–0.32 and 0.32–0.35 × rms for every setting).
+        .extreme(Extreme::Constant, Promise::RelativeRmse(0.4))
+        .extreme(Extreme::RankK, Promise::RelativeRmse(0.45))
         .bad_params(BAD)
         .run();
     println!("{params:?}\n{report}");

@@ -1,9 +1,9 @@
 //! Stability (black, undefined, one-view, extreme-range texels), parameter ranges after every
 //! fit, the stream layout, and payload fuzzing.
 
-use btf_codec::rng::SplitMix64;
 use btf_codec::stream::read_container;
 use btf_codec::{Codec, EncodeInput, conformance::fuzz_payload};
+use btf_core::rng::SplitMix64;
 use btf_core::{Btf, BtfShape, Direction, Mask, Sampling};
 use codec_lafortune::fit::RHO_MAX;
 use codec_lafortune::{
@@ -163,9 +163,11 @@ fn black_undefined_and_one_view_texels_stay_finite_and_in_range() {
             }
         }
         let decoded = Lafortune::decode(&stream).unwrap();
-        let btf_core::Storage::F32(x) = decoded.storage() else {
-            panic!("decode gives f32")
-        };
+        assert!(
+            matches!(decoded.storage(), btf_core::Storage::F32(_)),
+            "decode gives f32"
+        );
+        let x = decoded.values_f32(0..decoded.shape().values());
         assert!(x.iter().all(|x| x.is_finite()), "decoded values finite");
         // The one-view texel reproduces its own view (data from the model, f16 storage).
         let mut worst = 0.0f32;

@@ -9,7 +9,7 @@ use crate::params::{NormalDiffuseParams, Specular};
 use crate::payload::{self, Encoded, NormalDiffuseMaps};
 use btf_codec::stream::{ByteWriter, read_container};
 use btf_codec::{Codec, CodecError, Decoded, EncodeInput, Result};
-use btf_core::{BtfShape, Storage};
+use btf_core::BtfShape;
 use rayon::prelude::*;
 
 /// The `normal-diffuse` codec (see the crate docs).
@@ -44,13 +44,8 @@ impl NormalDiffuse {
 /// Copies the RGB values of row `r` of slice `(v, l)` into `buf` (`3 · cols` values).
 fn row_segment(input: &EncodeInput<'_>, v: usize, l: usize, r: usize, buf: &mut Vec<f32>) {
     let s = input.shape();
-    let start = 3 * s.index(v, l, r, 0);
-    let end = start + 3 * s.cols;
-    buf.clear();
-    match input.values.storage() {
-        Storage::F32(d) => buf.extend_from_slice(&d[start..end]),
-        Storage::F16(d) => buf.extend(d[start..end].iter().map(|x| x.to_f32())),
-    }
+    buf.resize(3 * s.cols, 0.0);
+    input.values.read_f32(3 * s.index(v, l, r, 0), buf);
 }
 
 /// Fits the texels of row `r`: gathers each texel's samples from the `(v, l)` slices (merged

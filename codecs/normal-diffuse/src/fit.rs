@@ -10,6 +10,8 @@
 // Small dense linear algebra reads best with index loops.
 #![allow(clippy::needless_range_loop)]
 
+use glam::DVec3;
+
 /// One observation of a texel: light index, view index, weight and RGB value.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sample {
@@ -84,14 +86,17 @@ fn positive(x: f64) -> bool {
     x > 0.0
 }
 
+/// glam's dot product of two `[f64; 3]`.
 #[inline]
 fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+    DVec3::from(a).dot(DVec3::from(b))
 }
 
+/// `a / |a|` (glam), `None` for lengths not finite or under 1e-300.
 fn normalize(a: [f64; 3]) -> Option<[f64; 3]> {
-    let r = dot(a, a).sqrt();
-    (r.is_finite() && r > 1e-300).then(|| a.map(|x| x / r))
+    let a = DVec3::from(a);
+    let r = a.length();
+    (r.is_finite() && r > 1e-300).then(|| (a / r).to_array())
 }
 
 /// An orthonormal tangent basis of a unit vector (Duff et al. 2017).
@@ -171,7 +176,7 @@ fn moments(
             let nv = dot(n, v);
             let rv = 2.0 * a * nv - geo.lv[usize::from(s.v) * geo.lights.len() + usize::from(s.l)];
             if rv > 0.0 {
-                let c = (e + 2.0) * 0.5;
+                let c = btf_core::brdf::phong_norm(e);
                 let (rv, inside) = if rv >= 1.0 { (1.0, false) } else { (rv, true) };
                 let pm = pow(rv, e - 1.0);
                 let pe = pm * rv;
@@ -523,17 +528,13 @@ mod tests {
         let mut out = Vec::new();
         for (vi, &v) in geo.views.iter().enumerate() {
             for (li, &l) in geo.lights.iter().enumerate() {
-                let a = dot(n, l).max(0.0);
-                let mut spec = 0.0;
-                if let Some((ks, e)) = lobe {
-                    let rv = (2.0 * a * dot(n, v) - dot(l, v)).clamp(0.0, 1.0);
-                    spec = ks * (e + 2.0) * 0.5 * rv.powf(e);
-                }
+                let (ks, e) = lobe.unwrap_or((0.0, 1.0));
+                let y = btf_core::brdf::phong(rho, [ks; 3], e, dot(n, l), dot(n, v), dot(l, v));
                 out.push(Sample {
                     l: li as u16,
                     v: vi as u16,
                     w: 1.0,
-                    y: rho.map(|r| ((r + spec) * a) as f32),
+                    y: y.map(|x| x as f32),
                 });
             }
         }

@@ -9,9 +9,9 @@
 //! `v` unit and pointing away from the surface ([`model::shade`] is the implementation):
 //!
 //! ```text
-//! value_c(v, l) = ρ_c · max(0, n·l) + k_s · (e + 2)/2 · max(0, r·v)^e · max(0, n·l)
+//! value_c(v, l) = (ρ_c + k_s · (e + 2)/2 · max(0, r·v)^e) · min(n·l, 1)   where n·l > 0
 //! r = 2 (n·l) n − l            (r·v = 2 (n·l)(n·v) − l·v, clamped to [0, 1])
-//! value = 0 when l.z ≤ 0       (light below the macro-surface)
+//! value = 0 when l.z ≤ 0 or n·l ≤ 0   (light below the macro-surface or the normal)
 //! ```
 //!
 //! `n` the unit normal, `ρ` the RGB diffuse albedo, `k_s` a grey per-texel specular factor
@@ -69,8 +69,9 @@
 //!
 //! # Invariants
 //!
-//! - Architecture invariant: [`model::shade`] is the only shading formula; the decoder calls
-//!   it, the tests generate their data with it, and btf-gpu's `shade` must agree with it.
+//! - Architecture invariant: [`model::shade`] is the codec's only shading formula, a thin
+//!   wrapper of btf-core's [`btf_core::brdf::phong`] (which btf-synth and btf-gpu's `shade`
+//!   call too); the decoder calls it and the tests generate their data with it.
 //! - Architecture invariant: the stream holds the view and light directions, so
 //!   `decode_payload` needs nothing but the shape and the payload.
 //! - Architecture invariant: decoded values are finite for every payload that parses (ρ,

@@ -1,10 +1,14 @@
-//! The shading formula of the codec: the single source of truth, used by the decoder, the
-//! tests' data generators and (as documentation) the GPU decoder.
+//! The shading formula of the codec: btf-core's normalized Phong ([`btf_core::brdf::phong`],
+//! the one home of the formula, shared with the synthesis and the GPU decoder) with a grey
+//! lobe and the macro-surface test, used by the decoder and the tests' data generators.
 
-/// `dot(a, b)` of two 3-vectors.
+use btf_core::brdf;
+use glam::Vec3;
+
+/// `dot(a, b)` of two 3-vectors (glam's).
 #[inline]
 pub fn dot(a: [f32; 3], b: [f32; 3]) -> f32 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+    Vec3::from(a).dot(Vec3::from(b))
 }
 
 /// A normalized Phong lobe: grey specular factor `ks` and exponent `exponent`.
@@ -20,11 +24,12 @@ pub struct Lobe {
 /// in the tile frame (z up), `l` and `v` pointing away from the surface:
 ///
 /// ```text
-/// value_c = ρ_c · max(0, n·l) + k_s · (e + 2)/2 · max(0, r·v)^e · max(0, n·l),
+/// value_c = (ρ_c + k_s · (e + 2)/2 · max(0, r·v)^e) · min(n·l, 1)   where n·l > 0,
 /// r = 2 (n·l) n − l  (so r·v = 2 (n·l)(n·v) − l·v, clamped to [0, 1]),
 /// ```
 ///
-/// and 0 when the light is below the macro-surface (`l.z ≤ 0`), like btf-gpu's `shade`.
+/// ([`btf_core::brdf::phong`] in f32) and 0 when the light is below the macro-surface
+/// (`l.z ≤ 0`), like btf-gpu's `shade`.
 #[inline]
 pub fn shade(
     n: [f32; 3],
@@ -33,18 +38,14 @@ pub fn shade(
     albedo: [f32; 3],
     lobe: Option<Lobe>,
 ) -> [f32; 3] {
-    let nl = dot(n, l);
-    if l[2] <= 0.0 || nl <= 0.0 {
+    if l[2] <= 0.0 {
         return [0.0; 3];
     }
-    let mut spec = 0.0;
-    if let Some(p) = lobe {
-        let rv = (2.0 * nl * dot(n, v) - dot(l, v)).clamp(0.0, 1.0);
-        if rv > 0.0 {
-            spec = p.ks * (p.exponent + 2.0) * 0.5 * rv.powf(p.exponent);
-        }
+    let nl = dot(n, l);
+    match lobe {
+        None => brdf::lambert(albedo, nl),
+        Some(p) => brdf::phong(albedo, [p.ks; 3], p.exponent, nl, dot(n, v), dot(l, v)),
     }
-    albedo.map(|a| (a + spec) * nl)
 }
 
 /// The unit vector of a direction, as f32.

@@ -1,7 +1,7 @@
 //! The shared conformance kit on the main settings, and a fuzz-style pass over random payloads.
 
-use btf_codec::conformance::{Kit, Promise, fuzz_payload};
-use btf_codec::rng::SplitMix64;
+use btf_codec::conformance::{Extreme, Kit, Promise, fuzz_payload};
+use btf_core::rng::SplitMix64;
 use codec_normal_diffuse::{NormalDiffuse, NormalDiffuseParams, Precision, Specular};
 
 const BAD: &[(&str, &str)] = &[
@@ -20,6 +20,8 @@ fn conformance_diffuse_f16() {
     // view–light half angle): the promise is the relative RMSE measured, with margin (measured: 0.23).
     let report = Kit::<NormalDiffuse>::new(NormalDiffuseParams::default())
         .promise(Promise::RelativeRmse(0.3))
+        // the rank-2 fixture's random ABRDFs are outside the model family (measured 0.30)
+        .extreme(Extreme::RankK, Promise::RelativeRmse(0.4))
         .bad_params(BAD)
         .run();
     println!("{report}");
@@ -36,6 +38,11 @@ fn conformance_phong_srgb8() {
     };
     let report = Kit::<NormalDiffuse>::new(params)
         .promise(Promise::RelativeRmse(0.25))
+        // sRGB8 stores albedo in [0, 1]: values up to 1e4 saturate, so the promise is only
+        // "no worse than decoding zeros" (measured 0.9985 × rms).
+        .extreme(Extreme::Range, Promise::RelativeRmse(1.0))
+        // the rank-2 fixture's random ABRDFs are outside the model family (measured 0.28)
+        .extreme(Extreme::RankK, Promise::RelativeRmse(0.4))
         .bad_params(BAD)
         .run();
     println!("{report}");

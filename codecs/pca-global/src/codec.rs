@@ -79,7 +79,8 @@ impl Codec for PcaGlobal {
                 em_iterations: self.0.em_iterations,
                 seed: input.seed,
             },
-        );
+        )
+        .map_err(|e| e.into_codec_error(Self::NAME))?;
         write_model(out, &model, s, self.0.precision);
         Ok(())
     }

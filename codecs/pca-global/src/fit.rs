@@ -13,7 +13,8 @@ use btf_codec::EncodeInput;
 use btf_codec::rng::SplitMix64;
 use codec_pca_view::MaskMode;
 use codec_pca_view::linalg::{
-    center_rows, centered_view_rows, fix_signs, orthonormalize, row_mean, to_f32, view_mean,
+    LinalgError, center_rows, centered_view_rows, fix_signs, orthonormalize, row_mean, thin_svd_u,
+    to_f32, view_mean,
 };
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatRef, Par};
@@ -80,8 +81,9 @@ fn add_into(acc: &mut Mat<f64>, part: &Mat<f32>) {
     }
 }
 
-/// Fits the global PCA of `input` (see the module docs).
-pub fn fit(input: &EncodeInput<'_>, st: FitSettings) -> GlobalModel {
+/// Fits the global PCA of `input` (see the module docs). A range sketch that is not finite or
+/// whose SVD fails is an error.
+pub fn fit(input: &EncodeInput<'_>, st: FitSettings) -> Result<GlobalModel, LinalgError> {
     let s = input.shape();
     let (views, n, d) = (s.views, s.slice_texels(), 3 * s.lights);
     let cols = views * d;
@@ -202,14 +204,17 @@ pub fn fit(input: &EncodeInput<'_>, st: FitSettings) -> GlobalModel {
             z
         };
 
-        let mut q = to_f32(orthonormalize(times(&omega, false).as_ref()).as_ref());
+        // The small factorizations run sequentially: the products around them are already
+        // parallel over views.
+        let orth = |y: Mat<f64>| to_f32(orthonormalize(y.as_ref(), Par::Seq).as_ref());
+        let mut q = orth(times(&omega, false));
         for _ in 0..st.power_iterations {
-            let z = to_f32(orthonormalize(transpose_times(&q).as_ref()).as_ref());
-            q = to_f32(orthonormalize(times(&z, false).as_ref()).as_ref());
+            let z = orth(transpose_times(&q));
+            q = orth(times(&z, false));
         }
         // B = Qᵀ X (l × cols) = (Xᵀ Q)ᵀ; its right singular vectors are the components.
         let bt = transpose_times(&q); // cols × l
-        let (mut basis, sv) = right_singular_vectors(bt.as_ref(), k);
+        let (mut basis, sv) = right_singular_vectors(bt.as_ref(), k)?;
         singular_values = sv;
         fix_signs(&mut basis);
         let basis = to_f32(basis.as_ref());
@@ -229,39 +234,31 @@ pub fn fit(input: &EncodeInput<'_>, st: FitSettings) -> GlobalModel {
         }
     }
     let (weights, basis) = model.expect("at least one round");
-    GlobalModel {
+    Ok(GlobalModel {
         mean: means.iter().flatten().map(|&m| m as f32).collect(),
         basis,
         weights,
         singular_values,
-    }
+    })
 }
 
 /// The `k` leading right singular vectors of `B = btᵀ` as rows (`k × cols`) and the singular
-/// values. `bt` is `cols × l`, so these are its left singular vectors. Falls back to unit
-/// vectors when the SVD fails or is not finite.
-fn right_singular_vectors(bt: MatRef<'_, f64>, k: usize) -> (Mat<f64>, Vec<f64>) {
+/// values. `bt` is `cols × l`, so these are its left singular vectors (thin SVD, sequential).
+fn right_singular_vectors(
+    bt: MatRef<'_, f64>,
+    k: usize,
+) -> Result<(Mat<f64>, Vec<f64>), LinalgError> {
     let cols = bt.nrows();
-    let fallback = || {
-        (
-            Mat::<f64>::from_fn(k, cols, |i, j| f64::from(i == j)),
-            vec![0.0; k],
-        )
-    };
-    let finite = (0..bt.ncols()).all(|j| (0..cols).all(|i| bt[(i, j)].is_finite()));
-    if !finite {
-        return fallback();
-    }
-    codec_pca_view::linalg::sequential_faer();
-    let Ok(svd) = bt.thin_svd() else {
-        return fallback();
-    };
-    let (u, sv) = (svd.U(), svd.S().column_vector());
+    let (u, sv) = thin_svd_u(bt, Par::Seq)?;
     let basis = Mat::<f64>::from_fn(k, cols, |q, j| u[(j, q)]);
     if (0..k).any(|q| (0..cols).any(|j| !basis[(q, j)].is_finite())) {
-        return fallback();
+        return Err(LinalgError::NoConvergence {
+            what: "SVD",
+            rows: cols,
+            cols: bt.ncols(),
+        });
     }
-    (basis, (0..k).map(|q| sv[q]).collect())
+    Ok((basis, sv[..k].to_vec()))
 }
 
 /// Per texel with undefined views: solves `(Σ_{v defined} B_v B_vᵀ + λ I) w = rhs`, where `rhs`

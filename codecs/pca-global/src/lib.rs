@@ -36,8 +36,8 @@
 //!   encode is `O(BATCH · texels · lights · 3 + texels · (k + p) + views · lights · 3 · (k + p))`.
 //! - Architecture invariant: for one seed the stream is byte-identical on any thread count
 //!   (views are summed in view order).
-//! - Architecture invariant: the basis rows are orthonormal and finite (a failed or non-finite
-//!   SVD falls back to unit vectors); the decoder checks the payload length before allocating.
+//! - Architecture invariant: the basis rows are orthonormal and finite (a non-finite sketch or a
+//!   failed SVD is an encode error); the decoder checks the payload length before allocating.
 //!
 //! # Example
 //!

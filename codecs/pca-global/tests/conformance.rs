@@ -1,6 +1,6 @@
 //! The shared conformance kit on the main settings of `pca-global`.
 
-use btf_codec::conformance::{Kit, Promise};
+use btf_codec::conformance::{Extreme, Kit, Promise};
 use codec_pca_global::{PcaGlobal, PcaGlobalParams};
 use codec_pca_view::{MaskMode, Precision};
 
@@ -36,6 +36,9 @@ fn conformance_f32_full_rank_is_near_lossless() {
             abs: 1e-5,
             rel: 1e-5,
         })
+        // 1e-6..1e4 in one basis: f32 rounding at 1e4 exceeds 1e-5 relative at 1e-6
+        // (measured rmse 8.9e-8 × rms).
+        .extreme(Extreme::Range, Promise::RelativeRmse(1e-6))
         .run();
     println!("{report}");
 }
@@ -62,7 +65,13 @@ fn conformance_fill_f16() {
         mask: MaskMode::Fill,
         ..Default::default()
     };
-    let report = Kit::<PcaGlobal>::new(p).promise(Promise::Finite).run();
+    // The extremes carry no mask, so there fill fits like weighted (measured ≤ 2.1e-4 × rms).
+    let report = Kit::<PcaGlobal>::new(p)
+        .promise(Promise::Finite)
+        .extreme(Extreme::Constant, Promise::RelativeRmse(0.01))
+        .extreme(Extreme::Range, Promise::RelativeRmse(0.01))
+        .extreme(Extreme::RankK, Promise::RelativeRmse(0.01))
+        .run();
     println!("{report}");
     let smooth = &report.cases[0];
     assert!(

@@ -155,3 +155,17 @@ fn weighted_mask_fits_defined_views_by_least_squares() {
     let d = PcaGlobal::decode(&fill.encode(&input).unwrap()).unwrap();
     assert!(compare(&f.values, &d, Some(&mask)).max_abs > 1e-2);
 }
+
+#[test]
+fn input_that_overflows_the_f32_products_is_an_error() {
+    let shape = BtfShape::new(2, 3, 4, 5).unwrap();
+    let mut f = fixtures::smooth(shape);
+    f.values.set(1, 2, 3, 4, [3e38, -3e38, 3e38]);
+    let input = EncodeInput::new(&f.values, &f.views, &f.lights).unwrap();
+    let c = PcaGlobal::new(params(2, 4, 1)).unwrap();
+    let e = c.encode(&input).unwrap_err();
+    assert!(
+        e.to_string().contains("pca-global") && e.to_string().contains("non-finite"),
+        "{e}"
+    );
+}

@@ -8,9 +8,9 @@
 //! computation as the script: mean removal + Gram `XcᵀXc` + symmetric eigen (top k) + the
 //! projection `Xc V_k`; writes the eigenvalues (decreasing, one per line) to `eig_rust.txt`.
 
-use btf_codec::rng::SplitMix64;
 use btf_codec::{EncodeInput, fixtures};
 use btf_core::BtfShape;
+use btf_core::rng::SplitMix64;
 use codec_pca_view::linalg::{center_rows, gram, project, row_mean, to_f32, top_eigen, view_rows};
 use faer::Par;
 use std::io::Write;
@@ -67,7 +67,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let t_center = t.elapsed().as_secs_f64();
         let g = gram(&xc, d, par);
         let t_gram = t.elapsed().as_secs_f64();
-        let (values, basis) = top_eigen(&g, d);
+        let (values, basis) = top_eigen(&g, d)?;
         let t_eigen = t.elapsed().as_secs_f64();
         let b = to_f32(basis.as_ref().subrows(0, k));
         let w = project(&xc, d, b.as_ref(), par);

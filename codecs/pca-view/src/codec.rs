@@ -1,7 +1,7 @@
 //! The `pca-view` codec: one PCA per view of the `texels × (lights · 3)` matrix.
 
 use crate::linalg::{
-    centered_view_rows, gram, project, reconstruct_view, to_f32, top_eigen, view_mean,
+    LinalgError, centered_view_rows, gram, project, reconstruct_view, to_f32, top_eigen, view_mean,
 };
 use crate::params::{MaskMode, PcaViewParams, Precision};
 use crate::store::{read_vector, write_vector};
@@ -32,33 +32,32 @@ pub struct ViewModel {
 }
 
 /// Computes the PCA of view `v` of `input` with `k` components (see the crate docs for the
-/// treatment of undefined texels); inner products run with `par`.
+/// treatment of undefined texels); inner products run with `par`. A Gram that is not finite
+/// or whose eigendecomposition fails is an error.
 pub fn fit_view(
     input: &EncodeInput<'_>,
     v: usize,
     k: usize,
     mask: MaskMode,
     par: Par,
-) -> ViewModel {
+) -> std::result::Result<ViewModel, LinalgError> {
     let s = input.shape();
     let (n, d) = (s.slice_texels(), 3 * s.lights);
     let defined: Vec<bool> = match (input.mask, mask) {
-        (Some(_), MaskMode::Weighted) => (0..n)
-            .map(|t| input.defined(v, t / s.cols, t % s.cols))
-            .collect(),
+        (Some(m), MaskMode::Weighted) => m.view_bools(v),
         _ => vec![true; n],
     };
     let mean = view_mean(input, v, |t| defined[t]);
     let x = centered_view_rows(input, v, &mean, |t| defined[t]);
-    let (eigenvalues, basis) = top_eigen(&gram(&x, d, par), k);
+    let (eigenvalues, basis) = top_eigen(&gram(&x, d, par), k)?;
     let basis = to_f32(basis.as_ref());
     let weights = project(&x, d, basis.as_ref(), par);
-    ViewModel {
+    Ok(ViewModel {
         mean: mean.iter().map(|&m| m as f32).collect(),
         basis,
         weights,
         eigenvalues,
-    }
+    })
 }
 
 impl Codec for PcaView {
@@ -104,7 +103,8 @@ impl Codec for PcaView {
         let models: Vec<ViewModel> = (0..s.views)
             .into_par_iter()
             .map(|v| fit_view(input, v, k, self.0.mask, Par::Seq))
-            .collect();
+            .collect::<std::result::Result<_, _>>()
+            .map_err(|e| e.into_codec_error(Self::NAME))?;
         for m in &models {
             write_model(out, m, p);
         }

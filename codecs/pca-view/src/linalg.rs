@@ -7,10 +7,12 @@
 //! summed over blocks of [`GRAM_BLOCK`] rows in f32 and the blocks are added in f64, so its
 //! rounding grows with `sqrt(GRAM_BLOCK)` rather than with the number of texels.
 
-use btf_codec::EncodeInput;
+use btf_codec::{CodecError, EncodeInput};
 use btf_core::Storage;
+use faer::diag::Diag;
+use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::matmul::matmul;
-use faer::{Accum, Mat, MatRef, Par, Side};
+use faer::{Accum, Conj, Mat, MatRef, Par};
 
 /// Rows per block of [`gram`].
 pub const GRAM_BLOCK: usize = 4096;
@@ -227,29 +229,128 @@ pub fn gram(x: &[f32], d: usize, par: Par) -> Mat<f64> {
     g
 }
 
+/// Why a dense factorization of the PCA failed (the codecs report it as a
+/// [`CodecError::Backend`]).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LinalgError {
+    /// The matrix to factor holds a non-finite value (f32 products overflowed: input values
+    /// beyond about 1e17).
+    #[error("the {what} holds a non-finite value (input values too large for f32 products)")]
+    NonFinite {
+        /// The matrix.
+        what: &'static str,
+    },
+    /// faer's eigendecomposition or SVD did not converge.
+    #[error("the {what} of a {rows}×{cols} matrix did not converge")]
+    NoConvergence {
+        /// "eigendecomposition" or "SVD".
+        what: &'static str,
+        /// Rows of the matrix.
+        rows: usize,
+        /// Columns of the matrix.
+        cols: usize,
+    },
+}
+
+impl LinalgError {
+    /// The error as codec `codec`'s [`CodecError`].
+    pub fn into_codec_error(self, codec: &str) -> CodecError {
+        CodecError::Backend {
+            codec: codec.to_string(),
+            message: self.to_string(),
+        }
+    }
+}
+
+fn all_finite(m: MatRef<'_, f64>) -> bool {
+    (0..m.ncols()).all(|j| (0..m.nrows()).all(|i| m[(i, j)].is_finite()))
+}
+
+/// The eigendecomposition `g = U diag(s) Uᵀ` of the symmetric matrix `g` (lower triangle
+/// read), eigenvalues in nondecreasing order, with faer's parallelism `par`.
+pub fn self_adjoint_eigen(
+    g: MatRef<'_, f64>,
+    par: Par,
+) -> Result<(Vec<f64>, Mat<f64>), LinalgError> {
+    use faer::linalg::evd::{self, ComputeEigenvectors};
+    let n = g.nrows();
+    assert_eq!(n, g.ncols(), "self_adjoint_eigen of a non-square matrix");
+    if !all_finite(g) {
+        return Err(LinalgError::NonFinite {
+            what: "Gram matrix",
+        });
+    }
+    let mut u = Mat::<f64>::zeros(n, n);
+    let mut s = Diag::<f64>::zeros(n);
+    let scratch =
+        evd::self_adjoint_evd_scratch::<f64>(n, ComputeEigenvectors::Yes, par, Default::default());
+    evd::self_adjoint_evd(
+        g,
+        s.as_mut(),
+        Some(u.as_mut()),
+        par,
+        MemStack::new(&mut MemBuffer::new(scratch)),
+        Default::default(),
+    )
+    .map_err(|_| LinalgError::NoConvergence {
+        what: "eigendecomposition",
+        rows: n,
+        cols: n,
+    })?;
+    let s = s.column_vector();
+    Ok(((0..n).map(|i| s[i]).collect(), u))
+}
+
+/// The thin SVD `a = U diag(s) Vᵀ` (`U`: `m × min(m, n)`), singular values nonincreasing,
+/// with faer's parallelism `par`. Returns `(U, s)`.
+pub fn thin_svd_u(a: MatRef<'_, f64>, par: Par) -> Result<(Mat<f64>, Vec<f64>), LinalgError> {
+    use faer::linalg::svd::{self, ComputeSvdVectors};
+    let (m, n) = a.shape();
+    if !all_finite(a) {
+        return Err(LinalgError::NonFinite {
+            what: "range sketch",
+        });
+    }
+    let size = m.min(n);
+    let mut u = Mat::<f64>::zeros(m, size);
+    let mut v = Mat::<f64>::zeros(n, size);
+    let mut s = Diag::<f64>::zeros(size);
+    let scratch = svd::svd_scratch::<f64>(
+        m,
+        n,
+        ComputeSvdVectors::Thin,
+        ComputeSvdVectors::Thin,
+        par,
+        Default::default(),
+    );
+    svd::svd(
+        a,
+        s.as_mut(),
+        Some(u.as_mut()),
+        Some(v.as_mut()),
+        par,
+        MemStack::new(&mut MemBuffer::new(scratch)),
+        Default::default(),
+    )
+    .map_err(|_| LinalgError::NoConvergence {
+        what: "SVD",
+        rows: m,
+        cols: n,
+    })?;
+    let s = s.column_vector();
+    Ok((u, (0..size).map(|i| s[i]).collect()))
+}
+
 /// The `k` leading eigenpairs of the symmetric matrix `g`: eigenvalues in decreasing order and
 /// the eigenvectors as the rows of a `k × d` matrix, each with its largest-magnitude entry
-/// positive (a deterministic sign). Non-finite input or a failed decomposition yields zero
-/// eigenvalues and the first `k` unit vectors, so the result is always finite and orthonormal.
-/// Eigenvectors of (numerically) zero eigenvalues are an orthonormal completion.
-pub fn top_eigen(g: &Mat<f64>, k: usize) -> (Vec<f64>, Mat<f64>) {
+/// positive (a deterministic sign). Eigenvectors of (numerically) zero eigenvalues are an
+/// orthonormal completion. A non-finite `g` or a failed decomposition is an error. The
+/// decomposition is sequential (`Par::Seq`): these matrices are small and the codecs call this
+/// inside their own rayon tasks.
+pub fn top_eigen(g: &Mat<f64>, k: usize) -> Result<(Vec<f64>, Mat<f64>), LinalgError> {
     let d = g.nrows();
     let k = k.min(d);
-    let fallback = || {
-        (
-            vec![0.0; k],
-            Mat::<f64>::from_fn(k, d, |i, j| f64::from(i == j)),
-        )
-    };
-    let finite = (0..d).all(|j| (0..d).all(|i| g[(i, j)].is_finite()));
-    if !finite {
-        return fallback();
-    }
-    sequential_faer();
-    let Ok(evd) = g.self_adjoint_eigen(Side::Lower) else {
-        return fallback();
-    };
-    let (u, s) = (evd.U(), evd.S().column_vector());
+    let (s, u) = self_adjoint_eigen(g.as_ref(), Par::Seq)?;
     let mut values = Vec::with_capacity(k);
     let mut basis = Mat::<f64>::zeros(k, d);
     for q in 0..k {
@@ -260,10 +361,14 @@ pub fn top_eigen(g: &Mat<f64>, k: usize) -> (Vec<f64>, Mat<f64>) {
         }
     }
     fix_signs(&mut basis);
-    if (0..k).any(|q| (0..d).any(|j| !basis[(q, j)].is_finite())) {
-        return fallback();
+    if !all_finite(basis.as_ref()) {
+        return Err(LinalgError::NoConvergence {
+            what: "eigendecomposition",
+            rows: d,
+            cols: d,
+        });
     }
-    (values, basis)
+    Ok((values, basis))
 }
 
 /// Flips each row of `m` so that its largest-magnitude entry is positive.
@@ -283,18 +388,44 @@ pub fn fix_signs(m: &mut Mat<f64>) {
     }
 }
 
-/// An orthonormal basis (thin Q of a Householder QR) of the columns of `y` (`n × l`, `l ≤ n`).
-pub fn orthonormalize(y: MatRef<'_, f64>) -> Mat<f64> {
-    sequential_faer();
-    y.qr().compute_thin_Q()
-}
-
-/// Sets faer's global parallelism to `Par::Seq` (process-wide, on purpose) before one of
-/// faer's decompositions (eigen, QR, SVD), which read it: these matrices are small, they run
-/// inside our own rayon tasks, and faer's rayon path left every later rayon job of the
-/// process about 1.7× slower (measured for sparse LU, eigen, SVD and QR; BENCHMARKS.md).
-pub fn sequential_faer() {
-    faer::set_global_parallelism(Par::Seq);
+/// An orthonormal basis (thin Q of a Householder QR) of the columns of `y` (`n × l`, `l ≤ n`),
+/// with faer's parallelism `par`.
+pub fn orthonormalize(y: MatRef<'_, f64>, par: Par) -> Mat<f64> {
+    use faer::linalg::householder;
+    use faer::linalg::qr::no_pivoting::factor;
+    let (m, n) = y.shape();
+    let size = m.min(n);
+    let block = factor::recommended_block_size::<f64>(m, n);
+    let mut qr = y.to_owned();
+    let mut coeff = Mat::<f64>::zeros(block, size);
+    factor::qr_in_place(
+        qr.as_mut(),
+        coeff.as_mut(),
+        par,
+        MemStack::new(&mut MemBuffer::new(factor::qr_in_place_scratch::<f64>(
+            m,
+            n,
+            block,
+            par,
+            Default::default(),
+        ))),
+        Default::default(),
+    );
+    // Q's Householder basis is the strictly lower part of `qr` (faer reads only that part).
+    let mut q = Mat::<f64>::identity(m, size);
+    householder::apply_block_householder_sequence_on_the_left_in_place_with_conj(
+        qr.as_ref().subcols(0, size),
+        coeff.as_ref(),
+        Conj::No,
+        q.as_mut(),
+        par,
+        MemStack::new(&mut MemBuffer::new(
+            householder::apply_block_householder_sequence_on_the_left_in_place_scratch::<f64>(
+                m, block, size,
+            ),
+        )),
+    );
+    q
 }
 
 /// Converts to f32.
@@ -391,9 +522,53 @@ mod tests {
         assert!((g[(0, 0)] - 9.0 * n).abs() < 1e-6 * n);
         assert!((g[(1, 1)] - 4.0 * n).abs() < 1e-6 * n);
         assert!(g[(0, 1)].abs() < 1e-6 * n && g[(1, 0)] == g[(0, 1)]);
-        let (vals, basis) = top_eigen(&g, 2);
+        let (vals, basis) = top_eigen(&g, 2).unwrap();
         assert!((vals[0] / n - 9.0).abs() < 1e-9 && (vals[1] / n - 4.0).abs() < 1e-9);
         assert!((basis[(0, 0)] - 1.0).abs() < 1e-12 && (basis[(1, 1)] - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_non_finite_gram_is_an_error_not_a_basis() {
+        let mut g = Mat::<f64>::identity(4, 4);
+        assert!(top_eigen(&g, 2).is_ok());
+        g[(2, 1)] = f64::INFINITY;
+        assert_eq!(
+            top_eigen(&g, 2).unwrap_err(),
+            LinalgError::NonFinite {
+                what: "Gram matrix"
+            }
+        );
+        g[(2, 1)] = f64::NAN;
+        assert!(top_eigen(&g, 2).is_err());
+        let e = thin_svd_u(g.as_ref(), Par::Seq).unwrap_err();
+        assert!(e.to_string().contains("non-finite"), "{e}");
+    }
+
+    #[test]
+    fn explicit_par_factorizations_match_faer_s_defaults() {
+        // The Par::Seq wrappers against faer's high-level API (global parallelism untouched:
+        // its default is rayon, so this compares results, not bits).
+        let a = Mat::<f64>::from_fn(9, 4, |i, j| {
+            ((i * 7 + j * 3) % 11) as f64 - 5.0 + 0.1 * j as f64
+        });
+        let q = orthonormalize(a.as_ref(), Par::Seq);
+        let want = a.qr().compute_thin_Q();
+        let (u, s) = thin_svd_u(a.as_ref(), Par::Seq).unwrap();
+        let svd = a.thin_svd().unwrap();
+        let g = a.transpose() * &a;
+        let (vals, vecs) = self_adjoint_eigen(g.as_ref(), Par::Seq).unwrap();
+        let evd = g.self_adjoint_eigen(faer::Side::Lower).unwrap();
+        for j in 0..4 {
+            assert!((s[j] - svd.S().column_vector()[j]).abs() < 1e-12 * s[0]);
+            assert!((vals[j] - evd.S().column_vector()[j]).abs() < 1e-9 * vals[3]);
+            for i in 0..9 {
+                assert!((q[(i, j)] - want[(i, j)]).abs() < 1e-12);
+                assert!((u[(i, j)].abs() - svd.U()[(i, j)].abs()).abs() < 1e-9);
+            }
+            for i in 0..4 {
+                assert!((vecs[(i, j)].abs() - evd.U()[(i, j)].abs()).abs() < 1e-9);
+            }
+        }
     }
 
     #[test]

@@ -1,6 +1,6 @@
 //! The shared conformance kit on the main settings of `pca-view`.
 
-use btf_codec::conformance::{Kit, Promise};
+use btf_codec::conformance::{Extreme, Kit, Promise};
 use codec_pca_view::{MaskMode, PcaView, PcaViewParams, Precision};
 
 const BAD: &[(&str, &str)] = &[
@@ -32,6 +32,9 @@ fn conformance_f32_all_components_is_near_lossless() {
             abs: 1e-5,
             rel: 1e-5,
         })
+        // 1e-6..1e4 in one basis: f32 rounding at 1e4 exceeds 1e-5 relative at 1e-6
+        // (measured rmse 1.1e-7 × rms).
+        .extreme(Extreme::Range, Promise::RelativeRmse(1e-6))
         .bad_params(BAD)
         .run();
     println!("{report}");
@@ -45,7 +48,13 @@ fn conformance_fill_f16() {
     };
     // fill uses the kit's 1e3 garbage at undefined texels as data, by design: only finiteness is
     // promised on the masked fixture, so the promise is checked by hand on the smooth one.
-    let report = Kit::<PcaView>::new(p).promise(Promise::Finite).run();
+    // The extremes carry no mask, so there fill fits like weighted (measured ≤ 2.2e-4 × rms).
+    let report = Kit::<PcaView>::new(p)
+        .promise(Promise::Finite)
+        .extreme(Extreme::Constant, Promise::RelativeRmse(0.01))
+        .extreme(Extreme::Range, Promise::RelativeRmse(0.01))
+        .extreme(Extreme::RankK, Promise::RelativeRmse(0.01))
+        .run();
     println!("{report}");
     let smooth = &report.cases[0];
     assert!(
@@ -62,13 +71,15 @@ fn conformance_one_component_f16() {
     };
     let report = Kit::<PcaView>::new(p)
         .promise(Promise::RelativeRmse(0.25))
+        // one component cannot follow seven decades of per-texel scale (measured 0.29 × rms)
+        .extreme(Extreme::Range, Promise::RelativeRmse(0.4))
         .run();
     println!("{report}");
 }
 
 #[test]
 fn fuzzed_payloads_never_panic() {
-    let mut rng = btf_codec::rng::SplitMix64::new(11);
+    let mut rng = btf_core::rng::SplitMix64::new(11);
     let mut parsed = 0;
     for i in 0..400usize {
         // Odd i: random lengths; even i: the exact length of a 1×1×1×1 f32 stream with k = 1

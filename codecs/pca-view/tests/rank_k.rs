@@ -112,3 +112,19 @@ fn too_many_components_for_the_input_is_a_parameter_error() {
     let e = c.encode(&input).unwrap_err().to_string();
     assert!(e.contains("components = 7") && e.contains("1..=6"), "{e}");
 }
+
+#[test]
+fn input_that_overflows_the_f32_gram_is_an_error() {
+    // 1e30² overflows f32: the Gram is not finite, and the encoder says so instead of
+    // writing an arbitrary basis.
+    let shape = BtfShape::new(2, 3, 4, 5).unwrap();
+    let mut f = fixtures::smooth(shape);
+    f.values.set(1, 2, 3, 4, [1e30, -1e30, 1e30]);
+    let input = EncodeInput::new(&f.values, &f.views, &f.lights).unwrap();
+    let c = PcaView::new(params(2, Precision::F32, MaskMode::Weighted)).unwrap();
+    let e = c.encode(&input).unwrap_err();
+    assert!(
+        e.to_string().contains("pca-view") && e.to_string().contains("non-finite"),
+        "{e}"
+    );
+}

@@ -1,11 +1,11 @@
 //! Conformance and must-show tests of the `raw` codec.
 
-use btf_codec::conformance::{Kit, Promise, fuzz_payload};
+use btf_codec::conformance::{Extreme, Kit, Promise, fuzz_payload};
 use btf_codec::fixtures;
-use btf_codec::rng::SplitMix64;
 use btf_codec::stream::read_container;
 use btf_codec::{Codec, EncodeInput};
 use btf_core::color::srgb_decode;
+use btf_core::rng::SplitMix64;
 use btf_core::{Btf, BtfShape};
 use codec_raw::{F16_MAX, Precision, Raw, RawParams};
 use half::f16;
@@ -55,6 +55,14 @@ fn conformance_u8() {
         abs: 6e-3,
         rel: 0.0,
     })
+    // 6e-3 of the stream's white, which is about 1e4 here (measured max 15.5)
+    .extreme(
+        Extreme::Range,
+        Promise::Bounded {
+            abs: 60.0,
+            rel: 0.0,
+        },
+    )
     .run();
     println!("{report}");
 }

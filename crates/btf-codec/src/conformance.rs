@@ -5,6 +5,7 @@
 //! fn conformance() {
 //!     let report = btf_codec::conformance::Kit::<MyCodec>::new(Params::default())
 //!         .promise(Promise::RelativeRmse(0.05))
+//!         .extreme(Extreme::Range, Promise::RelativeRmse(0.1))
 //!         .bad_params(&[("components = 0", "components")])
 //!         .run();
 //!     println!("{report}");
@@ -21,8 +22,9 @@
 //! 3. determinism: two encodings with the same seed are byte-identical;
 //! 4. masks: undefined values are "don't care": with garbage (1e3) at undefined texels the error
 //!    over the defined ones still holds the promise;
-//! 5. extremes: all-black, constant, a texel defined in one view only, values 1e-6..1e4 encode,
-//!    decode to finite values, and their errors are reported;
+//! 5. extremes: all-black, constant, values 1e-6..1e4 and a rank-2 ABRDF matrix encode, decode
+//!    to finite values and hold the codec's promise for each ([`Extreme`]; by default black is
+//!    exact and the others hold the smooth fixture's promise; [`Kit::extreme`] states another);
 //! 6. corrupt streams: every truncation (or 300 spread ones) and 64 flipped bytes of the
 //!    container are errors; truncated or extended payloads are errors; payloads with flipped
 //!    bytes (the checksum bypassed) never panic and decode to finite values or to an error.
@@ -52,6 +54,39 @@ pub enum Promise {
     RelativeRmse(f64),
     /// Only finite output is promised.
     Finite,
+}
+
+/// The extreme fixtures of check 5, each with its own promise ([`Kit::extreme`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Extreme {
+    /// Every value 0 ([`fixtures::black`]). Default promise: exact (`Bounded { 0, 0 }`).
+    Black,
+    /// Every value 0.37 ([`fixtures::constant`]). Default: the smooth fixture's promise.
+    Constant,
+    /// The smooth fixture scaled per texel by 10^−6..10^4 ([`fixtures::extreme_range`]).
+    /// Default: the smooth fixture's promise.
+    Range,
+    /// A rank-2 texels × ABRDF matrix ([`fixtures::rank_k`]). Default: the smooth fixture's
+    /// promise.
+    RankK,
+}
+
+impl Extreme {
+    const ALL: [Extreme; 4] = [
+        Extreme::Black,
+        Extreme::Constant,
+        Extreme::Range,
+        Extreme::RankK,
+    ];
+
+    fn fixture(self, shape: BtfShape) -> Fixture {
+        match self {
+            Extreme::Black => fixtures::black(shape),
+            Extreme::Constant => fixtures::constant(shape, 0.37),
+            Extreme::Range => fixtures::extreme_range(shape, 7),
+            Extreme::RankK => fixtures::rank_k(shape, 2, 3),
+        }
+    }
 }
 
 /// The measured outcome of one fixture.
@@ -99,6 +134,7 @@ impl fmt::Display for Report {
 pub struct Kit<C: Codec> {
     params: C::Params,
     promise: Promise,
+    extremes: Vec<(Extreme, Promise)>,
     shape: BtfShape,
     bad: Vec<(String, String)>,
     _codec: PhantomData<C>,
@@ -110,6 +146,7 @@ impl<C: Codec> Kit<C> {
         Kit {
             params,
             promise: Promise::Finite,
+            extremes: Vec::new(),
             shape: BtfShape::new(3, 4, 6, 5).expect("kit shape"),
             bad: Vec::new(),
             _codec: PhantomData,
@@ -120,6 +157,23 @@ impl<C: Codec> Kit<C> {
     pub fn promise(mut self, p: Promise) -> Self {
         self.promise = p;
         self
+    }
+
+    /// The error promised on one extreme fixture, where it differs from the default
+    /// (see [`Extreme`]); measured values with a margin, and a comment saying why.
+    pub fn extreme(mut self, which: Extreme, p: Promise) -> Self {
+        self.extremes.retain(|(e, _)| *e != which);
+        self.extremes.push((which, p));
+        self
+    }
+
+    /// The promise checked on `which`.
+    pub fn extreme_promise(&self, which: Extreme) -> Promise {
+        match self.extremes.iter().find(|(e, _)| *e == which) {
+            Some((_, p)) => *p,
+            None if which == Extreme::Black => Promise::Bounded { abs: 0.0, rel: 0.0 },
+            None => self.promise,
+        }
     }
 
     /// Another fixture shape (views, lights, rows, cols).
@@ -161,7 +215,7 @@ impl<C: Codec> Kit<C> {
 
         // 2. round trip + promise + registry path.
         let smooth = fixtures::smooth(self.shape);
-        let (stream, case) = self.round_trip(&codec, &smooth, true);
+        let (stream, case) = self.round_trip(&codec, &smooth, Some(self.promise));
         cases.push(case);
         let mut reg = Registry::new();
         reg.register::<C>();
@@ -197,21 +251,15 @@ impl<C: Codec> Kit<C> {
 
         // 4. masks: garbage at undefined texels.
         let masked = fixtures::one_view_texel(self.shape, 1e3);
-        let (_, case) = self.round_trip(&codec, &masked, false);
+        let (_, case) = self.round_trip(&codec, &masked, Some(self.promise));
         cases.push(case);
 
-        // 5. extremes.
-        for f in [
-            fixtures::black(self.shape),
-            fixtures::constant(self.shape, 0.37),
-            fixtures::extreme_range(self.shape, 7),
-        ] {
-            let (_, case) = self.round_trip(&codec, &f, false);
+        // 5. extremes, each with its promise.
+        for which in Extreme::ALL {
+            let f = which.fixture(self.shape);
+            let (_, case) = self.round_trip(&codec, &f, Some(self.extreme_promise(which)));
             cases.push(case);
         }
-        let r = fixtures::rank_k(self.shape, 2, 3);
-        let (_, case) = self.round_trip(&codec, &r, false);
-        cases.push(case);
 
         // 6. corrupt streams.
         let corrupt_streams = self.check_corruption(&stream);
@@ -263,7 +311,12 @@ impl<C: Codec> Kit<C> {
         }
     }
 
-    fn round_trip(&self, codec: &C, f: &Fixture, promised: bool) -> (Vec<u8>, CaseReport) {
+    fn round_trip(
+        &self,
+        codec: &C,
+        f: &Fixture,
+        promise: Option<Promise>,
+    ) -> (Vec<u8>, CaseReport) {
         let name = C::NAME;
         let mut input = input_of(f);
         if let Some(m) = &f.mask {
@@ -283,8 +336,8 @@ impl<C: Codec> Kit<C> {
             "[{name}] `{}`: non-finite error",
             f.name
         );
-        if promised || f.mask.is_some() {
-            self.check_promise(f, &decoded, &error);
+        if let Some(p) = promise {
+            check_promise(name, p, f, &decoded, &error);
         }
         (
             stream.clone(),
@@ -294,45 +347,6 @@ impl<C: Codec> Kit<C> {
                 error,
             },
         )
-    }
-
-    fn check_promise(&self, f: &Fixture, decoded: &Btf, e: &ErrorStats) {
-        let name = C::NAME;
-        match self.promise {
-            Promise::Finite => {}
-            Promise::RelativeRmse(x) => assert!(
-                e.rmse <= x * e.rms_reference + 1e-12,
-                "[{name}] `{}`: rmse {:.3e} above the promised {x} × rms {:.3e}",
-                f.name,
-                e.rmse,
-                e.rms_reference
-            ),
-            Promise::Bounded { abs, rel } => {
-                let s = f.values.shape();
-                for v in 0..s.views {
-                    for l in 0..s.lights {
-                        for r in 0..s.rows {
-                            for c in 0..s.cols {
-                                if f.mask.as_ref().is_some_and(|m| !m.get(v, r, c)) {
-                                    continue;
-                                }
-                                let (a, b) = (f.values.get(v, l, r, c), decoded.get(v, l, r, c));
-                                for k in 0..3 {
-                                    let d = f64::from((a[k] - b[k]).abs());
-                                    assert!(
-                                        d <= abs + rel * f64::from(a[k].abs()),
-                                        "[{name}] `{}`: value ({v},{l},{r},{c}) {} decoded as {} (promised |error| <= {abs} + {rel}·|x|)",
-                                        f.name,
-                                        a[k],
-                                        b[k]
-                                    );
-                                }
-                            }
-                        }
-                    }
-                }
-            }
-        }
     }
 
     fn check_corruption(&self, stream: &[u8]) -> usize {
@@ -411,6 +425,44 @@ impl<C: Codec> Kit<C> {
             tried += 1;
         }
         tried
+    }
+}
+
+fn check_promise(name: &str, promise: Promise, f: &Fixture, decoded: &Btf, e: &ErrorStats) {
+    match promise {
+        Promise::Finite => {}
+        Promise::RelativeRmse(x) => assert!(
+            e.rmse <= x * e.rms_reference + 1e-12,
+            "[{name}] `{}`: rmse {:.3e} above the promised {x} × rms {:.3e}",
+            f.name,
+            e.rmse,
+            e.rms_reference
+        ),
+        Promise::Bounded { abs, rel } => {
+            let s = f.values.shape();
+            for v in 0..s.views {
+                for l in 0..s.lights {
+                    for r in 0..s.rows {
+                        for c in 0..s.cols {
+                            if f.mask.as_ref().is_some_and(|m| !m.get(v, r, c)) {
+                                continue;
+                            }
+                            let (a, b) = (f.values.get(v, l, r, c), decoded.get(v, l, r, c));
+                            for k in 0..3 {
+                                let d = f64::from((a[k] - b[k]).abs());
+                                assert!(
+                                    d <= abs + rel * f64::from(a[k].abs()),
+                                    "[{name}] `{}`: value ({v},{l},{r},{c}) {} decoded as {} (promised |error| <= {abs} + {rel}·|x|)",
+                                    f.name,
+                                    a[k],
+                                    b[k]
+                                );
+                            }
+                        }
+                    }
+                }
+            }
+        }
     }
 }
 

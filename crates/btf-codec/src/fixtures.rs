@@ -3,7 +3,7 @@
 //! Every fixture is deterministic for its arguments. Directions come from [`directions`]:
 //! polar angles spread over 0°..75°, azimuths by the golden angle.
 
-use crate::rng::SplitMix64;
+use btf_core::rng::SplitMix64;
 use btf_core::{Btf, BtfShape, Direction, Mask};
 
 /// `n` directions: θ_i = 75° · i / max(n − 1, 1), φ_i = 137.5° · i.

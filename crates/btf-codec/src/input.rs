@@ -2,7 +2,7 @@
 //! directions of its views and lights).
 
 use crate::error::{CodecError, Result};
-use btf_core::{Btf, BtfShape, Direction, Mask, Storage};
+use btf_core::{Btf, BtfShape, Direction, Mask};
 
 /// The input of [`crate::Codec::encode`]. Architecture invariant (checked by [`EncodeInput::new`]
 /// and [`EncodeInput::with_mask`]): `views.len() == shape.views`, `lights.len() ==
@@ -120,13 +120,17 @@ impl<'a> EncodeInput<'a> {
             }
             Ok(())
         };
-        match self.values.storage() {
-            Storage::F32(d) => d.iter().enumerate().try_for_each(|(i, &x)| check(i, x)),
-            Storage::F16(d) => d
+        // In chunks through one buffer: no copy of the tensor, f16 converted on the way.
+        let mut buf = [0.0f32; 4096];
+        let total = s.values();
+        (0..total).step_by(buf.len()).try_for_each(|start| {
+            let chunk = &mut buf[..(total - start).min(4096)];
+            self.values.read_f32(start, chunk);
+            chunk
                 .iter()
                 .enumerate()
-                .try_for_each(|(i, x)| check(i, x.to_f32())),
-        }
+                .try_for_each(|(k, &x)| check(start + k, x))
+        })
     }
 
     /// The values of view `v` as f32 (`lights · rows · cols · 3`), undefined texels replaced by
@@ -134,12 +138,7 @@ impl<'a> EncodeInput<'a> {
     pub fn view_f32(&self, v: usize, undefined: Option<f32>) -> Vec<f32> {
         let s = self.shape();
         let n = s.slice_texels();
-        let len = 3 * s.lights * n;
-        let start = v * len;
-        let mut out: Vec<f32> = match self.values.storage() {
-            Storage::F32(d) => d[start..start + len].to_vec(),
-            Storage::F16(d) => d[start..start + len].iter().map(|x| x.to_f32()).collect(),
-        };
+        let mut out = self.values.view_f32(v).into_owned();
         if let (Some(m), Some(u)) = (self.mask, undefined) {
             for t in 0..n {
                 if !m.get(v, t / s.cols, t % s.cols) {

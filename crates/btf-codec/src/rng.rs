@@ -1,31 +1,5 @@
-//! A small deterministic generator (SplitMix64) for fixtures and randomized codec steps, so that
-//! a run is reproducible from its seed without another dependency.
+//! The old path of the workspace's deterministic generator: [`SplitMix64`] lives in btf-core
+//! (`btf_core::rng::SplitMix64`, where codecs, fixtures and synthesis share it); this module
+//! only re-exports it so that existing callers keep compiling. New code: use btf-core's.
 
-/// SplitMix64 (Steele, Lea and Flood 2014): 64-bit state, full period.
-#[derive(Debug, Clone)]
-pub struct SplitMix64(u64);
-
-impl SplitMix64 {
-    /// A generator from a seed.
-    pub fn new(seed: u64) -> Self {
-        Self(seed)
-    }
-    /// The next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [0, 1).
-    pub fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-    /// Standard normal (Box–Muller).
-    pub fn normal(&mut self) -> f64 {
-        let u = 1.0 - self.uniform();
-        let v = self.uniform();
-        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
-    }
-}
+pub use btf_core::rng::SplitMix64;

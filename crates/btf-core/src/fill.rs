@@ -169,11 +169,13 @@ fn pull(fine: &[Texel], fw: usize, fh: usize, coarse: &mut [Texel]) {
     }
 }
 
-/// Neighbour pair and weight of fine texel `x` on an axis of `n` coarse texels: fine `x`
-/// samples coarse coordinate `x/2 − 1/4`, i.e. `(x/2 − 1, 0.75)` for even and
-/// `((x−1)/2, 0.25)` for odd `x` (exactly what `floor` gives).
+/// The push step's bilinear taps on one axis: the neighbour pair and weight of fine texel `x`
+/// on an axis of `n` coarse texels. Fine `x` samples coarse coordinate `x/2 − 1/4`, i.e.
+/// `(x/2 − 1, 0.75)` for even and `((x−1)/2, 0.25)` for odd `x` (exactly what `floor` gives);
+/// the neighbours wrap (`periodic`) or clamp. Shared by [`PushPull`] and btf-synth's per-view
+/// push-pull plan, so both push with the same arithmetic.
 #[inline(always)]
-fn axis(x: usize, n: usize, periodic: bool) -> (usize, usize, f32) {
+pub fn push_axis(x: usize, n: usize, periodic: bool) -> (usize, usize, f32) {
     let (i0, t) = if x.is_multiple_of(2) {
         (x as isize / 2 - 1, 0.75)
     } else {
@@ -203,7 +205,7 @@ fn push(coarse: &[Texel], cw: usize, ch: usize, fine: &mut [Texel], fw: usize, p
         if row.iter().all(|t| t[3] > 0.0) {
             continue;
         }
-        let (y0, y1, ty) = axis(y, ch, periodic);
+        let (y0, y1, ty) = push_axis(y, ch, periodic);
         let (c0, c1) = (
             &coarse[y0 * cw..(y0 + 1) * cw],
             &coarse[y1 * cw..(y1 + 1) * cw],
@@ -212,7 +214,7 @@ fn push(coarse: &[Texel], cw: usize, ch: usize, fine: &mut [Texel], fw: usize, p
             if t[3] > 0.0 {
                 continue;
             }
-            let (x0, x1, tx) = axis(x, cw, periodic);
+            let (x0, x1, tx) = push_axis(x, cw, periodic);
             let (c00, c10, c01, c11) = (c0[x0], c0[x1], c1[x0], c1[x1]);
             for k in 0..3 {
                 let top = c00[k] + (c10[k] - c00[k]) * tx;
@@ -720,9 +722,9 @@ mod tests {
     fn single_defined_texel_spreads_everywhere() {
         for (w, h) in [(16, 16), (10, 7), (5, 1)] {
             let mut mask = ImageMask::new(w, h, false).unwrap();
-            mask.set(w / 3, h / 2, true);
+            mask.set(h / 2, w / 3, true);
             let mut img = Image::new(w, h).unwrap();
-            img.set(w / 3, h / 2, [0.7, 0.1, 2.5]);
+            img.set(h / 2, w / 3, [0.7, 0.1, 2.5]);
             PushPull {
                 periodic: false,
                 levels: None,
@@ -738,7 +740,7 @@ mod tests {
             }
             // a limited pyramid falls back to the mean of the defined texels
             let mut img2 = Image::new(w, h).unwrap();
-            img2.set(w / 3, h / 2, [0.7, 0.1, 2.5]);
+            img2.set(h / 2, w / 3, [0.7, 0.1, 2.5]);
             PushPull {
                 periodic: true,
                 levels: Some(1),
@@ -765,7 +767,7 @@ mod tests {
             .fill(&mut img, &ImageMask::new(4, 3, true).unwrap())
             .unwrap_err();
         assert!(matches!(e, FillError::SizeMismatch { mask_height: 3, .. }));
-        img.set(1, 2, [f32::NAN, 0.0, 0.0]);
+        img.set(2, 1, [f32::NAN, 0.0, 0.0]);
         let e = PushPull::default()
             .fill(&mut img, &ImageMask::new(4, 4, true).unwrap())
             .unwrap_err();
@@ -791,10 +793,10 @@ mod tests {
         let mut mask = ImageMask::new(w, h, false).unwrap();
         let mut img = Image::new(w, h).unwrap();
         for row in 0..h {
-            mask.set(15, row, true);
-            img.set(15, row, [1.0; 3]);
-            mask.set(8, row, true);
-            img.set(8, row, [0.0; 3]);
+            mask.set(row, 15, true);
+            img.set(row, 15, [1.0; 3]);
+            mask.set(row, 8, true);
+            img.set(row, 8, [0.0; 3]);
         }
         let mut periodic = img.clone();
         PushPull {
@@ -810,8 +812,8 @@ mod tests {
         }
         .fill(&mut clamped, &mask)
         .unwrap();
-        let row: Vec<f32> = (0..w).map(|c| periodic.get(c, 1)[0]).collect();
-        let crow: Vec<f32> = (0..w).map(|c| clamped.get(c, 1)[0]).collect();
+        let row: Vec<f32> = (0..w).map(|c| periodic.get(1, c)[0]).collect();
+        let crow: Vec<f32> = (0..w).map(|c| clamped.get(1, c)[0]).collect();
         // column 0 is 1 texel from column 15 (value 1) across the border and 8 from column 8
         // (value 0): periodic filling leans to 1 and decreases away from the border; clamped
         // filling sees no source on its left and stays at the coarse mean (≤ 1/2).
@@ -829,7 +831,7 @@ mod tests {
         assert!((row[12] - crow[12]).abs() < 0.1);
         // rows are identical (the image is constant along y)
         for c in 0..w {
-            assert_eq!(periodic.get(c, 0), periodic.get(c, 3));
+            assert_eq!(periodic.get(0, c), periodic.get(3, c));
         }
     }
 

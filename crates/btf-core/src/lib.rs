@@ -16,6 +16,9 @@
 //! - [`fill`]: the [`Filler`] trait (with the in-place [`Filler::fill_slice`]) and
 //!   [`PushPull`] hole filling (one reused per-thread pyramid buffer, no allocation per level).
 //! - [`io`]: linear EXR and sRGB PNG read/write of images, atomic writes.
+//! - [`brdf`]: the value convention and the normalized Phong formula (the one CPU home of
+//!   both), generic over `f32` / `f64`.
+//! - [`rng`]: [`rng::SplitMix64`], the workspace's deterministic generator.
 //!
 //! # Conventions (DESIGN §3)
 //!
@@ -50,18 +53,20 @@
 //!
 //! let mut img = Image::filled(4, 4, [0.5, 0.5, 0.5]).unwrap();
 //! let mut mask = ImageMask::new(4, 4, true).unwrap();
-//! mask.set(1, 2, false);
-//! img.set(1, 2, [0.0; 3]);
+//! mask.set(2, 1, false); // row 2, column 1
+//! img.set(2, 1, [0.0; 3]);
 //! PushPull::default().fill(&mut img, &mask).unwrap();
-//! assert!((img.get(1, 2)[0] - 0.5).abs() < 1e-6);
+//! assert!((img.get(2, 1)[0] - 0.5).abs() < 1e-6);
 //!
 //! let lab = rgb_to_lab([1.0, 1.0, 1.0]);
 //! assert!((lab[0] - 100.0).abs() < 1e-9);
 //! ```
 
+pub mod brdf;
 pub mod color;
 pub mod fill;
 pub mod io;
+pub mod rng;
 pub mod sampling;
 pub mod stats;
 pub mod tensor;
@@ -77,4 +82,4 @@ pub use io::{
 };
 pub use sampling::{Direction, Interpolation, Ring, Sampling, SamplingError};
 pub use stats::RunningStats;
-pub use tensor::{Btf, BtfShape, FlatBtf, Image, ImageMask, Mask, ShapeError, Storage};
+pub use tensor::{Btf, BtfShape, FlatBtf, Image, ImageMask, Mask, Rgb, ShapeError, Storage};

@@ -1,14 +1,25 @@
 //! BTF / Flat-BTF containers, images and masks (DESIGN §3 index order).
 //!
 //! Index order everywhere: view-major, then light, then row, then column; RGB interleaved.
+//! Every accessor takes its indices in that order ([`Btf::get`]`(v, l, r, c)`,
+//! [`Mask::get`]`(v, r, c)`, [`Image::get`]`(r, c)`, [`ImageMask::get`]`(r, c)`).
 //! A texel `(v, l, r, c)` of a [`Btf`] of shape [`BtfShape`] is texel number
 //! [`BtfShape::index`]`(v, l, r, c) = ((v·lights + l)·rows + r)·cols + c`, its red value is at
 //! `3 · index`, green at `3 · index + 1`, blue at `3 · index + 2`.
 //!
 //! Undefined values are carried by an explicit [`Mask`] (one bit per view, row, column: the
-//! visibility of a Flat-BTF texel depends on the view only), never by NaN.
+//! visibility of a Flat-BTF texel depends on the view only), never by NaN. One view of a
+//! [`Mask`] is an [`ImageMask`] (same bit order); where a caller holds one `bool` per texel
+//! (row-major), [`ImageMask::from_bools`] / [`ImageMask::to_bools`] and
+//! [`Mask::set_view_bools`] / [`Mask::view_bools`] convert without a detour.
+
+use std::borrow::Cow;
+use std::ops::Range;
 
 use half::f16;
+
+/// Linear RGB triple (sRGB primaries, D65 white): one texel of every image and tensor.
+pub type Rgb = [f32; 3];
 
 /// Error of a constructor or of an operation given data of the wrong size: names the thing,
 /// the value found and the value expected.
@@ -207,27 +218,25 @@ impl Image {
         Ok(())
     }
 
-    /// Texel `(col, row)`. Panics when out of range.
-    pub fn get(&self, col: usize, row: usize) -> [f32; 3] {
-        assert!(
-            col < self.width && row < self.height,
-            "texel ({col}, {row}) outside {}×{}",
-            self.width,
-            self.height
-        );
-        self.data[row * self.width + col]
+    /// Texel at `row`, `col` (DESIGN order: row, then column). Panics when out of range.
+    pub fn get(&self, row: usize, col: usize) -> [f32; 3] {
+        self.data[texel_index(row, col, self.width, self.height)]
     }
 
-    /// Sets texel `(col, row)`. Panics when out of range.
-    pub fn set(&mut self, col: usize, row: usize, value: [f32; 3]) {
-        assert!(
-            col < self.width && row < self.height,
-            "texel ({col}, {row}) outside {}×{}",
-            self.width,
-            self.height
-        );
-        self.data[row * self.width + col] = value;
+    /// Sets the texel at `row`, `col`. Panics when out of range.
+    pub fn set(&mut self, row: usize, col: usize, value: [f32; 3]) {
+        self.data[texel_index(row, col, self.width, self.height)] = value;
     }
+}
+
+/// `row · width + col`, panicking with both indices when out of range.
+#[inline]
+fn texel_index(row: usize, col: usize, width: usize, height: usize) -> usize {
+    assert!(
+        col < width && row < height,
+        "texel (row {row}, column {col}) outside {height} rows × {width} columns"
+    );
+    row * width + col
 }
 
 /// A bit-packed mask of one image: bit `row · width + col` is 1 where the texel is defined.
@@ -242,6 +251,31 @@ fn words(n: usize) -> usize {
     n.div_ceil(64)
 }
 
+/// Bit `i` of a packed mask.
+#[inline]
+fn bit(bits: &[u64], i: usize) -> bool {
+    bits[i / 64] >> (i % 64) & 1 == 1
+}
+
+/// Sets bit `i` of a packed mask to `defined`.
+#[inline]
+fn put_bit(bits: &mut [u64], i: usize, defined: bool) {
+    if defined {
+        bits[i / 64] |= 1 << (i % 64);
+    } else {
+        bits[i / 64] &= !(1 << (i % 64));
+    }
+}
+
+/// `n` bits all `defined`, the padding bits past `n` 0.
+fn packed(n: usize, defined: bool) -> Vec<u64> {
+    let mut bits = vec![if defined { u64::MAX } else { 0 }; words(n)];
+    if let (true, Some(last)) = (!n.is_multiple_of(64), bits.last_mut()) {
+        *last &= (1u64 << (n % 64)) - 1;
+    }
+    bits
+}
+
 impl ImageMask {
     /// A mask with every texel `defined` (or every texel undefined).
     pub fn new(width: usize, height: usize, defined: bool) -> Result<Self, ShapeError> {
@@ -249,13 +283,11 @@ impl ImageMask {
             what: "image mask",
             dims: format!("{width} × {height}"),
         })?;
-        let mut m = ImageMask {
+        Ok(ImageMask {
             width,
             height,
-            bits: vec![if defined { u64::MAX } else { 0 }; words(n)],
-        };
-        m.clear_tail();
-        Ok(m)
+            bits: packed(n, defined),
+        })
     }
 
     /// A mask from one bool per texel (row-major, row 0 first).
@@ -269,18 +301,9 @@ impl ImageMask {
             });
         }
         for (i, &d) in defined.iter().enumerate() {
-            if d {
-                m.bits[i / 64] |= 1 << (i % 64);
-            }
+            put_bit(&mut m.bits, i, d);
         }
         Ok(m)
-    }
-
-    fn clear_tail(&mut self) {
-        let n = self.width * self.height;
-        if let (true, Some(last)) = (!n.is_multiple_of(64), self.bits.last_mut()) {
-            *last &= (1u64 << (n % 64)) - 1;
-        }
     }
 
     /// Number of columns.
@@ -299,16 +322,9 @@ impl ImageMask {
         &self.bits
     }
 
-    /// Whether texel `(col, row)` is defined. Panics when out of range.
-    pub fn get(&self, col: usize, row: usize) -> bool {
-        assert!(
-            col < self.width && row < self.height,
-            "texel ({col}, {row}) outside {}×{}",
-            self.width,
-            self.height
-        );
-        let i = row * self.width + col;
-        self.bits[i / 64] >> (i % 64) & 1 == 1
+    /// Whether the texel at `row`, `col` is defined. Panics when out of range.
+    pub fn get(&self, row: usize, col: usize) -> bool {
+        bit(&self.bits, texel_index(row, col, self.width, self.height))
     }
 
     /// Whether texel number `i = row · width + col` is defined. Panics when out of range.
@@ -319,28 +335,28 @@ impl ImageMask {
             self.width,
             self.height
         );
-        self.bits[i / 64] >> (i % 64) & 1 == 1
+        bit(&self.bits, i)
     }
 
-    /// Marks texel `(col, row)` defined or not. Panics when out of range.
-    pub fn set(&mut self, col: usize, row: usize, defined: bool) {
-        assert!(
-            col < self.width && row < self.height,
-            "texel ({col}, {row}) outside {}×{}",
-            self.width,
-            self.height
-        );
-        let i = row * self.width + col;
-        if defined {
-            self.bits[i / 64] |= 1 << (i % 64);
-        } else {
-            self.bits[i / 64] &= !(1 << (i % 64));
-        }
+    /// Marks the texel at `row`, `col` defined or not. Panics when out of range.
+    pub fn set(&mut self, row: usize, col: usize, defined: bool) {
+        let i = texel_index(row, col, self.width, self.height);
+        put_bit(&mut self.bits, i, defined);
     }
 
     /// Number of defined texels.
     pub fn count_defined(&self) -> usize {
         self.bits.iter().map(|w| w.count_ones() as usize).sum()
+    }
+
+    /// Whether each texel is defined, texel number `row · width + col` in order.
+    pub fn iter(&self) -> impl ExactSizeIterator<Item = bool> + '_ {
+        (0..self.width * self.height).map(|i| bit(&self.bits, i))
+    }
+
+    /// One bool per texel (row-major, row 0 first): the inverse of [`ImageMask::from_bools`].
+    pub fn to_bools(&self) -> Vec<bool> {
+        self.iter().collect()
     }
 }
 
@@ -361,15 +377,11 @@ impl Mask {
             what: "mask",
             dims: format!("views {views} × rows {rows} × cols {cols}"),
         })?;
-        let mut bits = vec![if defined { u64::MAX } else { 0 }; words(n)];
-        if let (true, Some(last)) = (!n.is_multiple_of(64), bits.last_mut()) {
-            *last &= (1u64 << (n % 64)) - 1;
-        }
         Ok(Mask {
             views,
             rows,
             cols,
-            bits,
+            bits: packed(n, defined),
         })
     }
 
@@ -393,7 +405,7 @@ impl Mask {
         self.cols
     }
 
-    fn bit(&self, v: usize, r: usize, c: usize) -> usize {
+    fn bit_index(&self, v: usize, r: usize, c: usize) -> usize {
         assert!(
             v < self.views && r < self.rows && c < self.cols,
             "mask index ({v}, {r}, {c}) outside {}×{}×{}",
@@ -406,18 +418,13 @@ impl Mask {
 
     /// Whether texel `(r, c)` is defined for view `v`. Panics when out of range.
     pub fn get(&self, v: usize, r: usize, c: usize) -> bool {
-        let i = self.bit(v, r, c);
-        self.bits[i / 64] >> (i % 64) & 1 == 1
+        bit(&self.bits, self.bit_index(v, r, c))
     }
 
     /// Marks texel `(r, c)` of view `v` defined or not. Panics when out of range.
     pub fn set(&mut self, v: usize, r: usize, c: usize, defined: bool) {
-        let i = self.bit(v, r, c);
-        if defined {
-            self.bits[i / 64] |= 1 << (i % 64);
-        } else {
-            self.bits[i / 64] &= !(1 << (i % 64));
-        }
+        let i = self.bit_index(v, r, c);
+        put_bit(&mut self.bits, i, defined);
     }
 
     /// Number of defined `(view, row, col)` entries.
@@ -442,16 +449,38 @@ impl Mask {
             bits: vec![0; words(n)],
         };
         for i in 0..n {
-            let j = base + i;
-            if self.bits[j / 64] >> (j % 64) & 1 == 1 {
-                m.bits[i / 64] |= 1 << (i % 64);
-            }
+            put_bit(&mut m.bits, i, bit(&self.bits, base + i));
         }
         m
     }
 
-    /// Replaces the mask of view `v` by `mask` (which must be `cols × rows`).
-    pub fn set_view_mask(&mut self, v: usize, mask: &ImageMask) -> Result<(), ShapeError> {
+    /// One bool per texel of view `v` (row-major, row 0 first). Panics when `v` is out of
+    /// range.
+    pub fn view_bools(&self, v: usize) -> Vec<bool> {
+        assert!(v < self.views, "view {v} outside 0..{}", self.views);
+        let n = self.rows * self.cols;
+        (v * n..(v + 1) * n).map(|j| bit(&self.bits, j)).collect()
+    }
+
+    /// Replaces the mask of view `v` by one bool per texel (row-major, row 0 first, `rows ·
+    /// cols` of them), e.g. a synthesized view's visibility.
+    pub fn set_view_bools(&mut self, v: usize, defined: &[bool]) -> Result<(), ShapeError> {
+        self.check_view(v)?;
+        let n = self.rows * self.cols;
+        if defined.len() != n {
+            return Err(ShapeError::Length {
+                what: "view mask bools",
+                found: defined.len(),
+                expected: n,
+            });
+        }
+        for (i, &d) in defined.iter().enumerate() {
+            put_bit(&mut self.bits, v * n + i, d);
+        }
+        Ok(())
+    }
+
+    fn check_view(&self, v: usize) -> Result<(), ShapeError> {
         if v >= self.views {
             return Err(ShapeError::OutOfRange {
                 what: "view",
@@ -459,6 +488,12 @@ impl Mask {
                 len: self.views,
             });
         }
+        Ok(())
+    }
+
+    /// Replaces the mask of view `v` by `mask` (which must be `cols × rows`).
+    pub fn set_view_mask(&mut self, v: usize, mask: &ImageMask) -> Result<(), ShapeError> {
+        self.check_view(v)?;
         if mask.width != self.cols || mask.height != self.rows {
             return Err(ShapeError::Mismatch {
                 what: "view mask size",
@@ -467,13 +502,8 @@ impl Mask {
             });
         }
         let n = self.rows * self.cols;
-        for i in 0..n {
-            let j = v * n + i;
-            if mask.get_index(i) {
-                self.bits[j / 64] |= 1 << (j % 64);
-            } else {
-                self.bits[j / 64] &= !(1 << (j % 64));
-            }
+        for (i, d) in mask.iter().enumerate() {
+            put_bit(&mut self.bits, v * n + i, d);
         }
         Ok(())
     }
@@ -591,6 +621,57 @@ impl Btf {
         }
     }
 
+    /// The scalar values `range` (indices into the DESIGN §3 order, `3 · texel + channel`) as
+    /// f32: borrowed from f32 storage, converted from f16 (exact). Panics when out of range.
+    pub fn values_f32(&self, range: Range<usize>) -> Cow<'_, [f32]> {
+        match &self.storage {
+            Storage::F32(d) => Cow::Borrowed(&d[range]),
+            Storage::F16(d) => Cow::Owned(d[range].iter().map(|x| x.to_f32()).collect()),
+        }
+    }
+
+    /// The `3 · lights · rows · cols` values of view `v` as f32 (see [`Btf::values_f32`]).
+    /// Panics when `v` is out of range.
+    pub fn view_f32(&self, v: usize) -> Cow<'_, [f32]> {
+        assert!(
+            v < self.shape.views,
+            "view {v} outside 0..{}",
+            self.shape.views
+        );
+        let n = 3 * self.shape.lights * self.shape.slice_texels();
+        self.values_f32(v * n..(v + 1) * n)
+    }
+
+    /// The `3 · rows · cols` values of slice `(v, l)` as f32 (see [`Btf::values_f32`]).
+    /// Panics when `v` or `l` is out of range.
+    pub fn slice_values_f32(&self, v: usize, l: usize) -> Cow<'_, [f32]> {
+        let start = 3 * self.checked(v, l, 0, 0);
+        self.values_f32(start..start + 3 * self.shape.slice_texels())
+    }
+
+    /// Copies the `out.len()` scalar values from value index `start` into `out` as f32
+    /// (no allocation; for loops that read row by row). Panics when out of range.
+    pub fn read_f32(&self, start: usize, out: &mut [f32]) {
+        let range = start..start + out.len();
+        match &self.storage {
+            Storage::F32(d) => out.copy_from_slice(&d[range]),
+            Storage::F16(d) => {
+                for (o, x) in out.iter_mut().zip(&d[range]) {
+                    *o = x.to_f32();
+                }
+            }
+        }
+    }
+
+    /// Scalar value number `i` (`3 · texel + channel`) as f32. Panics when out of range.
+    #[inline]
+    pub fn value_f32(&self, i: usize) -> f32 {
+        match &self.storage {
+            Storage::F32(d) => d[i],
+            Storage::F16(d) => d[i].to_f32(),
+        }
+    }
+
     /// RGB texel `(v, l, r, c)`. Panics when out of range.
     pub fn get(&self, v: usize, l: usize, r: usize, c: usize) -> [f32; 3] {
         let i = 3 * self.checked(v, l, r, c);
@@ -624,16 +705,11 @@ impl Btf {
     pub fn slice(&self, v: usize, l: usize) -> Result<Image, ShapeError> {
         let start = 3 * self.shape.checked_index(v, l, 0, 0)?;
         let n = self.shape.slice_texels();
-        let data = match &self.storage {
-            Storage::F32(d) => d[start..start + 3 * n]
-                .chunks_exact(3)
-                .map(|p| [p[0], p[1], p[2]])
-                .collect(),
-            Storage::F16(d) => d[start..start + 3 * n]
-                .chunks_exact(3)
-                .map(|p| [p[0].to_f32(), p[1].to_f32(), p[2].to_f32()])
-                .collect(),
-        };
+        let data = self
+            .values_f32(start..start + 3 * n)
+            .chunks_exact(3)
+            .map(|p| [p[0], p[1], p[2]])
+            .collect();
         Ok(Image {
             width: self.shape.cols,
             height: self.shape.rows,
@@ -878,8 +954,8 @@ mod tests {
         assert_eq!((vm.width(), vm.height()), (7, 5));
         for r in 0..5 {
             for c in 0..7 {
-                assert_eq!(vm.get(c, r), (1 + 2 * r + 3 * c) % 4 == 0);
-                assert_eq!(m.get(1, r, c), vm.get(c, r));
+                assert_eq!(vm.get(r, c), (1 + 2 * r + 3 * c) % 4 == 0);
+                assert_eq!(m.get(1, r, c), vm.get(r, c));
             }
         }
         m.set(0, 0, 0, false);
@@ -899,6 +975,58 @@ mod tests {
         );
         let bm = ImageMask::from_bools(3, 1, &[true, false, true]).unwrap();
         assert_eq!(bm.count_defined(), 2);
-        assert!(!bm.get(1, 0));
+        assert!(!bm.get(0, 1));
+        // bools round trip, per image and per view
+        assert_eq!(bm.to_bools(), [true, false, true]);
+        assert_eq!(vm.to_bools(), m.view_bools(1));
+        let mut m3 = Mask::new(3, 5, 7, true).unwrap();
+        m3.set_view_bools(1, &m.view_bools(1)).unwrap();
+        assert_eq!(m3.view_mask(1), vm);
+        assert_eq!(m3.count_defined(), 70 + vm.count_defined());
+        assert!(m3.set_view_bools(1, &[true; 34]).is_err());
+        assert!(m3.set_view_bools(3, &[true; 35]).is_err());
+    }
+
+    #[test]
+    fn get_takes_row_then_column_everywhere() {
+        // 2 rows × 3 columns: texel (row 1, column 2) is the last one.
+        let mut img = Image::new(3, 2).unwrap();
+        img.set(1, 2, [1.0; 3]);
+        assert_eq!(img.data[5], [1.0; 3]);
+        assert_eq!(img.get(1, 2), [1.0; 3]);
+        let mut m = ImageMask::new(3, 2, false).unwrap();
+        m.set(1, 2, true);
+        assert_eq!(m.to_bools(), [false, false, false, false, false, true]);
+        assert!(m.get(1, 2) && m.get_index(5));
+        let s = BtfShape::new(1, 1, 2, 3).unwrap();
+        let mut b = Btf::zeros_f32(s).unwrap();
+        b.set_slice(0, 0, &img).unwrap();
+        assert_eq!(b.get(0, 0, 1, 2), img.get(1, 2));
+        let mut mask = Mask::for_shape(&s, false).unwrap();
+        mask.set_view_mask(0, &m).unwrap();
+        assert!(mask.get(0, 1, 2));
+        let r = std::panic::catch_unwind(|| img.get(2, 0));
+        assert!(r.is_err(), "row 2 of 2 rows must panic");
+    }
+
+    #[test]
+    fn f32_accessors_read_both_storages() {
+        let s = BtfShape::new(2, 3, 2, 2).unwrap();
+        let vals: Vec<f32> = (0..s.values()).map(|i| i as f32 * 0.5).collect();
+        let b = Btf::from_f32(s, vals.clone()).unwrap();
+        let h = b.to_f16(); // small halves are exact in f16
+        for x in [&b, &h] {
+            let per_view = 3 * 3 * 4;
+            assert_eq!(&*x.view_f32(1), &vals[per_view..]);
+            let start = 3 * s.index(1, 2, 0, 0);
+            assert_eq!(&*x.slice_values_f32(1, 2), &vals[start..start + 12]);
+            assert_eq!(&*x.values_f32(5..9), &vals[5..9]);
+            let mut out = [0.0; 6];
+            x.read_f32(start + 6, &mut out);
+            assert_eq!(out, vals[start + 6..start + 12]);
+            assert_eq!(x.value_f32(71), 35.5);
+        }
+        assert!(matches!(b.view_f32(0), Cow::Borrowed(_)));
+        assert!(matches!(h.view_f32(0), Cow::Owned(_)));
     }
 }

@@ -2,6 +2,8 @@
 //! rendering to RGBA8 and the frame-rate measurement.
 
 use std::path::Path;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 use half::f16;
@@ -45,7 +47,8 @@ pub struct GpuMaterial {
 /// A frame-rate measurement.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FpsStat {
-    /// Frames rendered (after warm-up).
+    /// Frames the GPU reported finished within `seconds` (after warm-up; the frames asked
+    /// for, unless the GPU did not finish them).
     pub frames: usize,
     /// Wall-clock seconds from the first submit to the end of the GPU work.
     pub seconds: f64,
@@ -625,7 +628,7 @@ impl Renderer {
     }
 
     /// Renders `frames` frames (one submit each, after 3 warm-up frames) to an offscreen
-    /// target and waits for the GPU: fps = frames / seconds.
+    /// target and waits for the GPU: fps = frames finished / seconds.
     pub fn measure_fps(
         &self,
         mesh: &GpuMesh,
@@ -655,16 +658,23 @@ impl Renderer {
             frame(k);
         }
         self.wait()?;
+        // Frames are counted as the GPU reports them finished, not echoed from the request.
+        let done = Arc::new(AtomicUsize::new(0));
         let start = Instant::now();
         for k in 0..frames {
             frame(k);
+            let done = Arc::clone(&done);
+            self.queue.on_submitted_work_done(move || {
+                done.fetch_add(1, Ordering::Relaxed);
+            });
         }
         self.wait()?;
         let seconds = start.elapsed().as_secs_f64();
+        let finished = done.load(Ordering::Relaxed);
         Ok(FpsStat {
-            frames,
+            frames: finished,
             seconds,
-            fps: frames as f64 / seconds.max(1e-12),
+            fps: finished as f64 / seconds.max(1e-12),
             width: w,
             height: h,
             adapter: self.info.name.clone(),

@@ -48,6 +48,8 @@ pub mod mesh;
 pub mod set;
 pub mod settings;
 pub mod shading;
+#[doc(hidden)]
+pub mod test_support;
 pub mod vdim_texture;
 
 #[cfg(test)]

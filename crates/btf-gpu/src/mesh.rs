@@ -175,14 +175,12 @@ impl Mesh {
     }
 }
 
+/// glam's `a × b` on the vertex arrays.
 pub(crate) fn cross(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
+    glam::Vec3::from(a).cross(glam::Vec3::from(b)).to_array()
 }
 
+/// glam's `a · b` on the vertex arrays.
 pub(crate) fn dot(a: [f32; 3], b: [f32; 3]) -> f32 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+    glam::Vec3::from(a).dot(glam::Vec3::from(b))
 }

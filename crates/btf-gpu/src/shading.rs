@@ -14,13 +14,15 @@
 //! 4. Bilinear, periodic fetch of the normal and diffuse albedo at (s, t); [`shade`].
 //! 5. Clamp to [0, 1], sRGB-encode ([`btf_core::color::srgb_encode`]).
 
+use glam::Vec3;
+
 use crate::material::Phong;
 
 /// Squared lengths below this count as zero when normalizing.
 pub const TINY: f32 = 1e-20;
 
-/// Largest value of the normalized Phong lobe before the `n·l` factor (as in btf-synth).
-pub const MAX_EXPONENT: f32 = 10000.0;
+/// Largest Phong exponent (the shader clamps to it): btf-core's, as in btf-synth.
+pub use btf_core::brdf::MAX_EXPONENT;
 
 /// `v / |v|`, or `fallback` when `|v|² < TINY` (never NaN for finite input).
 #[inline]
@@ -34,10 +36,10 @@ pub fn normalize_or(v: [f32; 3], fallback: [f32; 3]) -> [f32; 3] {
     }
 }
 
-/// Dot product.
+/// Dot product (glam's; the WGSL `dot`).
 #[inline]
 pub fn dot3(a: [f32; 3], b: [f32; 3]) -> f32 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+    Vec3::from(a).dot(Vec3::from(b))
 }
 
 /// The orthonormal tile frame `[T, B, N]` at a fragment.
@@ -55,11 +57,7 @@ pub fn tile_frame(normal: [f32; 3], tangent: [f32; 4]) -> [[f32; 3]; 3] {
     };
     let t = normalize_or(t1, normalize_or(alt, [1.0, 0.0, 0.0]));
     let w = if tangent[3] < 0.0 { -1.0 } else { 1.0 };
-    let b = [
-        w * (n[1] * t[2] - n[2] * t[1]),
-        w * (n[2] * t[0] - n[0] * t[2]),
-        w * (n[0] * t[1] - n[1] * t[0]),
-    ];
+    let b = (w * Vec3::from(n).cross(Vec3::from(t))).to_array();
     [t, b, n]
 }
 
@@ -152,12 +150,14 @@ pub fn indirection(
 
 /// The shading formula (linear RGB).
 ///
-/// `value = intensity · (kd + ks (e + 2)/2 · max(0, r·v)^e) · max(0, n·l)`, i.e.
+/// `value = intensity · (kd + ks (e + 2)/2 · max(0, r·v)^e) · min(n·l, 1)`, i.e.
 /// `intensity · π f_r · max(0, n·l)` with the normalized Phong BRDF
-/// `f_r = kd/π + ks (e + 2)/(2π) (r·v)^e` of btf-synth's `Brdf::Phong` (and of the normal +
-/// diffuse codec), `r·v = 2 (n·l)(n·v) − l·v` clamped to [0, 1]. All vectors are unit and
-/// in the tile frame; the value is 0 when the light is below the macro-surface (`l_z ≤ 0`)
-/// or below the mapped normal (`n·l ≤ 0`).
+/// `f_r = kd/π + ks (e + 2)/(2π) (r·v)^e`, `r·v = 2 (n·l)(n·v) − l·v` clamped to [0, 1]:
+/// btf-core's [`btf_core::brdf::phong`] in f32 (the one CPU home of the formula, which
+/// btf-synth's `Brdf::Phong` and the normal + diffuse codec call too; the WGSL `shade`
+/// mirrors it, and the golden GPU test holds the GPU to the CPU reference that calls this).
+/// All vectors are unit and in the tile frame; the value is 0 when the light is below the
+/// macro-surface (`l_z ≤ 0`) or below the mapped normal (`n·l ≤ 0`).
 #[inline]
 pub fn shade(
     n: [f32; 3],
@@ -167,22 +167,15 @@ pub fn shade(
     specular: Option<Phong>,
     intensity: f32,
 ) -> [f32; 3] {
-    let nl = dot3(n, l);
-    if l[2] <= 0.0 || nl <= 0.0 {
+    if l[2] <= 0.0 {
         return [0.0; 3];
     }
-    let mut f = kd;
-    if let Some(p) = specular {
-        let rv = (2.0 * nl * dot3(n, v) - dot3(l, v)).clamp(0.0, 1.0);
-        if rv > 0.0 {
-            let e = p.exponent.clamp(0.0, MAX_EXPONENT);
-            let lobe = (e + 2.0) * 0.5 * rv.powf(e);
-            for (fc, ks) in f.iter_mut().zip(p.ks) {
-                *fc += ks * lobe;
-            }
-        }
-    }
-    [0, 1, 2].map(|c| intensity * f[c] * nl)
+    let nl = dot3(n, l);
+    let value = match specular {
+        None => btf_core::brdf::lambert(kd, nl),
+        Some(p) => btf_core::brdf::phong(kd, p.ks, p.exponent, nl, dot3(n, v), dot3(l, v)),
+    };
+    value.map(|c| intensity * c)
 }
 
 /// Linear value → 8-bit sRGB code (clamped to [0, 1], rounded to nearest).
@@ -190,4 +183,63 @@ pub fn shade(
 pub fn srgb8(x: f32) -> u8 {
     let e = btf_core::color::srgb_encode(x.clamp(0.0, 1.0));
     (e * 255.0 + 0.5).floor().clamp(0.0, 255.0) as u8
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use btf_core::rng::SplitMix64;
+
+    fn unit(rng: &mut SplitMix64, min_z: f64) -> [f32; 3] {
+        loop {
+            let v = [
+                rng.range(-1.0, 1.0),
+                rng.range(-1.0, 1.0),
+                rng.range(min_z, 1.0),
+            ];
+            let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+            if (0.1..=1.0).contains(&n) {
+                return v.map(|c| (c / n) as f32);
+            }
+        }
+    }
+
+    /// `shade` (the CPU reference's and, mirrored, the WGSL's formula) is btf-core's one
+    /// normalized Phong times the light intensity, 0 below the macro-surface.
+    #[test]
+    fn shade_is_the_core_phong() {
+        let mut rng = SplitMix64::new(17);
+        let mut lit = 0;
+        for k in 0..4000 {
+            let n = unit(&mut rng, 0.2);
+            let l = unit(&mut rng, -0.3);
+            let v = unit(&mut rng, 0.0);
+            let kd = [0.8, 0.5, 0.2];
+            let p = Phong {
+                ks: [0.3, 0.2, 0.1],
+                exponent: [1.0, 20.0, 40.0, 333.0][k % 4],
+            };
+            let (nl, nv, lv) = (dot3(n, l), dot3(n, v), dot3(l, v));
+            let want = if l[2] <= 0.0 {
+                [0.0; 3]
+            } else {
+                btf_core::brdf::phong(kd, p.ks, p.exponent, nl, nv, lv)
+            };
+            assert_eq!(shade(n, l, v, kd, Some(p), 1.0), want);
+            let twice = shade(n, l, v, kd, Some(p), 2.0);
+            assert_eq!(twice, want.map(|c| 2.0 * c));
+            let diffuse = shade(n, l, v, kd, None, 1.0);
+            let no_lobe = if l[2] <= 0.0 {
+                [0.0; 3]
+            } else {
+                btf_core::brdf::phong(kd, [0.0; 3], 1.0, nl, nv, lv)
+            };
+            assert_eq!(diffuse, no_lobe);
+            lit += usize::from(want[0] > 0.0);
+        }
+        assert!(lit > 1000, "{lit}");
+        // A white Lambertian lit from the zenith is 1.0 (DESIGN §3).
+        let z = [0.0, 0.0, 1.0];
+        assert_eq!(shade(z, z, z, [1.0; 3], None, 1.0), [1.0; 3]);
+    }
 }

@@ -1,21 +1,22 @@
 //! Tests that need a wgpu adapter (a GPU, or lavapipe from mesa-vulkan-drivers on CPU-only
-//! machines). None is skipped: without an adapter they fail with the install hint.
+//! machines). Without an adapter they pass after one line saying they did not run and why,
+//! except under CI (`CI=true`), where they fail (`btf_gpu::test_support`).
 
 use std::path::PathBuf;
 
 use btf_gpu::{
-    Camera, FlatMaterial, Light, Mesh, RenderSettings, Renderer, RgbaImage, VdimFormat,
-    VdimTexture, render_cpu,
+    Camera, FlatMaterial, Light, Mesh, RenderSettings, RgbaImage, VdimFormat, VdimTexture,
+    render_cpu,
 };
 
-fn renderer() -> Renderer {
-    match Renderer::new() {
-        Ok(r) => r,
-        Err(e) => panic!(
-            "{e}\nThe GPU tests need a wgpu adapter; on a CPU-only machine run \
-             `apt-get install -y mesa-vulkan-drivers` (lavapipe)."
-        ),
-    }
+/// The renderer of a test, or `return` from the test where it is skipped.
+macro_rules! renderer {
+    () => {
+        match btf_gpu::test_support::renderer_or_skip() {
+            Some(r) => r,
+            None => return,
+        }
+    };
 }
 
 fn out_dir() -> PathBuf {
@@ -61,7 +62,7 @@ fn save_failure(name: &str, actual: &RgbaImage, expected: &RgbaImage) -> String 
 
 #[test]
 fn golden_gpu_matches_cpu_reference() {
-    let r = renderer();
+    let r = renderer!();
     let mat = material();
     let vdim = VdimTexture::analytic_plane(64, 8, 16, 80.0, 0.05, VdimFormat::Rgba16Float).unwrap();
     let mesh = Mesh::sphere(1.0, 96, 48);
@@ -126,7 +127,7 @@ fn luminance(p: [f32; 3]) -> f32 {
 
 #[test]
 fn grazing_views_have_no_speckles_or_cracks() {
-    let r = renderer();
+    let r = renderer!();
     let mat = FlatMaterial::bumpy_checker(64, 0.004, 4, 8, [[0.25, 0.3, 0.35], [0.75, 0.7, 0.6]]);
     let vdim = VdimTexture::analytic_plane(64, 8, 16, 80.0, 0.05, VdimFormat::Rgba16Float).unwrap();
     let mesh = Mesh::sphere(1.0, 96, 48);
@@ -225,7 +226,7 @@ fn plane_settings(theta_deg: f32, phi_deg: f32) -> RenderSettings {
 
 #[test]
 fn vdim_on_off_shift_and_identity() {
-    let r = renderer();
+    let r = renderer!();
     let mat = material();
     let mesh = r.upload_mesh(&Mesh::plane(6.0, 4));
     let theta = 4.0 * 80.0 / 7.0; // a sampled polar angle of grid:8x16@80
@@ -279,9 +280,29 @@ fn vdim_on_off_shift_and_identity() {
     );
 }
 
+/// Checks an fps measurement of `frames` frames of `width × height`: every frame finished
+/// (counted by the GPU's completion callbacks, so a measurement that stops the clock before
+/// the GPU is done reads fewer), and fps, frames and seconds agree.
+fn check_fps(f: &btf_gpu::FpsStat, frames: usize, width: u32, height: u32) {
+    assert_eq!(
+        f.frames, frames,
+        "frames finished within the measurement: {f:?}"
+    );
+    assert_eq!((f.width, f.height), (width, height), "{f:?}");
+    assert!(
+        f.seconds.is_finite() && f.seconds > 0.0 && f.seconds < 600.0,
+        "{f:?}"
+    );
+    assert!(
+        (f.fps * f.seconds - frames as f64).abs() <= 1e-9 * frames as f64,
+        "fps × seconds should be the frame count: {f:?}"
+    );
+    assert!(!f.adapter.is_empty() && !f.backend.is_empty() && !f.device_type.is_empty());
+}
+
 #[test]
-fn fps_is_positive_and_finite() {
-    let r = renderer();
+fn fps_counts_every_finished_frame() {
+    let r = renderer!();
     let mat = material();
     let vdim = VdimTexture::analytic_plane(32, 8, 16, 80.0, 0.05, VdimFormat::Rgba16Float).unwrap();
     let gm = r.upload_material(&mat, &vdim).unwrap();
@@ -290,38 +311,65 @@ fn fps_is_positive_and_finite() {
         .measure_fps(&mesh, &gm, &golden_settings(256), 20)
         .unwrap();
     println!("fps {f:?}");
-    assert!(f.fps.is_finite() && f.fps > 0.0 && f.frames == 20 && f.seconds > 0.0);
-    assert!(!f.adapter.is_empty() && !f.backend.is_empty());
+    check_fps(&f, 20, 256, 256);
+    assert!(r.measure_fps(&mesh, &gm, &golden_settings(256), 0).is_err());
 }
 
 #[test]
 fn rgba32_vdim_matches_rgba16_within_f16_error() {
-    let r = renderer();
+    let r = renderer!();
     let mat = material();
     let s = golden_settings(128);
-    let mesh = r.upload_mesh(&Mesh::sphere(1.0, 64, 32));
+    let sphere = Mesh::sphere(1.0, 64, 32);
+    let mesh = r.upload_mesh(&sphere);
     let v16 = VdimTexture::analytic_plane(64, 8, 16, 80.0, 0.05, VdimFormat::Rgba16Float).unwrap();
     let v32 = VdimTexture::analytic_plane(64, 8, 16, 80.0, 0.05, VdimFormat::Rgba32Float).unwrap();
     let a = r
         .render(&mesh, &r.upload_material(&mat, &v16).unwrap(), &s)
         .unwrap();
+    // The f32 VDIM rendered by the CPU reference: compared on every adapter, with
+    // FLOAT32_FILTERABLE or without.
+    let cpu32 = render_cpu(&sphere, &mat, &v32, &s).unwrap().image;
+    let d_cpu = a.compare(&cpu32).unwrap();
+    println!(
+        "GPU Rgba16Float vs CPU Rgba32Float VDIM: {d_cpu:?}; f16 displacement error {:.3e}",
+        btf_gpu::f16_displacement_error(&v32.packed)
+    );
+    assert!(d_cpu.compared > 5000, "{d_cpu:?}");
+    assert!(d_cpu.mean < 0.5 && d_cpu.p99 < 5.0, "{d_cpu:?}");
+    let filterable = r
+        .device()
+        .features()
+        .contains(wgpu::Features::FLOAT32_FILTERABLE);
     match r.upload_material(&mat, &v32) {
         Ok(g32) => {
+            assert!(
+                filterable,
+                "an Rgba32Float VDIM uploaded without FLOAT32_FILTERABLE"
+            );
             let b = r.render(&mesh, &g32, &s).unwrap();
             let d = a.compare(&b).unwrap();
-            println!(
-                "Rgba16Float vs Rgba32Float VDIM: {d:?}; f16 displacement error {:.3e}",
-                btf_gpu::f16_displacement_error(&v32.packed)
+            println!("GPU Rgba16Float vs GPU Rgba32Float VDIM: {d:?}");
+            assert!(d.compared > 5000 && d.mean < 0.5, "{d:?}");
+            let d = b.compare(&cpu32).unwrap();
+            assert!(
+                d.mean < 1.0 && d.p99 < 5.0,
+                "GPU vs CPU, Rgba32Float: {d:?}"
             );
-            assert!(d.mean < 0.5, "{d:?}");
         }
-        Err(e) => assert!(e.to_string().contains("FLOAT32_FILTERABLE"), "{e}"),
+        Err(e) => {
+            println!("no FLOAT32_FILTERABLE: compared with the CPU reference only ({e})");
+            assert!(
+                !filterable && e.to_string().contains("FLOAT32_FILTERABLE"),
+                "{e}"
+            );
+        }
     }
 }
 
 #[test]
 fn render_set_writes_pngs_and_rows() {
-    let r = renderer();
+    let r = renderer!();
     let dir = out_dir().join("set");
     let job = btf_gpu::Job {
         materials: vec![btf_gpu::SetMaterial {
@@ -357,6 +405,11 @@ fn render_set_writes_pngs_and_rows() {
         let img = image::open(&row.png).unwrap();
         assert_eq!((img.width(), img.height()), (96, 96));
         assert!(row.coverage > 500, "{row:?}");
-        assert!(row.fps.as_ref().is_some_and(|f| f.fps > 0.0));
+        // the PNG shows the mesh: at least its coverage differs from the background corner
+        let rgb = img.to_rgb8();
+        let corner = *rgb.get_pixel(0, 0);
+        let shown = rgb.pixels().filter(|p| **p != corner).count();
+        assert!(shown * 10 >= row.coverage * 9, "{shown} shown px, {row:?}");
+        check_fps(row.fps.as_ref().expect("fps measured"), 2, 96, 96);
     }
 }

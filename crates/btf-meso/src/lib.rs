@@ -19,7 +19,7 @@
 //! a 3D point, periodic in x and y.
 //!
 //! Architecture invariant: builds are deterministic: the same model, resolution and seed give
-//! a bit-identical mesh and material (self-written splitmix64 generator, no global state).
+//! a bit-identical mesh and material (btf-core's `SplitMix64`, no global state).
 //!
 //! # The models
 //!

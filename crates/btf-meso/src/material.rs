@@ -6,8 +6,8 @@ pub use crate::models::isba::WoodAlbedo;
 pub use crate::models::pulli::KnitAlbedo;
 use crate::noise::fbm3;
 
-/// Linear RGB triple (sRGB primaries, D65 white).
-pub type Rgb = [f32; 3];
+/// Linear RGB triple (sRGB primaries, D65 white); defined in btf-core.
+pub use btf_core::Rgb;
 
 /// Spatially varying diffuse albedo, evaluated at a 3D point of the tile.
 ///

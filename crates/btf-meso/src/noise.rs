@@ -4,32 +4,24 @@
 //! same seed is bit-identical. Noise is periodic in x and y with an integer lattice period, so
 //! the tile repeats seamlessly.
 
-/// One step of splitmix64 (Steele, Lea and Flood 2014): advances `state` and returns 64 bits.
-pub(crate) fn splitmix64(state: &mut u64) -> u64 {
-    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    mix64(*state)
-}
+use btf_core::rng::mix64;
+use btf_core::rng::{SplitMix64, unit_f64};
 
-/// The splitmix64 finalizer: a bijective avalanche mix of 64 bits.
-pub(crate) fn mix64(mut z: u64) -> u64 {
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
-/// A small seeded generator (splitmix64 stream).
+/// A small seeded generator (a [`SplitMix64`] stream).
 #[derive(Debug, Clone)]
-pub(crate) struct Rng(u64);
+pub(crate) struct Rng(SplitMix64);
 
 impl Rng {
     /// A generator for `seed`, decorrelated per `stream` (e.g. one stream per model).
     pub(crate) fn new(seed: u64, stream: u64) -> Self {
-        Rng(mix64(seed ^ mix64(stream.wrapping_add(0x5EED))))
+        Rng(SplitMix64::new(mix64(
+            seed ^ mix64(stream.wrapping_add(0x5EED)),
+        )))
     }
 
     /// A uniform number in [0, 1).
     pub(crate) fn unit(&mut self) -> f64 {
-        (splitmix64(&mut self.0) >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+        self.0.uniform()
     }
 
     /// A uniform number in [a, b).
@@ -49,7 +41,7 @@ pub(crate) fn hash_unit(a: i64, b: i64, c: i64, seed: u64) -> f64 {
     h = mix64(h ^ (a as u64).wrapping_mul(0xE703_7ED1_A0B4_28DB));
     h = mix64(h ^ (b as u64).wrapping_mul(0x8EBC_6AF0_9C88_C6E3));
     h = mix64(h ^ (c as u64).wrapping_mul(0x5899_65CC_7537_4CC3));
-    (h >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    unit_f64(h)
 }
 
 /// Quintic fade `6t^5 - 15t^4 + 10t^3` (C2 at lattice points).
@@ -72,7 +64,6 @@ pub(crate) fn value_noise3(p: [f64; 3], cells: u32, seed: u64) -> f64 {
     let f = [fade(s[0] - i[0]), fade(s[1] - i[1]), fade(s[2] - i[2])];
     let (ix, iy, iz) = (i[0] as i64, i[1] as i64, i[2] as i64);
     let h0 = mix64(seed ^ 0xA076_1D64_78BD_642F);
-    let unit = |h: u64| (h >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
     let lerp = |a: f64, b: f64, t: f64| a + (b - a) * t;
     // corner[dz][dy][dx]
     let mut corner = [[[0.0f64; 2]; 2]; 2];
@@ -85,7 +76,7 @@ pub(crate) fn value_noise3(p: [f64; 3], cells: u32, seed: u64) -> f64 {
             for dz in 0..2 {
                 let c = iz + dz as i64;
                 corner[dz][dy][dx] =
-                    unit(mix64(h2 ^ (c as u64).wrapping_mul(0x5899_65CC_7537_4CC3)));
+                    unit_f64(mix64(h2 ^ (c as u64).wrapping_mul(0x5899_65CC_7537_4CC3)));
             }
         }
     }

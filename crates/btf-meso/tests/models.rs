@@ -4,10 +4,7 @@ use btf_meso::embedding::find_self_intersection;
 use btf_meso::height_field::{is_height_field, vertical_crossings};
 use btf_meso::models::{Model, ModelParams, RESOLUTION_RANGE, SHIPPED_RESOLUTIONS, build};
 use btf_meso::validate::validate;
-
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
+use glam::DVec3;
 
 #[test]
 fn every_model_validates_at_every_shipped_resolution() {
@@ -45,7 +42,7 @@ fn every_model_validates_at_every_shipped_resolution() {
                     let twin = (j % n) * m + i % n;
                     assert_eq!(tile.mesh.normals[v], tile.mesh.normals[twin]);
                     if i > 0 && i < n && j > 0 && j < n {
-                        let d = dot(tile.mesh.normals[v], geometric[v]);
+                        let d = DVec3::from(tile.mesh.normals[v]).dot(DVec3::from(geometric[v]));
                         assert!(
                             d >= 0.5 - 1e-12,
                             "{model} {n}: vertex {v} deviates, cos {d}"

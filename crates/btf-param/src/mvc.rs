@@ -9,9 +9,11 @@
 //! no triangle flips, whatever the 3D shape (folds and overhangs included).
 
 use btf_meso::Mesh;
-use faer::Mat;
-use faer::linalg::solvers::Solve;
-use faer::sparse::{SparseColMat, Triplet};
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::sparse::linalg::LuError;
+use faer::sparse::linalg::lu::{NumericLu, factorize_symbolic_lu};
+use faer::sparse::{SparseColMat, SparseColMatRef, Triplet};
+use faer::{Conj, Mat, MatMut, Par};
 
 use crate::ParamError;
 use crate::boundary::{boundary_loop, boundary_uv};
@@ -164,17 +166,13 @@ pub fn mean_value(mesh: &Mesh) -> Result<Parameterization, ParamError> {
             detail: format!("could not assemble the {m}x{m} matrix: {e:?}"),
         }
     })?;
-    // Sequential on purpose (process-wide, like the PCA codecs): faer's rayon-parallel sparse
-    // LU left the rayon pool about 1.7x slower for every later job of the process (measured:
-    // the reference BTF after `mean_value`, BENCHMARKS.md), and this system takes
-    // milliseconds either way.
-    faer::set_global_parallelism(faer::Par::Seq);
-    let lu = a.sp_lu();
-    if let Ok(lu) = &lu {
-        lu.solve_in_place(rhs.as_mut());
-    }
-    lu.map_err(|e| ParamError::SingularSystem {
-        detail: format!("sparse LU of the {m}x{m} matrix failed: {e}"),
+    // Sequential on purpose: faer's rayon-parallel sparse LU left the rayon pool about 1.7x
+    // slower for every later job of the process (measured: the reference BTF after
+    // `mean_value`, BENCHMARKS.md), and this system takes milliseconds either way.
+    sparse_lu_solve(a.as_ref(), rhs.as_mut(), Par::Seq).map_err(|e| {
+        ParamError::SingularSystem {
+            detail: format!("sparse LU of the {m}x{m} matrix failed: {e}"),
+        }
     })?;
     for (r, &v) in interior.iter().enumerate() {
         let p = [rhs[(r, 0)], rhs[(r, 1)]];
@@ -184,4 +182,32 @@ pub fn mean_value(mesh: &Mesh) -> Result<Parameterization, ParamError> {
         uv[v] = p;
     }
     Ok(Parameterization { uv })
+}
+
+/// Solves `a x = rhs` in place by faer's sparse LU (what `SparseColMat::sp_lu` and `solve` do)
+/// with the parallelism `par` given here instead of faer's process-wide setting.
+fn sparse_lu_solve(
+    a: SparseColMatRef<'_, usize, f64>,
+    rhs: MatMut<'_, f64>,
+    par: Par,
+) -> Result<(), LuError> {
+    let symbolic = factorize_symbolic_lu(a.symbolic(), Default::default())?;
+    let mut numeric = NumericLu::<usize, f64>::new();
+    let lu = symbolic.factorize_numeric_lu(
+        &mut numeric,
+        a,
+        par,
+        MemStack::new(&mut MemBuffer::try_new(
+            symbolic.factorize_numeric_lu_scratch::<f64>(par, Default::default()),
+        )?),
+        Default::default(),
+    )?;
+    let scratch = symbolic.solve_in_place_scratch::<f64>(rhs.ncols(), par);
+    lu.solve_in_place_with_conj(
+        Conj::No,
+        rhs,
+        par,
+        MemStack::new(&mut MemBuffer::new(scratch)),
+    );
+    Ok(())
 }

@@ -2,18 +2,19 @@
 //! Lambert, normalized Phong and multi-lobe Lafortune models with a per-texel albedo.
 //!
 //! All models are isotropic, so they need only the shading normal (no tangent frame).
+//! Lambert and normalized Phong are btf-core's [`btf_core::brdf`] (the one home of the
+//! formula, shared with the normal + diffuse codec and the GPU decoder); Lafortune lives here.
 //! Grazing guard: cosines are clamped to [0, 1], exponents must lie in [0, MAX_EXPONENT] and
 //! each specular lobe is clamped to MAX_LOBE, so every value is finite even at theta = 89.9°.
 
-use btf_meso::{Brdf, Rgb};
+use btf_core::Rgb;
+use btf_core::brdf as core;
+use btf_meso::Brdf;
 use glam::DVec3;
 
 use crate::error::{Result, SynthError};
 
-/// Largest allowed Phong / Lafortune exponent.
-pub const MAX_EXPONENT: f32 = 1.0e4;
-/// Largest value of one specular lobe term `pi * f_spec` (keeps results finite).
-pub const MAX_LOBE: f64 = 1.0e6;
+pub use btf_core::brdf::{MAX_EXPONENT, MAX_LOBE};
 
 /// Checks the parameters of a BRDF: finite colours and coefficients, exponents in [0, MAX_EXPONENT].
 pub fn validate(brdf: &Brdf) -> Result<()> {
@@ -54,12 +55,7 @@ pub fn validate(brdf: &Brdf) -> Result<()> {
 /// viewer) and `l` (towards the light). Returns 0 when `n.l <= 0`. Does not test `n.v`
 /// (visibility is the caller's business).
 pub fn value(brdf: &Brdf, albedo: Rgb, n: DVec3, v: DVec3, l: DVec3) -> Rgb {
-    let cos_l = n.dot(l).min(1.0);
-    if cos_l <= 0.0 {
-        return [0.0; 3];
-    }
-    let pf = pi_f(brdf, albedo, n, v, l);
-    pf.map(|c| (c * cos_l) as f32)
+    Shader::exact(brdf).value(albedo, n.dot(l), n.dot(v), l.dot(v))
 }
 
 /// `pi * f_r(v, l)` (no cosine), in f64, for unit vectors.
@@ -107,7 +103,7 @@ impl<'a> Shader<'a> {
             Brdf::Phong { exponent, .. } => {
                 let e = f64::from(exponent.clamp(0.0, MAX_EXPONENT));
                 if e > 0.0 {
-                    (LOBE_CUTOFF / ((e + 2.0) * 0.5)).powf(1.0 / e)
+                    (LOBE_CUTOFF / core::phong_norm(e)).powf(1.0 / e)
                 } else {
                     0.0
                 }
@@ -136,20 +132,22 @@ impl<'a> Shader<'a> {
         match self.brdf {
             Brdf::Lambert => a,
             Brdf::Phong { ks, exponent } => {
-                // r = reflection of l about n; r.v = 2 (n.l)(n.v) - l.v is symmetric in v, l.
-                let rv = (2.0 * nl * nv - lv).clamp(0.0, 1.0);
-                let lobe = if rv > self.rv_min {
-                    let e = f64::from(exponent.clamp(0.0, MAX_EXPONENT));
-                    let p = if self.int_exp > 0 {
-                        pow_int(rv, self.int_exp)
-                    } else {
-                        rv.powf(e)
-                    };
-                    ((e + 2.0) * 0.5 * p).min(MAX_LOBE)
-                } else {
+                let (ks, e) = (ks.map(f64::from), f64::from(*exponent));
+                if self.rv_min == 0.0 && self.int_exp == 0 {
+                    // Exact: btf-core's formula as it is.
+                    return core::phong_pi_f(a, ks, e, nl, nv, lv);
+                }
+                // Prepared: the same lobe, 0 under the cutoff, whole exponents by squaring
+                // (within a few ulps of `powf`; `shader_with_cutoff_matches_exact_values`).
+                let rv = core::mirror_cosine(nl, nv, lv);
+                let lobe = if rv <= self.rv_min {
                     0.0
+                } else if self.int_exp > 0 {
+                    (core::phong_norm(e) * pow_int(rv, self.int_exp)).min(MAX_LOBE)
+                } else {
+                    core::phong_lobe(rv, e)
                 };
-                [0, 1, 2].map(|c| a[c] + f64::from(ks[c]) * lobe)
+                [0, 1, 2].map(|c| a[c] + ks[c] * lobe)
             }
             Brdf::Lafortune { lobes } => {
                 let tangential = lv - nv * nl;
@@ -174,7 +172,7 @@ impl<'a> Shader<'a> {
     /// `pi f_r max(0, n.l)` from the dot products (0 when `n.l <= 0`), as [`value`] does.
     #[inline]
     pub fn value(&self, albedo: Rgb, nl: f64, nv: f64, lv: f64) -> Rgb {
-        let cos_l = nl.min(1.0);
+        let cos_l = core::cosine(nl);
         if cos_l <= 0.0 {
             return [0.0; 3];
         }

@@ -10,7 +10,7 @@
 //! output buffers are reused across views) and gives the values of the f64 per-pair loop
 //! (kept for indirect light and as the test oracle) within f32 rounding (relative 1e-5).
 
-use btf_meso::Rgb;
+use btf_core::Rgb;
 use glam::DVec3;
 use rayon::prelude::*;
 

@@ -82,6 +82,19 @@ pub enum SynthError {
         /// What a valid stream holds.
         expected: String,
     },
+    /// Push-pull filling of a view's holes failed (a non-finite defined value, a mask of the
+    /// wrong size).
+    #[error("cannot fill the holes of Flat-BTF view {view}: {source}")]
+    Fill {
+        /// The view.
+        view: usize,
+        /// The filler's error.
+        #[source]
+        source: btf_core::FillError,
+    },
+    /// A container of btf-core refused a shape or a length.
+    #[error(transparent)]
+    Shape(#[from] btf_core::ShapeError),
     /// The consumer callback of a streamed computation asked to stop.
     #[error("stopped by the consumer at view {view}: {message}")]
     Consumer {

@@ -11,8 +11,8 @@
 //! `btf_core::PushPull::fill_slice` (tested on random masks); children of weight 0 are
 //! skipped, which adds `0 · 0` fewer times and changes no sum.
 
-use btf_core::{FillError, PushPull, ShapeError};
-use btf_meso::Rgb;
+use btf_core::fill::push_axis;
+use btf_core::{FillError, PushPull, Rgb, ShapeError};
 use rayon::prelude::*;
 
 /// One coarse level of the pyramid (levels 1, 2, ... of [`PushPull`]).
@@ -56,25 +56,6 @@ pub struct PushPullPlan {
     mean_fallback: bool,
     /// Colour texels of all coarse levels together.
     buffer_len: usize,
-}
-
-/// Neighbour pair and fraction of fine texel `x` on an axis of `n` coarse texels (the
-/// `axis` of btf-core's push: fine `x` samples coarse coordinate `x/2 − 1/4`).
-fn axis(x: usize, n: usize, periodic: bool) -> (usize, usize, f32) {
-    let (i0, t) = if x.is_multiple_of(2) {
-        (x as isize / 2 - 1, 0.75)
-    } else {
-        (x as isize / 2, 0.25)
-    };
-    let n = n as isize;
-    let map = |i: isize| -> usize {
-        if periodic {
-            i.rem_euclid(n) as usize
-        } else {
-            i.clamp(0, n - 1) as usize
-        }
-    };
-    (map(i0), map(i0 + 1), t)
 }
 
 impl PushPullPlan {
@@ -181,8 +162,8 @@ impl PushPullPlan {
                     continue;
                 }
                 let (x, y) = (i % fw, i / fw);
-                let (x0, x1, tx) = axis(x, c.width, filler.periodic);
-                let (y0, y1, ty) = axis(y, c.height, filler.periodic);
+                let (x0, x1, tx) = push_axis(x, c.width, filler.periodic);
+                let (y0, y1, ty) = push_axis(y, c.height, filler.periodic);
                 let at = |cx: usize, cy: usize| (cy * c.width + cx) as u32;
                 list.push(PushTexel {
                     fine: i as u32,

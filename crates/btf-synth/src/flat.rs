@@ -7,9 +7,9 @@
 
 use btf_core::Direction;
 use btf_core::PushPull;
+use btf_core::Rgb;
 use btf_core::fill::Filler;
 use btf_core::tensor::ImageMask;
-use btf_meso::Rgb;
 use btf_param::GeometryImage;
 use glam::DVec3;
 use rayon::prelude::*;

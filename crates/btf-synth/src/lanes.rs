@@ -8,6 +8,11 @@
 //! agree within f32 rounding (relative 1e-5, tested). Whole Phong exponents are evaluated by
 //! repeated squaring as a fixed sequence of passes over the lanes (each pass one vector
 //! loop); other exponents call `powf` per lane.
+//!
+//! Deliberate copy: the loops below restate btf-core's normalized Phong
+//! ([`btf_core::brdf::phong`], the one home of the formula) inline, because a call per lane
+//! would keep the compiler from vectorizing them. `lanes_equal_the_core_phong` (in this
+//! module's tests) holds them to that function.
 
 use btf_meso::Brdf;
 
@@ -594,6 +599,73 @@ mod tests {
         assert!(compared > 20_000, "{compared}");
         // Lambert and Phong 40 (whole exponent) have a fused form; 12.5 and 0 do not.
         assert_eq!(fused_checked, 6);
+    }
+
+    /// The lanes' inline copy of normalized Phong (fused and pass forms) equals btf-core's one
+    /// function within f32 rounding plus the lobe cutoff.
+    #[test]
+    fn lanes_equal_the_core_phong() {
+        let mut rng = btf_core::rng::SplitMix64::new(3);
+        let n = 3000;
+        let nl: Vec<f32> = (0..n).map(|_| rng.range(-0.1, 1.05) as f32).collect();
+        let nv: Vec<f64> = (0..n).map(|_| rng.uniform()).collect();
+        let albedo: Vec<[f32; 3]> = (0..n)
+            .map(|_| [0.0; 3].map(|_: f32| rng.uniform() as f32))
+            .collect();
+        let samples: Vec<Sample> = (0..n)
+            .map(|j| Sample {
+                nv: nv[j],
+                albedo: albedo[j],
+                ..Sample::NONE
+            })
+            .collect();
+        let mut lanes = Lanes::default();
+        lanes.fill_from(&samples);
+        let s = lanes.slice(0..n);
+        let vis = vec![1.0f32; n];
+        let mut checked = 0;
+        for (ks, e) in [
+            ([0.0f32; 3], 1.0f32),
+            ([0.25, 0.5, 0.125], 40.0),
+            ([0.3; 3], 12.5),
+        ] {
+            let brdf = Brdf::Phong { ks, exponent: e };
+            let passes = BrdfLanes::new(&brdf);
+            for lv in [-0.3f32, 0.2, 0.9] {
+                let mut forms = vec![[vec![0.0; n], vec![0.0; n], vec![0.0; n]]];
+                let mut scratch = ShadeScratch::default();
+                let [a, b, c] = &mut forms[0];
+                passes.shade(&s, &nl, lv, &vis, &mut scratch, [a, b, c]);
+                if let Some(FusedBrdf::Phong(p)) = passes.fused() {
+                    forms.push([vec![0.0; n], vec![0.0; n], vec![0.0; n]]);
+                    let [a, b, c] = &mut forms[1];
+                    p.shade_lanes(&s, &nl, lv, &vis, &mut scratch, [a, b, c]);
+                }
+                for out in &forms {
+                    for j in 0..n {
+                        let want = btf_core::brdf::phong(
+                            albedo[j].map(f64::from),
+                            ks.map(f64::from),
+                            f64::from(e),
+                            f64::from(nl[j]),
+                            f64::from(nv[j] as f32),
+                            f64::from(lv),
+                        );
+                        for ch in 0..3 {
+                            let (got, want) = (f64::from(out[ch][j]), want[ch]);
+                            let tol = 2e-5 * want.abs().max(1e-3) + LOBE_CUTOFF;
+                            assert!(
+                                (got - want).abs() <= tol,
+                                "{ks:?} {e} {lv} {j}: {got} vs {want}"
+                            );
+                        }
+                    }
+                    checked += 1;
+                }
+            }
+        }
+        // Passes for all three, the fused loop for the whole exponents 1 and 40.
+        assert_eq!(checked, 9 + 6);
     }
 
     #[test]

@@ -90,6 +90,7 @@ mod direct;
 pub mod error;
 pub mod fill_view;
 pub mod flat;
+pub mod flat_pipeline;
 mod lanes;
 pub mod packed;
 pub mod parallel;

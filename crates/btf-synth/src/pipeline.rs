@@ -7,9 +7,9 @@
 //! with several reconstructions is converted to CIELAB once ([`lab_view`], [`compare_lab`]).
 //! CIELAB uses btf-core's libm-free cube root (`btf_core::cbrt_fast`).
 
+use btf_core::Rgb;
 use btf_core::color::{delta_e76, rgb_to_lab};
 use btf_core::stats::RunningStats;
-use btf_meso::Rgb;
 use rayon::prelude::*;
 
 use crate::error::{Result, SynthError};

@@ -1,7 +1,7 @@
 //! Reconstruction of BTF images from a Flat-BTF and a VDIM (report eq. 1):
 //! `BTF[v][l](i, j) = FBTF[v][l](VDIM_v(i, j))`, bilinear in parameter space with periodic wrap.
 
-use btf_meso::Rgb;
+use btf_core::Rgb;
 use rayon::prelude::*;
 
 use crate::error::{Result, SynthError};

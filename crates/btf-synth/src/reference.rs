@@ -5,7 +5,7 @@
 //! and reused for every light. Output block layout: light-major, then row, then column.
 
 use btf_core::Direction;
-use btf_meso::Rgb;
+use btf_core::Rgb;
 use glam::DVec3;
 use rayon::prelude::*;
 
@@ -304,8 +304,8 @@ pub fn reference_view_into(
 
 /// A deterministic per-view key of the indirect-light sample sequence.
 pub(crate) fn view_key(view: Direction) -> u64 {
-    let mut h = crate::scene::SplitMix(view.theta.to_bits() ^ view.phi.to_bits().rotate_left(29));
-    h.next_u64()
+    btf_core::rng::SplitMix64::new(view.theta.to_bits() ^ view.phi.to_bits().rotate_left(29))
+        .next_u64()
 }
 
 /// One view into `out`: the light-tiled kernel of [`crate::direct`] for direct light, the

@@ -4,7 +4,9 @@
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, MutexGuard};
 
-use btf_meso::{AlbedoSampler, Material, Mesh, Rgb};
+use btf_core::Rgb;
+use btf_core::rng::{GOLDEN_GAMMA, SplitMix64};
+use btf_meso::{AlbedoSampler, Material, Mesh};
 use glam::DVec3;
 use rayon::prelude::*;
 
@@ -228,7 +230,7 @@ impl Scene {
         if self.indirect.bounces == 0 {
             return [0.0; 3];
         }
-        let mut rng = SplitMix(self.indirect.seed ^ key.wrapping_mul(0x9E37_79B9_7F4A_7C15));
+        let mut rng = SplitMix64::new(self.indirect.seed ^ key.wrapping_mul(GOLDEN_GAMMA));
         let m = self.indirect.samples;
         let mut acc = [0.0f64; 3];
         for _ in 0..m {
@@ -247,9 +249,9 @@ impl Scene {
         v: DVec3,
         l: DVec3,
         depth: u32,
-        rng: &mut SplitMix,
+        rng: &mut SplitMix64,
     ) -> [f64; 3] {
-        let w = cosine_sample(p.shading_normal, rng.next_f64(), rng.next_f64());
+        let w = cosine_sample(p.shading_normal, rng.uniform(), rng.uniform());
         if p.geometric_normal.dot(w) <= 0.0 {
             return [0.0; 3];
         }
@@ -285,21 +287,4 @@ fn cosine_sample(n: DVec3, u1: f64, u2: f64) -> DVec3 {
     let phi = std::f64::consts::TAU * u2;
     let (t, b) = n.any_orthonormal_pair();
     (t * (r * phi.cos()) + b * (r * phi.sin()) + n * (1.0 - u1).max(0.0).sqrt()).normalize()
-}
-
-/// SplitMix64, a small deterministic generator.
-#[derive(Debug, Clone)]
-pub(crate) struct SplitMix(pub(crate) u64);
-
-impl SplitMix {
-    pub(crate) fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    pub(crate) fn next_f64(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
 }

@@ -74,12 +74,28 @@ fn fast_visibility_delta_e_is_small_on_a_box_scene() {
     );
     // Shadows are blurred by about one map texel: a thin band of shadow edges differs.
     assert!(e.de_mean < 1.0, "mean dE {}", e.de_mean);
-    assert!(e.de_mean > 0.0 || e.de_max == 0.0);
     let differ = a.iter().zip(&b).filter(|(x, y)| x != y).count();
     assert!(
         differ * 50 < a.len(),
         "{differ} of {} values differ",
         a.len()
+    );
+    // The fast mode really is another visibility (the box casts shadows the map resolves
+    // differently at their edges), and it changes visibility only: one sample per texel and no
+    // indirect light, so a value that differs is lit in one mode and black in the other.
+    assert!(
+        differ > 0,
+        "the shadow-map mode rendered exactly the exact mode"
+    );
+    let black = |x: &[f32; 3]| x.iter().all(|&c| c == 0.0);
+    let not_visibility = a
+        .iter()
+        .zip(&b)
+        .filter(|(x, y)| x != y && !black(x) && !black(y))
+        .count();
+    assert_eq!(
+        not_visibility, 0,
+        "{not_visibility} values differ between the modes with both lit"
     );
 }
 

@@ -6,15 +6,15 @@ use crate::tile::{TileArgs, parse_direction};
 use anyhow::{Context, Result, bail};
 use btf_core::io::{write_exr_rgb, write_png_gray};
 use btf_core::tensor::Image;
-use btf_core::{Direction, PushPull, RunningStats, delta_e76, rgb_to_lab};
+use btf_core::{Direction, RunningStats, delta_e76, rgb_to_lab};
 use btf_meso::Brdf;
 use btf_param::geometry_image::geometry_image;
 use btf_param::mvc::mean_value;
 use btf_synth::Scene;
-use btf_synth::flat::{fill_with, flat_btf};
+use btf_synth::flat_pipeline::FlatPipeline;
 use btf_synth::reconstruct::reconstruct_view;
 use btf_synth::reference::{ReferenceParams, reference_btf_all};
-use btf_synth::vdim::{VdimParams, vdim_view};
+use btf_synth::vdim::VdimParams;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -38,6 +38,10 @@ pub struct ExportArgs {
     /// Replace the model's BRDF: `lambert` (a Lambertian of the model's albedo) or `model`.
     #[arg(long, default_value = "model")]
     brdf: String,
+    /// Resolution of albedo.exr (default 4 N): fine enough that another renderer's bilinear
+    /// lookup of a fine procedural texture (Isba's wood) adds no visible resampling error.
+    #[arg(long, value_name = "PIXELS")]
+    albedo_resolution: Option<usize>,
     /// Output folder.
     #[arg(long)]
     out: PathBuf,
@@ -53,6 +57,10 @@ pub fn run(args: &ExportArgs) -> Result<()> {
     }
     if !(1..=16).contains(&args.spp) {
         bail!("invalid --spp {} (expected 1..=16)", args.spp);
+    }
+    let albedo_resolution = args.albedo_resolution.unwrap_or(4 * args.resolution);
+    if !(8..=8192).contains(&albedo_resolution) {
+        bail!("invalid --albedo-resolution {albedo_resolution} (expected 8..=8192)");
     }
     let mut tile = args.tile.load(96)?;
     match args.brdf.as_str() {
@@ -80,28 +88,17 @@ pub fn run(args: &ExportArgs) -> Result<()> {
     let t_reference = clock.elapsed().as_secs_f64();
 
     let clock = Instant::now();
-    let mut flat = Vec::new();
-    let mut filled = Vec::new();
-    let mut mask = Vec::new();
-    flat_btf(&scene, &gi, &[args.view], &[args.light], None, |v| {
-        flat = v.values.to_vec();
-        mask = v.mask.to_vec();
-        Ok::<(), std::convert::Infallible>(())
-    })?;
-    filled.clone_from(&flat);
-    fill_with(&PushPull::default(), &mut filled, &mask, n);
+    let vparams = VdimParams {
+        resolution: n,
+        samples_per_axis: args.spp,
+    };
+    let pipeline = FlatPipeline::new(&scene, &gi, &param.uv, &[args.light], vparams)?;
+    let (flat, filled) = pipeline.flat_view(args.view)?;
+    let mask = flat.mask;
     let t_flat = clock.elapsed().as_secs_f64();
 
     let clock = Instant::now();
-    let vdim = vdim_view(
-        &scene,
-        &param.uv,
-        args.view,
-        &VdimParams {
-            resolution: n,
-            samples_per_axis: args.spp,
-        },
-    )?;
+    let vdim = pipeline.vdim_view(args.view)?;
     let t_vdim = clock.elapsed().as_secs_f64();
     let reconstructed = reconstruct_view(&filled, n, &vdim.coords, n)?;
 
@@ -118,7 +115,26 @@ pub fn run(args: &ExportArgs) -> Result<()> {
         height: n,
         data,
     };
-    write_exr_rgb(staging.path("albedo.exr"), &image(gi.albedo.clone()))?;
+    let albedo = if albedo_resolution == n {
+        gi.albedo.clone()
+    } else {
+        geometry_image(
+            &tile.mesh,
+            &param,
+            &tile.material.albedo,
+            albedo_resolution,
+            2,
+        )?
+        .albedo
+    };
+    write_exr_rgb(
+        staging.path("albedo.exr"),
+        &Image {
+            width: albedo_resolution,
+            height: albedo_resolution,
+            data: albedo,
+        },
+    )?;
     write_exr_rgb(staging.path("reference.exr"), &image(reference))?;
     write_exr_rgb(staging.path("flat.exr"), &image(filled))?;
     let mask8: Vec<u8> = mask.iter().map(|&d| if d { 255 } else { 0 }).collect();
@@ -138,6 +154,7 @@ pub fn run(args: &ExportArgs) -> Result<()> {
         "view": [vt, vp],
         "light": [lt, lp],
         "resolution": n,
+        "albedo_resolution": albedo_resolution,
         "spp": args.spp,
         "brdf": args.brdf,
         "de_mean": de.mean(),

@@ -20,14 +20,14 @@ use super::setup::setup;
 use super::{Experiment, Job, JobContext};
 use anyhow::{Context, Result};
 use btf_codec::{Codec, EncodeInput};
-use btf_core::{Btf, BtfShape, Direction, ImageMask, Mask, PushPull, Sampling};
+use btf_core::Sampling;
 use btf_gpu::{
     Camera, FlatMaterial, Light, Mesh, Phong, RenderSettings, Renderer, VdimFormat, VdimTexture,
     render_cpu,
 };
-use btf_synth::flat::FlatBtfBuilder;
+use btf_synth::flat_pipeline::FlatPipeline;
 use btf_synth::packed::PackedVdim;
-use btf_synth::vdim::{VdimEncoding, VdimParams, vdim_view};
+use btf_synth::vdim::{VdimEncoding, VdimParams};
 use codec_normal_diffuse::{NormalDiffuse, NormalDiffuseParams, Specular};
 use indicatif::ProgressBar;
 use std::fmt::Write as _;
@@ -73,25 +73,18 @@ fn material(
     let s = setup(plan, job.model, rows)?;
     let views = plan.views.directions();
     let lights = plan.lights.directions();
-    let builder = FlatBtfBuilder::new(&s.scene, &s.gi, &lights)?;
-    let m = builder.resolution();
-    let mut values = Btf::zeros_f16(BtfShape::new(views.len(), lights.len(), m, m)?)?;
-    let mut mask = Mask::new(views.len(), m, m, false)?;
-    let filler = PushPull::default();
+    let vparams = VdimParams {
+        resolution: plan.resolution,
+        samples_per_axis: cfg.vdim_spp,
+    };
+    let pipeline = FlatPipeline::new(&s.scene, &s.gi, &s.param.uv, &lights, vparams)?;
     bar.set_length(views.len() as u64);
     bar.set_message("Flat-BTF");
     let clock = Instant::now();
-    for (vi, &v) in views.iter().enumerate() {
-        let data = builder.view(v)?;
-        let filled = builder.fill_push_pull(&data, &filler);
-        for l in 0..lights.len() {
-            let img =
-                btf_core::Image::from_data(m, m, filled[l * m * m..(l + 1) * m * m].to_vec())?;
-            values.set_slice(vi, l, &img)?;
-        }
-        mask.set_view_mask(vi, &ImageMask::from_bools(m, m, &data.mask)?)?;
+    let (values, mask) = pipeline.encode_flat(&views, |_, _, _| {
         bar.inc(1);
-    }
+        Ok(())
+    })?;
     rows.push(row(
         plan,
         job,
@@ -142,7 +135,7 @@ fn material(
         ks,
     ));
     let mat = FlatMaterial {
-        resolution: m,
+        resolution: pipeline.flat_resolution(),
         normals: maps.normals.clone(),
         diffuse: maps.albedo.clone(),
         specular: (ks > 0.0).then_some(Phong {
@@ -160,23 +153,14 @@ fn material(
     else {
         anyhow::bail!("the packed VDIM needs a grid sampling, got {}", cfg.packed);
     };
-    let vparams = VdimParams {
-        resolution: plan.resolution,
-        samples_per_axis: cfg.vdim_spp,
-    };
-    let r = vdim_view(
-        &s.scene,
-        &s.param.uv,
-        Direction::from_degrees(0.0, 0.0),
-        &vparams,
-    )?;
+    let r = pipeline.reference_indirection()?;
     let dirs = cfg.packed.directions();
     bar.set_length(dirs.len() as u64);
     bar.set_position(0);
     bar.set_message("VDIM");
     let mut maps_v = Vec::with_capacity(dirs.len());
     for &d in &dirs {
-        maps_v.push(vdim_view(&s.scene, &s.param.uv, d, &vparams)?);
+        maps_v.push(pipeline.vdim_view(d)?);
         bar.inc(1);
     }
     let enc = VdimEncoding::encode(&r, &maps_v)?;
@@ -358,6 +342,9 @@ impl Experiment for Gpu {
 mod tests {
     #[test]
     fn quick_run_renders_matches_the_cpu_reference_and_measures_fps() {
+        if !btf_gpu::test_support::gpu_or_skip() {
+            return;
+        }
         let (out, rows) = crate::runner::run_quick("gpu.toml");
         let get = |metric: &str| {
             rows.iter()

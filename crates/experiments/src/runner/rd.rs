@@ -20,18 +20,14 @@ use super::setup::setup;
 use super::{Experiment, Job, JobContext};
 use anyhow::{Context, Result};
 use btf_codec::{DynCodec, EncodeInput, view_len};
-use btf_core::Filler;
-use btf_core::{Btf, BtfShape, Direction, Image, ImageMask, Mask, PushPull, Storage};
-use btf_meso::Rgb;
-use btf_synth::fill_view::PushPullPlan;
-use btf_synth::flat::FlatBtfBuilder;
+use btf_core::{Btf, BtfShape, Direction, Image, Mask, Rgb};
+use btf_synth::SynthError;
+use btf_synth::flat_pipeline::{FlatDecoder, FlatPipeline};
 use btf_synth::pipeline::{ViewError, compare_view};
-use btf_synth::reconstruct::reconstruct_view;
 use btf_synth::reference::{ReferenceParams, Visibility, reference_view};
-use btf_synth::vdim::{VdimEncoding, VdimParams, vdim_view};
+use btf_synth::vdim::VdimParams;
 use btf_synth::vdim_store;
 use indicatif::ProgressBar;
-use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -68,15 +64,12 @@ struct Data {
     btf: Btf,
     fbtf: Btf,
     mask: Mask,
-    /// Unwrapped (s, t) per reference texel of every view, from the stored VDIM.
-    coords: Vec<Vec<[f64; 2]>>,
-    /// The mask read back from its stored form, per view (what a decoder re-fills with).
-    view_masks: Vec<ImageMask>,
+    /// The decode side, opened from the stored side information.
+    decoder: FlatDecoder,
     /// Stored VDIM plus stored mask.
-    vdim_bytes: usize,
+    side_bytes: usize,
     mask_bytes: usize,
     n: usize,
-    m: usize,
 }
 
 /// One evaluated point.
@@ -89,19 +82,10 @@ struct Point {
 }
 
 fn view_rgb(b: &Btf, v: usize) -> Vec<Rgb> {
-    let s = b.shape();
-    let len = view_len(s);
-    let start = v * len;
-    match b.storage() {
-        Storage::F32(d) => d[start..start + len]
-            .chunks_exact(3)
-            .map(|c| [c[0], c[1], c[2]])
-            .collect(),
-        Storage::F16(d) => d[start..start + len]
-            .chunks_exact(3)
-            .map(|c| [c[0].to_f32(), c[1].to_f32(), c[2].to_f32()])
-            .collect(),
-    }
+    b.view_f32(v)
+        .chunks_exact(3)
+        .map(|c| [c[0], c[1], c[2]])
+        .collect()
 }
 
 fn set_view(b: &mut Btf, v: usize, values: &[Rgb], size: usize) -> Result<()> {
@@ -121,11 +105,6 @@ fn build(cfg: &Rd, plan: &Plan, job: &Job, rows: &mut Vec<Row>, bar: &ProgressBa
     let n = plan.resolution;
     let views = plan.views.directions();
     let lights = plan.lights.directions();
-    let builder = FlatBtfBuilder::new(&s.scene, &s.gi, &lights)?;
-    let m = builder.resolution();
-    let mut btf = Btf::zeros_f16(BtfShape::new(views.len(), lights.len(), n, n)?)?;
-    let mut fbtf = Btf::zeros_f16(BtfShape::new(views.len(), lights.len(), m, m)?)?;
-    let mut mask = Mask::new(views.len(), m, m, false)?;
     let vparams = VdimParams {
         resolution: n,
         samples_per_axis: cfg.vdim_spp,
@@ -135,37 +114,21 @@ fn build(cfg: &Rd, plan: &Plan, job: &Job, rows: &mut Vec<Row>, bar: &ProgressBa
         samples_per_axis: plan.spp,
         visibility: Visibility::Exact,
     };
-    let r = vdim_view(
-        &s.scene,
-        &s.param.uv,
-        Direction::from_degrees(0.0, 0.0),
-        &vparams,
-    )?;
-    let filler = PushPull::default();
-    let mut maps = Vec::with_capacity(views.len());
+    let pipeline = FlatPipeline::new(&s.scene, &s.gi, &s.param.uv, &lights, vparams)?;
+    let mut btf = Btf::zeros_f16(BtfShape::new(views.len(), lights.len(), n, n)?)?;
     bar.set_length(views.len() as u64);
     bar.set_message("reference, Flat-BTF, VDIM");
     let clock = Instant::now();
-    for (vi, &v) in views.iter().enumerate() {
-        let reference = reference_view(&s.scene, v, &lights, &rparams)?;
-        set_view(&mut btf, vi, &reference.values, n)?;
-        let data = builder.view(v)?;
-        let filled = builder.fill_push_pull(&data, &filler);
-        set_view(&mut fbtf, vi, &filled, m)?;
-        mask.set_view_mask(vi, &ImageMask::from_bools(m, m, &data.mask)?)?;
-        maps.push(vdim_view(&s.scene, &s.param.uv, v, &vparams)?);
+    let encoded = pipeline.encode(&views, cfg.vdim, |vi| {
+        let reference = reference_view(&s.scene, views[vi], &lights, &rparams)?;
+        set_view(&mut btf, vi, &reference.values, n).map_err(|e| SynthError::Consumer {
+            view: vi,
+            message: e.to_string(),
+        })?;
         bar.inc(1);
-    }
-    let enc = VdimEncoding::encode(&r, &maps)?;
-    drop(maps);
-    let stored = vdim_store::store(&enc, cfg.vdim)?;
-    let back = vdim_store::load(&stored)?;
-    let coords = (0..views.len())
-        .map(|v| (0..n * n).map(|t| back.sample(v, t)).collect())
-        .collect();
-    let stored_mask = vdim_store::store_mask(&mask);
-    let mask_back = vdim_store::load_mask(&stored_mask)?;
-    let view_masks = (0..views.len()).map(|v| mask_back.view_mask(v)).collect();
+        Ok(())
+    })?;
+    let decoder = FlatDecoder::open(&encoded.side)?;
     let t = clock.elapsed().as_secs_f64();
     rows.push(row(
         plan,
@@ -180,14 +143,12 @@ fn build(cfg: &Rd, plan: &Plan, job: &Job, rows: &mut Vec<Row>, bar: &ProgressBa
         views,
         lights,
         btf,
-        fbtf,
-        mask,
-        coords,
-        view_masks,
-        vdim_bytes: stored.len() + stored_mask.len(),
-        mask_bytes: stored_mask.len(),
+        fbtf: encoded.fbtf,
+        mask: encoded.mask,
+        decoder,
+        side_bytes: encoded.side.bytes(),
+        mask_bytes: encoded.side.mask.len(),
         n,
-        m,
     })
 }
 
@@ -211,8 +172,8 @@ fn row(
     }
 }
 
-/// Decodes `decode(v)` for every view, reconstructs through the VDIM for Flat-BTF input, and
-/// compares with the reference.
+/// Decodes `decode(v)` for every view, re-fills and reconstructs through the VDIM for
+/// Flat-BTF input (the decode side, timed with decoding), and compares with the reference.
 fn measure(
     d: &Data,
     rep: Representation,
@@ -224,46 +185,17 @@ fn measure(
     };
     let mut buf = vec![0.0f32; view_len(shape)];
     let (mut decode_s, mut total, mut se, mut count) = (0.0, ViewError::empty(), 0.0f64, 0usize);
-    let nl = d.lights.len();
     for v in 0..d.views.len() {
         let clock = Instant::now();
         decode(v, &mut buf)?;
         let mut decoded: Vec<Rgb> = buf.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
         if rep == Representation::FbtfVdim {
-            // Masked values are "don't care" for codecs: the decoder side re-fills the holes
-            // from the stored mask before the bilinear lookups (push-pull, as at encode time).
-            let mask = &d.view_masks[v];
-            let defined: Vec<bool> = (0..d.m * d.m).map(|i| mask.get_index(i)).collect();
-            // One push-pull weight pyramid per view, applied to all its lights (btf-synth's
-            // PushPullPlan: the same arithmetic as btf-core's PushPull).
-            match PushPullPlan::new(&PushPull::default(), d.m, d.m, &defined) {
-                Ok(plan) => {
-                    let _ = plan.fill_slices(&mut decoded);
-                }
-                Err(_) => {
-                    let filler = PushPull::default();
-                    decoded.par_chunks_mut(d.m * d.m).for_each(|slice| {
-                        let _ = filler.fill_slice(d.m, d.m, slice, mask);
-                    });
-                }
-            }
+            d.decoder.refill(v, &mut decoded)?;
         }
         decode_s += clock.elapsed().as_secs_f64();
         let recon = match rep {
             Representation::Btf => decoded,
-            Representation::FbtfVdim => {
-                let mm = d.m * d.m;
-                let mut out = Vec::with_capacity(nl * d.n * d.n);
-                for l in 0..nl {
-                    out.extend(reconstruct_view(
-                        &decoded[l * mm..(l + 1) * mm],
-                        d.m,
-                        &d.coords[v],
-                        d.n,
-                    )?);
-                }
-                out
-            }
+            Representation::FbtfVdim => d.decoder.reconstruct(v, &decoded)?,
         };
         let reference = view_rgb(&d.btf, v);
         total.merge(&compare_view(&reference, &recon)?);
@@ -332,7 +264,7 @@ impl Experiment for Rd {
             "",
             Setting::new(),
             "vdim_bytes",
-            d.vdim_bytes as f64,
+            d.side_bytes as f64,
         ));
         rows.push(row(
             plan,
@@ -388,7 +320,7 @@ impl Experiment for Rd {
                         format!("codec {} ({key}) on {}", spec.name, rep.name())
                     })?;
                     let vdim = if rep == Representation::FbtfVdim {
-                        d.vdim_bytes
+                        d.side_bytes
                     } else {
                         0
                     };

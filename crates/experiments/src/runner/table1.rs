@@ -14,12 +14,12 @@ use super::schema::Plan;
 use super::setup::setup;
 use super::{Experiment, Job, JobContext};
 use anyhow::Result;
-use btf_core::{Direction, PushPull, Sampling};
+use btf_core::{Direction, Sampling};
 use btf_meso::Rgb;
-use btf_synth::flat::FlatBtfBuilder;
+use btf_synth::flat_pipeline::FlatPipeline;
 use btf_synth::pipeline::{ViewError, compare_view, reconstruct};
 use btf_synth::reference::{ReferenceParams, Visibility, reference_view};
-use btf_synth::vdim::{VdimParams, VdimView, vdim_view};
+use btf_synth::vdim::{VdimParams, VdimView};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::time::Instant;
@@ -95,16 +95,11 @@ impl Experiment for Table1 {
         };
 
         let clock = Instant::now();
-        let builder = FlatBtfBuilder::new(&s.scene, &s.gi, &lights)?;
+        let pipeline = FlatPipeline::new(&s.scene, &s.gi, &s.param.uv, &lights, vparams)?;
         timed("flat_setup", clock);
-        let m = builder.resolution();
+        let m = pipeline.flat_resolution();
         let clock = Instant::now();
-        let r = vdim_view(
-            &s.scene,
-            &s.param.uv,
-            Direction::from_degrees(0.0, 0.0),
-            &vparams,
-        )?;
+        let r = pipeline.reference_indirection()?;
         timed("vdim", clock);
 
         let fig_view = nearest(&plan.views, FIGURE_VIEW_DEG);
@@ -116,7 +111,6 @@ impl Experiment for Table1 {
         let mut fig: Option<FigureView> = None;
         let mut deltas: Vec<(usize, Vec<[f64; 2]>)> = Vec::new();
 
-        let filler = PushPull::default();
         let mut total = ViewError::empty();
         let mut per_ring: BTreeMap<i64, (f64, ViewError)> = BTreeMap::new();
         bar.set_length(views.len() as u64);
@@ -126,13 +120,13 @@ impl Experiment for Table1 {
             let reference = reference_view(&s.scene, v, &lights, &rparams)?;
             timed("reference", clock);
             let clock = Instant::now();
-            let data = builder.view(v)?;
+            let data = pipeline.builder().view(v)?;
             timed("flat", clock);
             let clock = Instant::now();
-            let filled = builder.fill_push_pull(&data, &filler);
+            let filled = pipeline.fill(&data)?;
             timed("fill", clock);
             let clock = Instant::now();
-            let vdim = vdim_view(&s.scene, &s.param.uv, v, &vparams)?;
+            let vdim = pipeline.vdim_view(v)?;
             timed("vdim", clock);
             let clock = Instant::now();
             let recon = reconstruct(&filled, m, &vdim, n, nl)?;

@@ -22,9 +22,10 @@ use super::schema::Plan;
 use super::setup::setup;
 use super::{Experiment, Job, JobContext};
 use anyhow::Result;
-use btf_core::{PushPull, rgb_to_lab};
-use btf_synth::flat::FlatBtfBuilder;
+use btf_core::rgb_to_lab;
+use btf_synth::flat_pipeline::FlatPipeline;
 use btf_synth::reference::{ReferenceParams, Visibility, reference_view};
+use btf_synth::vdim::VdimParams;
 use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::time::Instant;
@@ -167,20 +168,23 @@ impl Experiment for Table2 {
         // The Flat-BTF, view by view: filled (all views) and visible only.
         bar.set_message("Flat-BTF views");
         let clock = Instant::now();
-        let builder = FlatBtfBuilder::new(&s.scene, &s.gi, &lights)?;
+        let vparams = VdimParams {
+            resolution: plan.resolution,
+            samples_per_axis: 1,
+        };
+        let pipeline = FlatPipeline::new(&s.scene, &s.gi, &s.param.uv, &lights, vparams)?;
         stage.push(("fbtf", "flat_setup", clock.elapsed().as_secs_f64()));
-        let m = builder.resolution();
+        let m = pipeline.flat_resolution();
         let mm = m * m;
-        let filler = PushPull::default();
         let mut filled_acc = Coherency::new(mm, nl);
         let mut visible_acc = Coherency::new(mm, nl);
         let (mut t_flat, mut t_fill, mut t_acc) = (0.0, 0.0, 0.0);
         for &v in &views {
             let clock = Instant::now();
-            let data = builder.view(v)?;
+            let data = pipeline.builder().view(v)?;
             t_flat += clock.elapsed().as_secs_f64();
             let clock = Instant::now();
-            let filled = builder.fill_push_pull(&data, &filler);
+            let filled = pipeline.fill(&data)?;
             t_fill += clock.elapsed().as_secs_f64();
             let clock = Instant::now();
             // Lab once per value; push-pull never changes defined texels, so the visible

@@ -18,12 +18,12 @@ use super::schema::Plan;
 use super::setup::setup;
 use super::{Experiment, Job, JobContext};
 use anyhow::{Context, Result};
+use btf_core::Direction;
 use btf_core::io::linear_to_srgb8;
-use btf_core::{Direction, PushPull};
 use btf_meso::Rgb;
 use btf_synth::Scene;
-use btf_synth::flat::FlatBtfBuilder;
-use btf_synth::vdim::{VdimParams, vdim_view};
+use btf_synth::flat_pipeline::FlatPipeline;
+use btf_synth::vdim::VdimParams;
 use glam::DVec3;
 use image::ImageEncoder;
 use image::codecs::jpeg::JpegEncoder;
@@ -185,16 +185,13 @@ impl Experiment for Table3 {
         let views = plan.views.directions();
         let lights = plan.lights.directions();
         let clock = std::time::Instant::now();
+        let vparams = VdimParams {
+            resolution: n,
+            samples_per_axis: 1,
+        };
+        let pipeline = FlatPipeline::new(&s.scene, &s.gi, &s.param.uv, &lights, vparams)?;
         // R = VDIM of the normal view: which surface point each reference texel shows.
-        let r = vdim_view(
-            &s.scene,
-            &s.param.uv,
-            Direction::from_degrees(0.0, 0.0),
-            &VdimParams {
-                resolution: n,
-                samples_per_axis: 1,
-            },
-        )?;
+        let r = pipeline.reference_indirection()?;
         let ref1 = texel_of(self.texel1, n);
         let ref2 = texel_of(self.texel2, n);
         let st = r.coords[ref1.1 * n + ref1.0];
@@ -211,19 +208,17 @@ impl Experiment for Table3 {
         let clock = std::time::Instant::now();
         bar.set_length(views.len() as u64);
         bar.set_message("Flat-BTF views");
-        let builder = FlatBtfBuilder::new(&s.scene, &s.gi, &lights)?;
+        let builder = pipeline.builder();
         let mut fbtf: [Abrdf; 2] = std::array::from_fn(|_| Abrdf {
             values: Vec::new(),
             defined: Vec::new(),
         });
-        let filler = PushPull::default();
         let ks = [flat1.1 * m + flat1.0, flat2.1 * m + flat2.0];
         for v in &views {
             let texels = [builder.texel(*v, ks[0])?, builder.texel(*v, ks[1])?];
             // Push-pull needs the whole view: computed only where a chosen texel is undefined.
             let filled = if texels.iter().any(|(d, _)| !d) {
-                let data = builder.view(*v)?;
-                Some(builder.fill_push_pull(&data, &filler))
+                Some(pipeline.flat_view(*v)?.1)
             } else {
                 None
             };
