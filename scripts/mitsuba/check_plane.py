@@ -206,23 +206,32 @@ def check_box(tmp: Path, results: dict) -> None:
     # (black) spans x in [0.75 - h tan45, 0.75]: top right edge shifted by -h.
     row = stack[views.index((45, 0)), 0, RES // 2, :, 0]
     x = (np.arange(RES) + 0.5) / RES
-    dark = x[row < 0.5 * albedo]
-    band = (float(dark.min()) - 0.5 / RES, float(dark.max()) + 0.5 / RES)
-    results["box_wall_band_view45"] = band
-    check(
+
+    def dark_band(key: str, name: str, what: str, dark, edge: float) -> None:
+        """Checks that the dark pixels `dark` span x in [edge - h, edge] within a pixel."""
+        band = (float(dark.min()) - 0.5 / RES, float(dark.max()) + 0.5 / RES)
+        results[key] = band
+        check(
+            name,
+            abs(band[0] - (edge - h)) <= 1.0 / RES and abs(band[1] - edge) <= 1.0 / RES,
+            f"{what} x in [{band[0]:.4f}, {band[1]:.4f}], expected [{edge - h:.4f}, {edge:.4f}]",
+        )
+
+    dark_band(
+        "box_wall_band_view45",
         "box top shifted by h tan(theta_v)",
-        abs(band[0] - (hi[0] - h)) <= 1.0 / RES and abs(band[1] - hi[0]) <= 1.0 / RES,
-        f"dark wall band x in [{band[0]:.4f}, {band[1]:.4f}], expected [{hi[0] - h:.4f}, {hi[0]:.4f}]",
+        "dark wall band",
+        x[row < 0.5 * albedo],
+        hi[0],
     )
     # Shadow: zenith view, light (45, 0): floor x in [0.25 - h tan45, 0.25] is shadowed.
     row = stack[0, lights.index((45, 0)), RES // 2, :, 0]
-    dark = x[row < 0.5 * albedo * math.cos(math.radians(45))]
-    band = (float(dark.min()) - 0.5 / RES, float(dark.max()) + 0.5 / RES)
-    results["box_shadow_band_light45"] = band
-    check(
+    dark_band(
+        "box_shadow_band_light45",
         "box shadow h tan(theta_l) wide",
-        abs(band[0] - (lo[0] - h)) <= 1.0 / RES and abs(band[1] - lo[0]) <= 1.0 / RES,
-        f"shadow band x in [{band[0]:.4f}, {band[1]:.4f}], expected [{lo[0] - h:.4f}, {lo[0]:.4f}]",
+        "shadow band",
+        x[row < 0.5 * albedo * math.cos(math.radians(45))],
+        lo[0],
     )
     results["box_tile_copies"] = info["tile_copies"]
 

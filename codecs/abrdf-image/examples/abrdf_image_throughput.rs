@@ -1,49 +1,26 @@
 //! Encode and decode throughput of `abrdf-image`: `cargo run --release -p codec-abrdf-image --example abrdf_image_throughput
 //! -- [views lights rows cols] [png8|png16|jpeg] [k]` (default 81 81 64 64 png8 16).
 
-use btf_codec::{Codec, EncodeInput, decode_all, fixtures};
-use btf_core::BtfShape;
+use btf_codec::Codec;
+use btf_codec::conformance::bench::{Args, measure};
 use codec_abrdf_image::{AbrdfImage, AbrdfImageParams, Format};
-use std::time::Instant;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let dim = |i: usize, d: usize| args.get(i).and_then(|s| s.parse().ok()).unwrap_or(d);
-    let shape = BtfShape::new(dim(0, 81), dim(1, 81), dim(2, 64), dim(3, 64))?;
-    let format = match args.get(4).map(String::as_str) {
+    let args = Args::from_env()?;
+    let format = match args.option(0) {
         Some("png16") => Format::Png16,
         Some("jpeg") => Format::Jpeg,
         _ => Format::Png8,
     };
-    let k = dim(5, 16) as u32;
-    let t = Instant::now();
-    let f = fixtures::smooth(shape);
-    println!(
-        "fixture {shape:?} built in {:.2} s",
-        t.elapsed().as_secs_f64()
-    );
-    let input = EncodeInput::new(&f.values, &f.views, &f.lights)?;
+    let k = args.number(1, 16)?;
     let codec = AbrdfImage::new(AbrdfImageParams {
         format,
         texels_per_image: k,
         ..Default::default()
     })?;
-    let mb = (shape.values() * 4) as f64 / 1e6;
-    let t = Instant::now();
-    let stream = codec.encode(&input)?;
-    let enc = t.elapsed().as_secs_f64();
-    let t = Instant::now();
-    let decoded = AbrdfImage::open(&stream)?;
-    let open = t.elapsed().as_secs_f64();
-    let t = Instant::now();
-    let back = decode_all(decoded.as_ref())?;
-    let dec = t.elapsed().as_secs_f64();
-    drop(back);
     println!(
-        "abrdf-image {format:?} k={k}: {} bytes; encode {enc:.2} s ({:.0} MB/s of f32 input); open {open:.2} s; decode all views {dec:.2} s ({:.0} MB/s)",
-        stream.len(),
-        mb / enc,
-        mb / dec
+        "abrdf-image {format:?} k={k}: {}",
+        measure(&codec, args.shape)?
     );
     Ok(())
 }

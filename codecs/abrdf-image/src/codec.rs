@@ -111,9 +111,8 @@ impl AbrdfImage {
         }
         let (w, h) = (blk.width as u32, blk.height as u32);
         let mut out = Vec::new();
-        let backend = |e: image::ImageError| CodecError::Backend {
-            codec: NAME.to_string(),
-            message: format!("encoding a {w} × {h} image: {e}"),
+        let backend = |e: image::ImageError| {
+            CodecError::backend(NAME, format!("encoding a {w} × {h} image"), e)
         };
         match self.params.format {
             Format::Png8 | Format::Png16 => {
@@ -227,26 +226,14 @@ impl Codec for AbrdfImage {
         }
         r.finish("abrdf-image payload")?;
         let pixels = match format {
-            Format::Png16 => Pixels::U16(
-                blocks
-                    .par_iter()
-                    .zip(&files)
-                    .enumerate()
-                    .map(|(i, (b, f))| {
-                        decode_file(i, b, f, format).map(|p| p.into_rgb16().into_raw())
-                    })
-                    .collect::<Result<_>>()?,
-            ),
-            Format::Png8 | Format::Jpeg => Pixels::U8(
-                blocks
-                    .par_iter()
-                    .zip(&files)
-                    .enumerate()
-                    .map(|(i, (b, f))| {
-                        decode_file(i, b, f, format).map(|p| p.into_rgb8().into_raw())
-                    })
-                    .collect::<Result<_>>()?,
-            ),
+            Format::Png16 => Pixels::U16(decode_files(&blocks, &files, format, |p| {
+                p.into_rgb16().into_raw()
+            })?),
+            Format::Png8 | Format::Jpeg => {
+                Pixels::U8(decode_files(&blocks, &files, format, |p| {
+                    p.into_rgb8().into_raw()
+                })?)
+            }
         };
         Ok(Box::new(AbrdfDecoded {
             shape,
@@ -259,6 +246,21 @@ impl Codec for AbrdfImage {
 }
 
 /// Decodes image `index` of a payload and checks its size and colour type.
+/// Decodes the image files of `blocks` in parallel, each to its raw samples by `raw`.
+fn decode_files<T: Send>(
+    blocks: &[Block],
+    files: &[&[u8]],
+    format: Format,
+    raw: fn(image::DynamicImage) -> Vec<T>,
+) -> Result<Vec<Vec<T>>> {
+    blocks
+        .par_iter()
+        .zip(files)
+        .enumerate()
+        .map(|(i, (b, f))| decode_file(i, b, f, format).map(raw))
+        .collect()
+}
+
 fn decode_file(
     index: usize,
     blk: &Block,

@@ -1,9 +1,9 @@
 //! Conformance and must-show tests of the `abrdf-image` codec.
 
-use btf_codec::conformance::{Extreme, Kit, Promise, fuzz_payload};
+use btf_codec::conformance::{Extreme, Kit, Promise, fuzz_payload, fuzz_shape};
 use btf_codec::fixtures::{self, Fixture};
 use btf_codec::stream::read_container;
-use btf_codec::{Codec, EncodeInput, compare};
+use btf_codec::{Codec, compare};
 use btf_core::BtfShape;
 use btf_core::color::{srgb_decode, srgb_encode};
 use btf_core::rng::SplitMix64;
@@ -20,11 +20,7 @@ fn codec(format: Format, quality: u32, k: u32) -> AbrdfImage {
 }
 
 fn encode(c: &AbrdfImage, f: &Fixture) -> Vec<u8> {
-    let mut input = EncodeInput::new(&f.values, &f.views, &f.lights).unwrap();
-    if let Some(m) = &f.mask {
-        input = input.with_mask(m).unwrap();
-    }
-    c.encode(&input).unwrap()
+    c.encode(&f.input().unwrap()).unwrap()
 }
 
 const BAD: &[(&str, &str)] = &[
@@ -232,13 +228,7 @@ fn random_and_mutated_payloads_never_panic() {
     let mut rng = SplitMix64::new(9);
     let (mut parsed, mut tried) = (0, 0);
     for dims in [0x55u8, 0xFF, 0x1B] {
-        let s = BtfShape::new(
-            1 + (dims & 3) as usize,
-            1 + ((dims >> 2) & 3) as usize,
-            1 + ((dims >> 4) & 3) as usize,
-            1 + ((dims >> 6) & 3) as usize,
-        )
-        .unwrap();
+        let s = fuzz_shape(dims);
         for format in [Format::Png8, Format::Png16, Format::Jpeg] {
             let stream = encode(&codec(format, 80, 2), &fixtures::smooth(s));
             let (_, payload) = read_container(&stream).unwrap();

@@ -66,10 +66,8 @@ pub fn write(
         Precision::F16 => 0,
         Precision::F32 => 1,
     });
-    for d in views.iter().chain(lights) {
-        out.f32(d.theta as f32);
-        out.f32(d.phi as f32);
-    }
+    out.directions(views);
+    out.directions(lights);
     let scales: Vec<f32> = units.iter().map(|u| u.scale).collect();
     out.f32s(&scales);
     let mut values = Vec::with_capacity(units.len() * values_per_unit(lobes));
@@ -86,16 +84,6 @@ pub fn write(
     }
 }
 
-fn directions(r: &mut ByteReader<'_>, n: usize, what: &'static str) -> Result<Vec<Direction>> {
-    let a = r.f32s(n.saturating_mul(2), what)?;
-    Ok(a.chunks_exact(2)
-        .map(|p| Direction {
-            theta: f64::from(p[0]),
-            phi: f64::from(p[1]),
-        })
-        .collect())
-}
-
 /// Parses and checks a payload of values of `shape`.
 pub fn read(shape: BtfShape, payload: &[u8]) -> Result<Payload> {
     let mut r = ByteReader::new(payload);
@@ -103,30 +91,18 @@ pub fn read(shape: BtfShape, payload: &[u8]) -> Result<Payload> {
     if !(1..=MAX_LOBES).contains(&lobes) {
         return Err(CodecError::corrupt("lafortune lobe count", lobes, "1..=3"));
     }
-    let fit = match r.u8("lafortune fit mode")? {
-        0 => FitMode::All,
-        1 => FitMode::PerView,
-        x => {
-            return Err(CodecError::corrupt(
-                "lafortune fit mode",
-                x,
-                "0 (all) or 1 (per-view)",
-            ));
-        }
-    };
-    let precision = match r.u8("lafortune precision")? {
-        0 => Precision::F16,
-        1 => Precision::F32,
-        x => {
-            return Err(CodecError::corrupt(
-                "lafortune precision",
-                x,
-                "0 (f16) or 1 (f32)",
-            ));
-        }
-    };
-    let views = directions(&mut r, shape.views, "lafortune view directions")?;
-    let lights = directions(&mut r, shape.lights, "lafortune light directions")?;
+    let fit = r.choice(
+        "lafortune fit mode",
+        &[FitMode::All, FitMode::PerView],
+        "0 (all) or 1 (per-view)",
+    )?;
+    let precision = r.choice(
+        "lafortune precision",
+        &[Precision::F16, Precision::F32],
+        "0 (f16) or 1 (f32)",
+    )?;
+    let views = r.directions(shape.views, "lafortune view directions")?;
+    let lights = r.directions(shape.lights, "lafortune light directions")?;
     let units = match fit {
         FitMode::All => shape.slice_texels(),
         FitMode::PerView => shape.views.saturating_mul(shape.slice_texels()),

@@ -83,15 +83,9 @@ mod tests {
     use super::*;
 
     fn angle_deg(a: [f64; 3], b: [f32; 3]) -> f64 {
-        let b = b.map(f64::from);
-        let c = [
-            a[1] * b[2] - a[2] * b[1],
-            a[2] * b[0] - a[0] * b[2],
-            a[0] * b[1] - a[1] * b[0],
-        ];
-        let s = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
-        s.atan2(a[0] * b[0] + a[1] * b[1] + a[2] * b[2])
-            .to_degrees()
+        // atan2 of |a×b| and a·b: accurate for small angles, unlike acos.
+        let (a, b) = (glam::DVec3::from(a), glam::DVec3::from(b.map(f64::from)));
+        a.cross(b).length().atan2(a.dot(b)).to_degrees()
     }
 
     #[test]

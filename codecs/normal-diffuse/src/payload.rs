@@ -82,7 +82,7 @@ fn read_values(
     }
 }
 
-/// What [`write`] stores for each texel.
+/// What [`write()`] stores for each texel.
 #[derive(Debug, Clone, Copy)]
 pub struct Encoded<'a> {
     /// Octahedral codes of the normals.
@@ -104,10 +104,8 @@ pub fn write(w: &mut ByteWriter, views: &[Direction], lights: &[Direction], e: &
         Precision::Srgb8 => 1,
     });
     w.f32(e.specular.map_or(0.0, |s| s.1));
-    for d in views.iter().chain(lights) {
-        w.f32(d.theta as f32);
-        w.f32(d.phi as f32);
-    }
+    w.directions(views);
+    w.directions(lights);
     for q in e.normals {
         w.u16(q[0]);
         w.u16(q[1]);
@@ -117,16 +115,6 @@ pub fn write(w: &mut ByteWriter, views: &[Direction], lights: &[Direction], e: &
     if let Some((ks, _)) = e.specular {
         write_values(w, ks, e.precision);
     }
-}
-
-fn directions(r: &mut ByteReader<'_>, n: usize, what: &'static str) -> Result<Vec<Direction>> {
-    let a = r.f32s(2 * n, what)?;
-    Ok(a.chunks_exact(2)
-        .map(|p| Direction {
-            theta: f64::from(p[0]),
-            phi: f64::from(p[1]),
-        })
-        .collect())
 }
 
 /// Parses a payload of values of `shape` (every count comes from the shape, every length is
@@ -168,8 +156,8 @@ pub fn parse(shape: BtfShape, payload: &[u8]) -> Result<Parsed> {
             "0 without specular",
         ));
     }
-    let views = directions(&mut r, shape.views, "view directions")?;
-    let lights = directions(&mut r, shape.lights, "light directions")?;
+    let views = r.directions(shape.views, "view directions")?;
+    let lights = r.directions(shape.lights, "light directions")?;
     let n = shape.slice_texels();
     let codes = r.take(n.saturating_mul(4), "normals")?;
     let normals = codes

@@ -9,7 +9,7 @@ use btf_codec::{Codec, CodecError, Decoded, EncodeInput, Result};
 use btf_core::BtfShape;
 use codec_pca_view::Precision;
 use codec_pca_view::linalg::reconstruct_view;
-use codec_pca_view::store::{read_vector, write_vector};
+use codec_pca_view::store::{read_header, read_vector, write_vector};
 use faer::Mat;
 
 /// Payload format version written and accepted.
@@ -87,14 +87,11 @@ impl Codec for PcaGlobal {
 
     fn decode_payload(shape: BtfShape, payload: &[u8]) -> Result<Box<dyn Decoded>> {
         let mut r = ByteReader::new(payload);
-        let format = r.u8("pca-global format")?;
-        if format != FORMAT {
-            return Err(CodecError::corrupt("pca-global format", format, FORMAT));
-        }
-        let tag = r.u8("pca-global precision")?;
-        let p = Precision::from_tag(tag).ok_or_else(|| {
-            CodecError::corrupt("pca-global precision", tag, "0 (f32) or 1 (f16)")
-        })?;
+        let p = read_header(
+            &mut r,
+            FORMAT,
+            ["pca-global format", "pca-global precision"],
+        )?;
         let (n, d, views) = (shape.slice_texels(), 3 * shape.lights, shape.views);
         let cols = views.saturating_mul(d);
         let kmax = n.min(cols).min(MAX_COMPONENTS) as u32;
@@ -181,23 +178,7 @@ impl Decoded for PcaGlobalDecoded {
 
     fn decode_view(&self, v: usize, out: &mut [f32]) -> Result<()> {
         let s = self.shape;
-        if v >= s.views {
-            return Err(btf_core::ShapeError::OutOfRange {
-                what: "view",
-                index: v,
-                len: s.views,
-            }
-            .into());
-        }
-        let len = btf_codec::view_len(s);
-        if out.len() != len {
-            return Err(btf_core::ShapeError::Length {
-                what: "decoded view buffer",
-                found: out.len(),
-                expected: len,
-            }
-            .into());
-        }
+        btf_codec::check_view_buffer(s, v, out)?;
         let d = 3 * s.lights;
         let mut scratch = Vec::new();
         reconstruct_view(

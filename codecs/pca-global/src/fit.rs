@@ -10,7 +10,7 @@
 //! view order, so the result is deterministic for a seed whatever the number of threads.
 
 use btf_codec::EncodeInput;
-use btf_codec::rng::SplitMix64;
+use btf_core::rng::SplitMix64;
 use codec_pca_view::MaskMode;
 use codec_pca_view::linalg::{
     LinalgError, center_rows, centered_view_rows, fix_signs, orthonormalize, row_mean, thin_svd_u,

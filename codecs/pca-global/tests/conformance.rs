@@ -1,6 +1,6 @@
 //! The shared conformance kit on the main settings of `pca-global`.
 
-use btf_codec::conformance::{Extreme, Kit, Promise};
+use btf_codec::conformance::{Extreme, Kit, Promise, random_payloads};
 use codec_pca_global::{PcaGlobal, PcaGlobalParams};
 use codec_pca_view::{MaskMode, Precision};
 
@@ -59,44 +59,26 @@ fn conformance_few_components_no_power_iterations() {
 
 #[test]
 fn conformance_fill_f16() {
-    // fill uses the kit's 1e3 garbage at undefined texels as data, by design: only finiteness is
-    // promised on the masked fixture, so the promise is checked by hand on the smooth one.
     let p = PcaGlobalParams {
         mask: MaskMode::Fill,
         ..Default::default()
     };
-    // The extremes carry no mask, so there fill fits like weighted (measured ≤ 2.1e-4 × rms).
+    // fill uses the kit's 1e3 garbage at undefined texels as data, by design: only finiteness is
+    // promised on the masked fixture. The smooth fixture and the extremes carry no mask, so
+    // there fill fits like weighted (measured ≤ 2.1e-4 × rms).
     let report = Kit::<PcaGlobal>::new(p)
-        .promise(Promise::Finite)
-        .extreme(Extreme::Constant, Promise::RelativeRmse(0.01))
-        .extreme(Extreme::Range, Promise::RelativeRmse(0.01))
-        .extreme(Extreme::RankK, Promise::RelativeRmse(0.01))
+        .promise(Promise::RelativeRmse(0.01))
+        .masked_promise(Promise::Finite)
         .run();
     println!("{report}");
-    let smooth = &report.cases[0];
-    assert!(
-        smooth.error.rmse < 0.01 * smooth.error.rms_reference,
-        "{report}"
-    );
 }
 
 #[test]
 fn fuzzed_payloads_never_panic() {
-    let mut rng = btf_codec::rng::SplitMix64::new(12);
-    let mut parsed = 0;
-    for i in 0..400usize {
-        // Odd i: random lengths; even i: the exact length of a 1×1×1×1 f32 stream with k = 1
-        // (1 shape byte + 6 header bytes + mean 12 + basis 12 + weight 4), random values.
-        let len = if i % 2 == 1 { i } else { 35 };
-        let mut data: Vec<u8> = (0..len).map(|_| (rng.next_u64() % 64) as u8).collect();
-        if len > 7 {
-            data[0] = 0;
-            data[1] = 1;
-            data[2] = 0;
-            data[3..7].copy_from_slice(&1u32.to_le_bytes());
-        }
-        parsed += usize::from(btf_codec::conformance::fuzz_payload::<PcaGlobal>(&data));
-    }
+    // Odd tries: random lengths; even tries: the exact length of a 1×1×1×1 f32 stream with
+    // k = 1 (1 shape byte + 6 header bytes + mean 12 + basis 12 + weight 4), random values
+    // after the header: shape 1 × 1 × 1 × 1, format 1, f32, k = 1.
+    let parsed = random_payloads::<PcaGlobal>(12, 400, 35, &[0, 1, 0, 1, 0, 0, 0]);
     println!("{parsed} of 400 random payloads parsed");
     assert!(parsed >= 150, "{parsed}");
 }

@@ -1,9 +1,9 @@
 //! Must-show: the rank-k fixture is reproduced within 1e-5 with k components (f32); the
 //! randomized error against the exact truncated SVD; seeds; masks.
 
-use btf_codec::rng::SplitMix64;
 use btf_codec::{Codec, EncodeInput, compare, fixtures};
-use btf_core::{Btf, BtfShape, Mask};
+use btf_core::rng::SplitMix64;
+use btf_core::{Btf, BtfShape};
 use codec_pca_global::{PcaGlobal, PcaGlobalParams};
 use codec_pca_view::{MaskMode, Precision};
 use faer::Mat;
@@ -24,14 +24,10 @@ fn rank_k_fixture_is_reproduced_with_k_components() {
     let shape = BtfShape::new(4, 5, 8, 8).unwrap();
     for k in [1, 4, 9] {
         let f = fixtures::rank_k(shape, k, 77);
-        let input = EncodeInput::new(&f.values, &f.views, &f.lights).unwrap();
         for (p, q) in [(8, 2), (0, 0)] {
-            let c = PcaGlobal::new(params(k, p, q)).unwrap();
-            let e = compare(
-                &f.values,
-                &PcaGlobal::decode(&c.encode(&input).unwrap()).unwrap(),
-                None,
-            );
+            let e = f
+                .error_of(&PcaGlobal::new(params(k, p, q)).unwrap())
+                .unwrap();
             println!("rank {k}, p {p}, q {q}: max_abs {:.3e}", e.max_abs);
             assert!(e.max_abs < 1e-5, "rank {k} p {p} q {q}: {}", e.max_abs);
         }
@@ -116,20 +112,9 @@ fn seeds_change_the_stream_but_not_an_exact_fit() {
 fn weighted_mask_fits_defined_views_by_least_squares() {
     let shape = BtfShape::new(4, 4, 6, 6).unwrap();
     let mut f = fixtures::rank_k(shape, 2, 21);
-    let mut mask = Mask::for_shape(&shape, true).unwrap();
     // Texels (r, 1) undefined in views 1 and 2, with garbage there.
-    for r in 0..6 {
-        for v in [1, 2] {
-            mask.set(v, r, 1, false);
-            for l in 0..shape.lights {
-                f.values.set(v, l, r, 1, [500.0; 3]);
-            }
-        }
-    }
-    let input = EncodeInput::new(&f.values, &f.views, &f.lights)
-        .unwrap()
-        .with_mask(&mask)
-        .unwrap();
+    f.mask_out(|v, _, c| c == 1 && (v == 1 || v == 2), 500.0);
+    let (input, mask) = (f.input().unwrap(), f.mask.as_ref());
     let mut errors = Vec::new();
     for em in [0, 1, 2, 8] {
         let c = PcaGlobal::new(PcaGlobalParams {
@@ -138,7 +123,7 @@ fn weighted_mask_fits_defined_views_by_least_squares() {
         })
         .unwrap();
         let d = PcaGlobal::decode(&c.encode(&input).unwrap()).unwrap();
-        let e = compare(&f.values, &d, Some(&mask));
+        let e = compare(&f.values, &d, mask);
         println!(
             "weighted, 12 of 144 texel-views undefined, {em} EM rounds: max_abs {:.3e}",
             e.max_abs
@@ -153,7 +138,7 @@ fn weighted_mask_fits_defined_views_by_least_squares() {
     })
     .unwrap();
     let d = PcaGlobal::decode(&fill.encode(&input).unwrap()).unwrap();
-    assert!(compare(&f.values, &d, Some(&mask)).max_abs > 1e-2);
+    assert!(compare(&f.values, &d, mask).max_abs > 1e-2);
 }
 
 #[test]
@@ -161,11 +146,7 @@ fn input_that_overflows_the_f32_products_is_an_error() {
     let shape = BtfShape::new(2, 3, 4, 5).unwrap();
     let mut f = fixtures::smooth(shape);
     f.values.set(1, 2, 3, 4, [3e38, -3e38, 3e38]);
-    let input = EncodeInput::new(&f.values, &f.views, &f.lights).unwrap();
     let c = PcaGlobal::new(params(2, 4, 1)).unwrap();
-    let e = c.encode(&input).unwrap_err();
-    assert!(
-        e.to_string().contains("pca-global") && e.to_string().contains("non-finite"),
-        "{e}"
-    );
+    let e = c.encode(&f.input().unwrap()).unwrap_err().to_string();
+    assert!(e.contains("pca-global") && e.contains("non-finite"), "{e}");
 }

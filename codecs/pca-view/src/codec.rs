@@ -4,7 +4,7 @@ use crate::linalg::{
     LinalgError, centered_view_rows, gram, project, reconstruct_view, to_f32, top_eigen, view_mean,
 };
 use crate::params::{MaskMode, PcaViewParams, Precision};
-use crate::store::{read_vector, write_vector};
+use crate::store::{read_header, read_vector, write_vector};
 use btf_codec::stream::{ByteReader, ByteWriter, MAX_DIM};
 use btf_codec::{Codec, CodecError, Decoded, EncodeInput, Result};
 use btf_core::BtfShape;
@@ -113,13 +113,7 @@ impl Codec for PcaView {
 
     fn decode_payload(shape: BtfShape, payload: &[u8]) -> Result<Box<dyn Decoded>> {
         let mut r = ByteReader::new(payload);
-        let format = r.u8("pca-view format")?;
-        if format != FORMAT {
-            return Err(CodecError::corrupt("pca-view format", format, FORMAT));
-        }
-        let tag = r.u8("pca-view precision")?;
-        let p = Precision::from_tag(tag)
-            .ok_or_else(|| CodecError::corrupt("pca-view precision", tag, "0 (f32) or 1 (f16)"))?;
+        let p = read_header(&mut r, FORMAT, ["pca-view format", "pca-view precision"])?;
         let (n, d) = (shape.slice_texels(), 3 * shape.lights);
         let k = r.u32_in("pca-view components", 1..=d as u32)? as usize;
         let per_view = p
@@ -202,22 +196,9 @@ impl Decoded for PcaViewDecoded {
     }
 
     fn decode_view(&self, v: usize, out: &mut [f32]) -> Result<()> {
-        let m = self.views.get(v).ok_or_else(|| {
-            CodecError::from(btf_core::ShapeError::OutOfRange {
-                what: "view",
-                index: v,
-                len: self.views.len(),
-            })
-        })?;
-        let len = btf_codec::view_len(self.shape);
-        if out.len() != len {
-            return Err(btf_core::ShapeError::Length {
-                what: "decoded view buffer",
-                found: out.len(),
-                expected: len,
-            }
-            .into());
-        }
+        // One model per view of the shape (checked by the parser).
+        btf_codec::check_view_buffer(self.shape, v, out)?;
+        let m = &self.views[v];
         let mut scratch = Vec::new();
         reconstruct_view(
             &m.mean,

@@ -253,12 +253,13 @@ pub enum LinalgError {
 }
 
 impl LinalgError {
-    /// The error as codec `codec`'s [`CodecError`].
+    fn no_convergence(what: &'static str, rows: usize, cols: usize) -> Self {
+        LinalgError::NoConvergence { what, rows, cols }
+    }
+
+    /// The error as codec `codec`'s [`CodecError::Backend`] (this error as its source).
     pub fn into_codec_error(self, codec: &str) -> CodecError {
-        CodecError::Backend {
-            codec: codec.to_string(),
-            message: self.to_string(),
-        }
+        CodecError::backend(codec, "fitting the PCA basis", self)
     }
 }
 
@@ -292,11 +293,7 @@ pub fn self_adjoint_eigen(
         MemStack::new(&mut MemBuffer::new(scratch)),
         Default::default(),
     )
-    .map_err(|_| LinalgError::NoConvergence {
-        what: "eigendecomposition",
-        rows: n,
-        cols: n,
-    })?;
+    .map_err(|_| LinalgError::no_convergence("eigendecomposition", n, n))?;
     let s = s.column_vector();
     Ok(((0..n).map(|i| s[i]).collect(), u))
 }
@@ -332,11 +329,7 @@ pub fn thin_svd_u(a: MatRef<'_, f64>, par: Par) -> Result<(Mat<f64>, Vec<f64>), 
         MemStack::new(&mut MemBuffer::new(scratch)),
         Default::default(),
     )
-    .map_err(|_| LinalgError::NoConvergence {
-        what: "SVD",
-        rows: m,
-        cols: n,
-    })?;
+    .map_err(|_| LinalgError::no_convergence("SVD", m, n))?;
     let s = s.column_vector();
     Ok((u, (0..size).map(|i| s[i]).collect()))
 }

@@ -23,6 +23,22 @@ pub fn write_vector(w: &mut ByteWriter, xs: &[f32], precision: Precision) {
     }
 }
 
+/// Reads the two bytes that open a PCA payload: the format byte, which must be `format`, and
+/// the [`Precision`] tag. `what` names both fields in errors (`["pca-view format",
+/// "pca-view precision"]`).
+pub fn read_header(
+    r: &mut ByteReader<'_>,
+    format: u8,
+    what: [&'static str; 2],
+) -> Result<Precision> {
+    let found = r.u8(what[0])?;
+    if found != format {
+        return Err(CodecError::corrupt(what[0], found, format));
+    }
+    let tag = r.u8(what[1])?;
+    Precision::from_tag(tag).ok_or_else(|| CodecError::corrupt(what[1], tag, "0 (f32) or 1 (f16)"))
+}
+
 /// Reads `n` values written by [`write_vector`] (lengths checked before allocating; the scale
 /// must be finite and non-negative).
 pub fn read_vector(

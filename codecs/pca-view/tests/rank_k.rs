@@ -1,8 +1,9 @@
 //! Must-show: a rank-k fixture is reproduced within 1e-5 by k components in f32; components
 //! beyond the rank stay finite; the mask modes behave as documented.
 
-use btf_codec::{Codec, EncodeInput, compare, fixtures};
-use btf_core::{BtfShape, Mask};
+use btf_codec::{Codec, CodecError, EncodeInput, compare, fixtures};
+use btf_core::BtfShape;
+use codec_pca_view::linalg::LinalgError;
 use codec_pca_view::{MaskMode, PcaView, PcaViewParams, Precision};
 
 fn params(k: usize, precision: Precision, mask: MaskMode) -> PcaViewParams {
@@ -18,23 +19,14 @@ fn rank_k_fixture_is_reproduced_with_k_components() {
     let shape = BtfShape::new(3, 5, 8, 7).unwrap();
     for k in [1, 3, 6] {
         let f = fixtures::rank_k(shape, k, 42);
-        let input = EncodeInput::new(&f.values, &f.views, &f.lights).unwrap();
         let c = PcaView::new(params(k, Precision::F32, MaskMode::Weighted)).unwrap();
-        let e = compare(
-            &f.values,
-            &PcaView::decode(&c.encode(&input).unwrap()).unwrap(),
-            None,
-        );
+        let e = f.error_of(&c).unwrap();
         println!("rank {k}: max_abs {:.3e}", e.max_abs);
         assert!(e.max_abs < 1e-5, "rank {k}: max_abs {}", e.max_abs);
         // One component fewer cannot be exact.
         if k > 1 {
             let c = PcaView::new(params(k - 1, Precision::F32, MaskMode::Weighted)).unwrap();
-            let e = compare(
-                &f.values,
-                &PcaView::decode(&c.encode(&input).unwrap()).unwrap(),
-                None,
-            );
+            let e = f.error_of(&c).unwrap();
             assert!(
                 e.max_abs > 1e-3,
                 "rank {k} with {} components: {}",
@@ -64,20 +56,11 @@ fn components_beyond_the_rank_are_finite_and_exact() {
 fn weighted_mask_ignores_garbage_and_decodes_undefined_texels_to_the_mean() {
     let shape = BtfShape::new(2, 4, 6, 6).unwrap();
     let mut f = fixtures::rank_k(shape, 2, 9);
-    let mut mask = Mask::for_shape(&shape, true).unwrap();
-    for r in 0..3 {
-        mask.set(1, r, 2, false);
-        for l in 0..shape.lights {
-            f.values.set(1, l, r, 2, [1e4; 3]);
-        }
-    }
-    let input = EncodeInput::new(&f.values, &f.views, &f.lights)
-        .unwrap()
-        .with_mask(&mask)
-        .unwrap();
+    f.mask_out(|v, r, c| v == 1 && r < 3 && c == 2, 1e4);
+    let (input, mask) = (f.input().unwrap(), f.mask.as_ref().unwrap());
     let weighted = PcaView::new(params(2, Precision::F32, MaskMode::Weighted)).unwrap();
     let d = PcaView::decode(&weighted.encode(&input).unwrap()).unwrap();
-    let e = compare(&f.values, &d, Some(&mask));
+    let e = compare(&f.values, &d, Some(mask));
     assert!(e.max_abs < 1e-5, "weighted: {}", e.max_abs);
     // Undefined texels decode to the mean of the defined rows of view 1.
     let mut mean = [0.0f64; 3];
@@ -100,7 +83,7 @@ fn weighted_mask_ignores_garbage_and_decodes_undefined_texels_to_the_mean() {
     // fill: the garbage enters the PCA, so 2 components no longer reproduce the defined values.
     let fill = PcaView::new(params(2, Precision::F32, MaskMode::Fill)).unwrap();
     let d = PcaView::decode(&fill.encode(&input).unwrap()).unwrap();
-    let e = compare(&f.values, &d, Some(&mask));
+    let e = compare(&f.values, &d, Some(mask));
     assert!(e.max_abs > 1e-2, "fill: {}", e.max_abs);
 }
 
@@ -126,5 +109,16 @@ fn input_that_overflows_the_f32_gram_is_an_error() {
     assert!(
         e.to_string().contains("pca-view") && e.to_string().contains("non-finite"),
         "{e}"
+    );
+    // The factorization's error is kept as the source, not flattened into a string.
+    let CodecError::Backend { source, .. } = &e else {
+        panic!("expected a backend error, got {e:?}");
+    };
+    assert!(
+        matches!(
+            source.downcast_ref::<LinalgError>(),
+            Some(LinalgError::NonFinite { .. })
+        ),
+        "{source:?}"
     );
 }

@@ -1,9 +1,9 @@
 //! Conformance and must-show tests of the `raw` codec.
 
-use btf_codec::conformance::{Extreme, Kit, Promise, fuzz_payload};
+use btf_codec::Codec;
+use btf_codec::conformance::{Extreme, Kit, Promise, fuzz_payload, fuzz_shape};
 use btf_codec::fixtures;
 use btf_codec::stream::read_container;
-use btf_codec::{Codec, EncodeInput};
 use btf_core::color::srgb_decode;
 use btf_core::rng::SplitMix64;
 use btf_core::{Btf, BtfShape};
@@ -18,17 +18,16 @@ fn shape() -> BtfShape {
     BtfShape::new(3, 4, 6, 5).unwrap()
 }
 
+/// The kit for `precision` with the promise `|error| ≤ abs + rel · |x|`.
+fn kit(precision: Precision, abs: f64, rel: f64) -> Kit<Raw> {
+    Kit::<Raw>::new(RawParams { precision }).promise(Promise::Bounded { abs, rel })
+}
+
 #[test]
 fn conformance_f16() {
-    let report = Kit::<Raw>::new(RawParams {
-        precision: Precision::F16,
-    })
-    .promise(Promise::Bounded {
-        abs: 6e-8,
-        rel: 1.0 / 2048.0,
-    })
-    .bad_params(&[("precision = \"f32\"", "f32")])
-    .run();
+    let report = kit(Precision::F16, 6e-8, 1.0 / 2048.0)
+        .bad_params(&[("precision = \"f32\"", "f32")])
+        .run();
     println!("{report}");
     // f16 keeps 11 significant bits in its normal range (from 6.1e-5); the extreme fixture
     // reaches below it, where the error is at most half the subnormal step 2^-24.
@@ -48,31 +47,21 @@ fn conformance_f16() {
 
 #[test]
 fn conformance_u8() {
-    let report = Kit::<Raw>::new(RawParams {
-        precision: Precision::U8,
-    })
-    .promise(Promise::Bounded {
-        abs: 6e-3,
-        rel: 0.0,
-    })
-    // 6e-3 of the stream's white, which is about 1e4 here (measured max 15.5)
-    .extreme(
-        Extreme::Range,
-        Promise::Bounded {
-            abs: 60.0,
-            rel: 0.0,
-        },
-    )
-    .run();
+    let report = kit(Precision::U8, 6e-3, 0.0)
+        // 6e-3 of the stream's white, which is about 1e4 here (measured max 15.5)
+        .extreme(
+            Extreme::Range,
+            Promise::Bounded {
+                abs: 60.0,
+                rel: 0.0,
+            },
+        )
+        .run();
     println!("{report}");
 }
 
 fn encode(codec: &Raw, f: &fixtures::Fixture) -> Vec<u8> {
-    let mut input = EncodeInput::new(&f.values, &f.views, &f.lights).unwrap();
-    if let Some(m) = &f.mask {
-        input = input.with_mask(m).unwrap();
-    }
-    codec.encode(&input).unwrap()
+    codec.encode(&f.input().unwrap()).unwrap()
 }
 
 #[test]
@@ -214,13 +203,7 @@ fn random_and_mutated_payloads_never_panic() {
     let mut tried = 0;
     // Valid payloads of the fuzz shapes, then mutated.
     for dims in [0u8, 0x55, 0xAA, 0xFF, 0x1B] {
-        let s = BtfShape::new(
-            1 + (dims & 3) as usize,
-            1 + ((dims >> 2) & 3) as usize,
-            1 + ((dims >> 4) & 3) as usize,
-            1 + ((dims >> 6) & 3) as usize,
-        )
-        .unwrap();
+        let s = fuzz_shape(dims);
         for p in [Precision::F16, Precision::U8] {
             for f in [fixtures::smooth(s), fixtures::one_view_texel(s, 7.0)] {
                 let stream = encode(&raw(p), &f);

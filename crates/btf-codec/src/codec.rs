@@ -127,23 +127,7 @@ pub fn decode_view_checked(
     v: usize,
     out: &mut [f32],
 ) -> Result<()> {
-    if v >= shape.views {
-        return Err(btf_core::ShapeError::OutOfRange {
-            what: "view",
-            index: v,
-            len: shape.views,
-        }
-        .into());
-    }
-    let len = 3 * shape.lights * shape.slice_texels();
-    if out.len() != len {
-        return Err(btf_core::ShapeError::Length {
-            what: "decoded view buffer",
-            found: out.len(),
-            expected: len,
-        }
-        .into());
-    }
+    check_view_buffer(shape, v, out)?;
     if decoder.shape() != shape {
         return Err(CodecError::corrupt(
             "decoded shape",
@@ -158,6 +142,29 @@ pub fn decode_view_checked(
             view: v,
             index,
         });
+    }
+    Ok(())
+}
+
+/// Checks that `v` is a view of `shape` and that `out` holds exactly one decoded view of it
+/// ([`view_len`] values): the argument checks of [`Decoded::decode_view`].
+pub fn check_view_buffer(shape: BtfShape, v: usize, out: &[f32]) -> Result<()> {
+    if v >= shape.views {
+        return Err(btf_core::ShapeError::OutOfRange {
+            what: "view",
+            index: v,
+            len: shape.views,
+        }
+        .into());
+    }
+    let len = view_len(shape);
+    if out.len() != len {
+        return Err(btf_core::ShapeError::Length {
+            what: "decoded view buffer",
+            found: out.len(),
+            expected: len,
+        }
+        .into());
     }
     Ok(())
 }

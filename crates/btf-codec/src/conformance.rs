@@ -29,10 +29,11 @@
 //!    container are errors; truncated or extended payloads are errors; payloads with flipped
 //!    bytes (the checksum bypassed) never panic and decode to finite values or to an error.
 
+pub mod bench;
+
 use crate::codec::{Codec, Decoded, decode_all, decode_view_checked, view_len};
 use crate::erased::{Registry, codec_from_toml, params_to_toml};
 use crate::fixtures::{self, Fixture};
-use crate::input::EncodeInput;
 use crate::metrics::{ErrorStats, compare};
 use crate::stream::read_container;
 use btf_core::{Btf, BtfShape};
@@ -134,6 +135,7 @@ impl fmt::Display for Report {
 pub struct Kit<C: Codec> {
     params: C::Params,
     promise: Promise,
+    masked: Option<Promise>,
     extremes: Vec<(Extreme, Promise)>,
     shape: BtfShape,
     bad: Vec<(String, String)>,
@@ -146,6 +148,7 @@ impl<C: Codec> Kit<C> {
         Kit {
             params,
             promise: Promise::Finite,
+            masked: None,
             extremes: Vec::new(),
             shape: BtfShape::new(3, 4, 6, 5).expect("kit shape"),
             bad: Vec::new(),
@@ -156,6 +159,14 @@ impl<C: Codec> Kit<C> {
     /// The error promised on the smooth fixture.
     pub fn promise(mut self, p: Promise) -> Self {
         self.promise = p;
+        self
+    }
+
+    /// The error promised on the masked fixture of check 4 (garbage at undefined texels), where
+    /// it differs from the smooth fixture's: e.g. [`Promise::Finite`] for a codec that takes the
+    /// values of undefined texels as data by design.
+    pub fn masked_promise(mut self, p: Promise) -> Self {
+        self.masked = Some(p);
         self
     }
 
@@ -222,7 +233,9 @@ impl<C: Codec> Kit<C> {
         let dynamic = reg
             .create(name, params_to_toml::<C>(&self.params))
             .unwrap_or_else(|e| panic!("[{name}] registry create: {e}"));
-        let input = input_of(&smooth);
+        let input = smooth
+            .input()
+            .unwrap_or_else(|e| panic!("fixture input: {e}"));
         let stream2 = dynamic
             .encode(&input)
             .unwrap_or_else(|e| panic!("[{name}] registry encode: {e}"));
@@ -251,7 +264,7 @@ impl<C: Codec> Kit<C> {
 
         // 4. masks: garbage at undefined texels.
         let masked = fixtures::one_view_texel(self.shape, 1e3);
-        let (_, case) = self.round_trip(&codec, &masked, Some(self.promise));
+        let (_, case) = self.round_trip(&codec, &masked, Some(self.masked.unwrap_or(self.promise)));
         cases.push(case);
 
         // 5. extremes, each with its promise.
@@ -318,10 +331,7 @@ impl<C: Codec> Kit<C> {
         promise: Option<Promise>,
     ) -> (Vec<u8>, CaseReport) {
         let name = C::NAME;
-        let mut input = input_of(f);
-        if let Some(m) = &f.mask {
-            input = input.with_mask(m).unwrap();
-        }
+        let input = f.input().unwrap_or_else(|e| panic!("fixture input: {e}"));
         let stream = codec
             .encode(&input)
             .unwrap_or_else(|e| panic!("[{name}] encoding `{}` failed: {e}", f.name));
@@ -466,11 +476,6 @@ fn check_promise(name: &str, promise: Promise, f: &Fixture, decoded: &Btf, e: &E
     }
 }
 
-fn input_of(f: &Fixture) -> EncodeInput<'_> {
-    EncodeInput::new(&f.values, &f.views, &f.lights)
-        .unwrap_or_else(|e| panic!("fixture input: {e}"))
-}
-
 /// Decodes every view through [`decode_view_checked`] (finite values or an error).
 pub fn decode_every_view(
     codec: &str,
@@ -492,18 +497,35 @@ pub fn fuzz_payload<C: Codec>(data: &[u8]) -> bool {
         return false;
     };
     // First byte picks a small shape so the fuzzer explores several.
-    let shape = BtfShape::new(
-        1 + (dims & 3) as usize,
-        1 + ((dims >> 2) & 3) as usize,
-        1 + ((dims >> 4) & 3) as usize,
-        1 + ((dims >> 6) & 3) as usize,
-    )
-    .expect("small shape");
-    match C::decode_payload(shape, rest) {
+    match C::decode_payload(fuzz_shape(dims), rest) {
         Ok(d) => {
-            let _ = decode_every_view(C::NAME, d.as_ref(), shape);
+            let _ = decode_every_view(C::NAME, d.as_ref(), fuzz_shape(dims));
             true
         }
         Err(_) => false,
     }
+}
+
+/// The small shape [`fuzz_payload`] reads from a payload's first byte: two bits per dimension,
+/// each 1..=4 (views, lights, rows, cols from the low bits up).
+pub fn fuzz_shape(dims: u8) -> BtfShape {
+    let d = |shift: u8| 1 + ((dims >> shift) & 3) as usize;
+    BtfShape::new(d(0), d(2), d(4), d(6)).expect("small shape")
+}
+
+/// `tries` random payloads through [`fuzz_payload`] (bytes below 64, seeded): odd tries `i`
+/// bytes long, even ones `len` bytes long starting with `header` (a plausible header that lets
+/// the parser reach the values). Returns how many parsed.
+pub fn random_payloads<C: Codec>(seed: u64, tries: usize, len: usize, header: &[u8]) -> usize {
+    let mut rng = btf_core::rng::SplitMix64::new(seed);
+    let mut parsed = 0;
+    for i in 0..tries {
+        let n = if i % 2 == 1 { i } else { len };
+        let mut data: Vec<u8> = (0..n).map(|_| (rng.next_u64() % 64) as u8).collect();
+        if n > header.len() {
+            data[..header.len()].copy_from_slice(header);
+        }
+        parsed += usize::from(fuzz_payload::<C>(&data));
+    }
+    parsed
 }

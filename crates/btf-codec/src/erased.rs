@@ -54,9 +54,9 @@ pub fn codec_from_toml<C: Codec>(table: toml::Table) -> Result<C> {
     let params: C::Params =
         toml::Value::Table(table)
             .try_into()
-            .map_err(|e: toml::de::Error| CodecError::Params {
+            .map_err(|source: toml::de::Error| CodecError::Params {
                 codec: C::NAME.to_string(),
-                message: e.message().trim().to_string(),
+                source,
             })?;
     C::new(params)
 }

@@ -1,10 +1,17 @@
 //! [`CodecError`]: every error a codec, the registry or the stream container returns.
+//!
+//! Errors that come from another library keep it as their [`source`](std::error::Error::source)
+//! ([`CodecError::Params`]: the TOML deserializer's error; [`CodecError::Backend`]: an image
+//! encoder's or a factorization's error). Their `Display` still ends with the source's message, so
+//! that `to_string()` alone is a complete one-line message; a report that walks the source chain
+//! should skip a cause whose text it has already printed.
 
 use btf_core::ShapeError;
 
 /// An error of a codec: bad parameters, bad input, a corrupt stream. Every variant names the
-/// thing, the value and what was expected.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+/// thing, the value and what was expected. Not `Clone` or `PartialEq` (it may hold another
+/// library's error): tests match on the variant or its message.
+#[derive(Debug, thiserror::Error)]
 pub enum CodecError {
     /// No codec of that name is registered.
     #[error("unknown codec `{name}` (known codecs: {})", known.join(", "))]
@@ -15,12 +22,13 @@ pub enum CodecError {
         known: Vec<String>,
     },
     /// The parameters do not deserialize (unknown key, wrong type).
-    #[error("codec `{codec}`: bad parameters: {message}")]
+    #[error("codec `{codec}`: bad parameters: {}", .source.message().trim())]
     Params {
         /// The codec.
         codec: String,
-        /// What the deserializer said (it names the key).
-        message: String,
+        /// The deserializer's error (its message names the key).
+        #[source]
+        source: toml::de::Error,
     },
     /// A parameter is out of its range.
     #[error("codec `{codec}`: invalid {name} = {value} (expected {expected})")]
@@ -95,13 +103,16 @@ pub enum CodecError {
         /// The index of the value inside the view.
         index: usize,
     },
-    /// An encoder's own failure (e.g. an image library error).
-    #[error("codec `{codec}`: {message}")]
+    /// An encoder's own failure: an image library's error, a factorization that failed.
+    #[error("codec `{codec}`: {what}: {source}")]
     Backend {
         /// The codec.
         codec: String,
-        /// The message.
-        message: String,
+        /// What the codec was doing (e.g. "encoding a 81 × 81 PNG").
+        what: String,
+        /// The library's error.
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
     },
 }
 
@@ -124,6 +135,19 @@ impl CodecError {
         }
     }
 
+    /// A [`CodecError::Backend`] of `codec`, failing at `what` with the library error `source`.
+    pub fn backend(
+        codec: &str,
+        what: impl ToString,
+        source: impl Into<Box<dyn std::error::Error + Send + Sync>>,
+    ) -> Self {
+        CodecError::Backend {
+            codec: codec.to_string(),
+            what: what.to_string(),
+            source: source.into(),
+        }
+    }
+
     /// A [`CodecError::Corrupt`].
     pub fn corrupt(what: &'static str, found: impl ToString, expected: impl ToString) -> Self {
         CodecError::Corrupt {
@@ -131,5 +155,43 @@ impl CodecError {
             found: found.to_string(),
             expected: expected.to_string(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::error::Error as _;
+
+    #[derive(serde::Deserialize, Debug)]
+    #[serde(deny_unknown_fields)]
+    #[allow(dead_code)]
+    struct P {
+        k: u32,
+    }
+
+    #[test]
+    fn params_and_backend_errors_keep_their_source() {
+        let mut t = toml::Table::new();
+        t.insert("q".into(), toml::Value::Integer(1));
+        let source: toml::de::Error = toml::Value::Table(t).try_into::<P>().unwrap_err();
+        let e = CodecError::Params {
+            codec: "x".into(),
+            source,
+        };
+        let inner = e.source().expect("Params has a source");
+        assert!(inner.downcast_ref::<toml::de::Error>().is_some());
+        assert!(e.to_string().contains("unknown field `q`"), "{e}");
+        assert!(!e.to_string().contains('\n'), "{e:?}");
+
+        let io = std::io::Error::other("disk on fire");
+        let e = CodecError::backend("y", "encoding a 2 × 2 image", io);
+        assert!(matches!(&e, CodecError::Backend { codec, .. } if codec == "y"));
+        let inner = e.source().expect("Backend has a source");
+        assert_eq!(inner.to_string(), "disk on fire");
+        assert_eq!(
+            e.to_string(),
+            "codec `y`: encoding a 2 × 2 image: disk on fire"
+        );
     }
 }

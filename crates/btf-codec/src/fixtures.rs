@@ -3,6 +3,9 @@
 //! Every fixture is deterministic for its arguments. Directions come from [`directions`]:
 //! polar angles spread over 0°..75°, azimuths by the golden angle.
 
+use crate::codec::Codec;
+use crate::input::EncodeInput;
+use crate::metrics::{ErrorStats, compare};
 use btf_core::rng::SplitMix64;
 use btf_core::{Btf, BtfShape, Direction, Mask};
 
@@ -32,6 +35,44 @@ pub struct Fixture {
 }
 
 impl Fixture {
+    /// The fixture as codec input, its mask included.
+    pub fn input(&self) -> crate::Result<EncodeInput<'_>> {
+        let input = EncodeInput::new(&self.values, &self.views, &self.lights)?;
+        match &self.mask {
+            Some(m) => input.with_mask(m),
+            None => Ok(input),
+        }
+    }
+
+    /// Encodes the fixture with `codec`, decodes the stream and returns the error over the
+    /// defined values.
+    pub fn error_of<C: Codec>(&self, codec: &C) -> crate::Result<ErrorStats> {
+        let decoded = C::decode(&codec.encode(&self.input()?)?)?;
+        Ok(compare(&self.values, &decoded, self.mask.as_ref()))
+    }
+
+    /// Marks texel (row, col) of view v undefined wherever `undefined(v, row, col)` (on top of
+    /// the mask there is; none: all defined) and sets its values under every light to
+    /// `garbage`, which a codec must treat as "don't care".
+    pub fn mask_out(&mut self, undefined: impl Fn(usize, usize, usize) -> bool, garbage: f32) {
+        let shape = self.values.shape();
+        let mask = self
+            .mask
+            .get_or_insert_with(|| Mask::for_shape(&shape, true).expect("fixture mask"));
+        for v in 0..shape.views {
+            for r in 0..shape.rows {
+                for c in 0..shape.cols {
+                    if undefined(v, r, c) {
+                        mask.set(v, r, c, false);
+                        for l in 0..shape.lights {
+                            self.values.set(v, l, r, c, [garbage; 3]);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
     fn from_fn(
         name: &'static str,
         shape: BtfShape,
@@ -118,30 +159,15 @@ pub fn constant(shape: BtfShape, x: f32) -> Fixture {
 /// set to `garbage` (finite: "don't care").
 pub fn one_view_texel(shape: BtfShape, garbage: f32) -> Fixture {
     let mut f = smooth(shape);
-    let mut mask = Mask::for_shape(&shape, true).expect("fixture mask");
     let only = 1.min(shape.views - 1);
-    for v in 0..shape.views {
-        mask.set(v, 0, 0, v == only);
-        for r in 0..shape.rows {
-            let c = (r + v) % shape.cols;
-            if v > 0 && (r, c) != (0, 0) {
-                mask.set(v, r, c, false);
-            }
-        }
-    }
-    for v in 0..shape.views {
-        for l in 0..shape.lights {
-            for r in 0..shape.rows {
-                for c in 0..shape.cols {
-                    if !mask.get(v, r, c) {
-                        f.values.set(v, l, r, c, [garbage; 3]);
-                    }
-                }
-            }
-        }
-    }
+    f.mask_out(
+        |v, r, c| match (r, c) {
+            (0, 0) => v != only,
+            _ => v > 0 && c == (r + v) % shape.cols,
+        },
+        garbage,
+    );
     f.name = "one-view texel";
-    f.mask = Some(mask);
     f
 }
 

@@ -77,17 +77,21 @@
 //! assert_eq!(report.cases[2].error.max_abs, 0.0); // the all-black fixture
 //! ```
 
-pub mod codec;
+// One public path per item: the interface types live in private modules and are re-exported
+// at the root; `stream`, `conformance` and `fixtures` are public modules whose items are
+// reached through them only.
+mod codec;
 pub mod conformance;
-pub mod erased;
-pub mod error;
+mod erased;
+mod error;
 pub mod fixtures;
-pub mod input;
-pub mod metrics;
-pub mod rng;
+mod input;
+mod metrics;
 pub mod stream;
 
-pub use codec::{CheckedDecoded, Codec, Decoded, decode_all, decode_view_checked, view_len};
+pub use codec::{
+    CheckedDecoded, Codec, Decoded, check_view_buffer, decode_all, decode_view_checked, view_len,
+};
 pub use erased::{DynCodec, Registry, codec_from_toml, params_to_toml};
 pub use error::{CodecError, Result};
 pub use input::EncodeInput;

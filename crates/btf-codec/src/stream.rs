@@ -18,7 +18,7 @@
 //! the bytes it has been given justify; every failure is a [`CodecError`], never a panic.
 
 use crate::error::{CodecError, Result};
-use btf_core::BtfShape;
+use btf_core::{BtfShape, Direction};
 use half::f16;
 
 /// Magic bytes at the start of every stream.
@@ -82,6 +82,14 @@ impl ByteWriter {
         self.bytes.reserve(4 * xs.len());
         for &x in xs {
             self.f32(x);
+        }
+    }
+    /// Appends directions as (θ, φ) f32 pairs in radians, read back by
+    /// [`ByteReader::directions`].
+    pub fn directions(&mut self, ds: &[Direction]) {
+        for d in ds {
+            self.f32(d.theta as f32);
+            self.f32(d.phi as f32);
         }
     }
     /// Appends values rounded to f16.
@@ -165,6 +173,20 @@ impl<'a> ByteReader<'a> {
         }
         Ok(x)
     }
+    /// A u8 tag that picks one of `choices` (tag i: `choices[i]`); `expected` says which tags
+    /// exist, for the error.
+    pub fn choice<T: Copy>(
+        &mut self,
+        what: &'static str,
+        choices: &[T],
+        expected: &str,
+    ) -> Result<T> {
+        let x = self.u8(what)?;
+        match choices.get(usize::from(x)) {
+            Some(&c) => Ok(c),
+            None => Err(CodecError::corrupt(what, x, expected)),
+        }
+    }
     /// An f32 that must be finite.
     pub fn f32(&mut self, what: &'static str) -> Result<f32> {
         let x = f32::from_le_bytes(self.array(what)?);
@@ -175,22 +197,33 @@ impl<'a> ByteReader<'a> {
     }
     /// `n` finite f32 values (the length is checked before anything is allocated).
     pub fn f32s(&mut self, n: usize, what: &'static str) -> Result<Vec<f32>> {
-        let bytes = self.take(n.saturating_mul(4), what)?;
-        let v: Vec<f32> = bytes
-            .chunks_exact(4)
-            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-            .collect();
-        if let Some(x) = v.iter().find(|x| !x.is_finite()) {
-            return Err(CodecError::corrupt(what, x, "finite numbers"));
-        }
-        Ok(v)
+        self.finite_values::<4>(n, what, f32::from_le_bytes)
+    }
+    /// `n` directions written by [`ByteWriter::directions`] (finite angles).
+    pub fn directions(&mut self, n: usize, what: &'static str) -> Result<Vec<Direction>> {
+        let a = self.f32s(n.saturating_mul(2), what)?;
+        Ok(a.chunks_exact(2)
+            .map(|p| Direction {
+                theta: f64::from(p[0]),
+                phi: f64::from(p[1]),
+            })
+            .collect())
     }
     /// `n` finite f16 values, widened to f32.
     pub fn f16s(&mut self, n: usize, what: &'static str) -> Result<Vec<f32>> {
-        let bytes = self.take(n.saturating_mul(2), what)?;
+        self.finite_values::<2>(n, what, |b| f16::from_le_bytes(b).to_f32())
+    }
+    /// `n` values of `B` bytes each, converted by `value`, all of which must be finite.
+    fn finite_values<const B: usize>(
+        &mut self,
+        n: usize,
+        what: &'static str,
+        value: impl Fn([u8; B]) -> f32,
+    ) -> Result<Vec<f32>> {
+        let bytes = self.take(n.saturating_mul(B), what)?;
         let v: Vec<f32> = bytes
-            .chunks_exact(2)
-            .map(|c| f16::from_bits(u16::from_le_bytes([c[0], c[1]])).to_f32())
+            .chunks_exact(B)
+            .map(|c| value(c.try_into().expect("chunks of B bytes")))
             .collect();
         if let Some(x) = v.iter().find(|x| !x.is_finite()) {
             return Err(CodecError::corrupt(what, x, "finite numbers"));

@@ -111,6 +111,14 @@ pub struct PushPull {
     pub levels: Option<usize>,
 }
 
+impl PushPull {
+    /// Push-pull that wraps around the borders when `periodic`, with at most `levels` coarser
+    /// levels (`None`: down to 1 × 1).
+    pub const fn new(periodic: bool, levels: Option<usize>) -> Self {
+        PushPull { periodic, levels }
+    }
+}
+
 impl Default for PushPull {
     /// Periodic (Flat-BTF parameter space is periodic), full pyramid.
     fn default() -> Self {
@@ -600,14 +608,8 @@ mod tests {
         {
             for pp in [
                 PushPull::default(),
-                PushPull {
-                    periodic: false,
-                    levels: None,
-                },
-                PushPull {
-                    periodic: true,
-                    levels: Some(2),
-                },
+                PushPull::new(false, None),
+                PushPull::new(true, Some(2)),
             ] {
                 let (img, mask) = random_case(w, h, p, 11 + k as u64);
                 if mask.count_defined() == 0 {
@@ -725,12 +727,7 @@ mod tests {
             mask.set(h / 2, w / 3, true);
             let mut img = Image::new(w, h).unwrap();
             img.set(h / 2, w / 3, [0.7, 0.1, 2.5]);
-            PushPull {
-                periodic: false,
-                levels: None,
-            }
-            .fill(&mut img, &mask)
-            .unwrap();
+            PushPull::new(false, None).fill(&mut img, &mask).unwrap();
             for p in &img.data {
                 assert!(
                     (p[0] - 0.7).abs() <= 1e-6
@@ -741,12 +738,7 @@ mod tests {
             // a limited pyramid falls back to the mean of the defined texels
             let mut img2 = Image::new(w, h).unwrap();
             img2.set(h / 2, w / 3, [0.7, 0.1, 2.5]);
-            PushPull {
-                periodic: true,
-                levels: Some(1),
-            }
-            .fill(&mut img2, &mask)
-            .unwrap();
+            PushPull::new(true, Some(1)).fill(&mut img2, &mask).unwrap();
             assert!(img2.data.iter().all(|p| (p[2] - 2.5).abs() <= 1e-6));
         }
     }
@@ -799,19 +791,13 @@ mod tests {
             img.set(row, 8, [0.0; 3]);
         }
         let mut periodic = img.clone();
-        PushPull {
-            periodic: true,
-            levels: None,
-        }
-        .fill(&mut periodic, &mask)
-        .unwrap();
+        PushPull::new(true, None)
+            .fill(&mut periodic, &mask)
+            .unwrap();
         let mut clamped = img.clone();
-        PushPull {
-            periodic: false,
-            levels: None,
-        }
-        .fill(&mut clamped, &mask)
-        .unwrap();
+        PushPull::new(false, None)
+            .fill(&mut clamped, &mask)
+            .unwrap();
         let row: Vec<f32> = (0..w).map(|c| periodic.get(1, c)[0]).collect();
         let crow: Vec<f32> = (0..w).map(|c| clamped.get(1, c)[0]).collect();
         // column 0 is 1 texel from column 15 (value 1) across the border and 8 from column 8

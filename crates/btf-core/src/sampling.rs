@@ -255,16 +255,20 @@ impl Sampling {
             input: text.to_string(),
             reason: reason.to_string(),
         };
+        // `s` (trimmed) as a number, or the syntax error `why`.
+        fn number<T: FromStr>(
+            s: &str,
+            why: impl FnOnce() -> SamplingError,
+        ) -> Result<T, SamplingError> {
+            s.trim().parse().map_err(|_| why())
+        }
         if lower == "ubo81" {
             return Ok(Sampling::Ubo81);
         }
         if let Some(rest) = lower.strip_prefix("grid:") {
             let (dims, theta_max_deg) = match rest.split_once('@') {
                 Some((d, t)) => {
-                    let t: f64 = t
-                        .trim()
-                        .parse()
-                        .map_err(|_| syntax(&format!("θmax \"{t}\" is not a number")))?;
+                    let t: f64 = number(t, || syntax(&format!("θmax \"{t}\" is not a number")))?;
                     (d, t)
                 }
                 None => (rest, GRID_DEFAULT_THETA_MAX_DEG),
@@ -272,14 +276,13 @@ impl Sampling {
             let (p, a) = dims
                 .split_once('x')
                 .ok_or_else(|| syntax(&format!("\"{dims}\" is not of the form PxA")))?;
-            let polar: usize = p
-                .trim()
-                .parse()
-                .map_err(|_| syntax(&format!("P \"{p}\" is not a non-negative integer")))?;
-            let azimuth: usize = a
-                .trim()
-                .parse()
-                .map_err(|_| syntax(&format!("A \"{a}\" is not a non-negative integer")))?;
+            let integer = |s: &str, what: &str| {
+                number(s, || {
+                    syntax(&format!("{what} \"{s}\" is not a non-negative integer"))
+                })
+            };
+            let polar: usize = integer(p, "P")?;
+            let azimuth: usize = integer(a, "A")?;
             validate_grid(text, polar, azimuth, theta_max_deg)?;
             return Ok(Sampling::Grid {
                 polar,
@@ -296,14 +299,12 @@ impl Sampling {
                 let (t, p) = item.split_once(',').ok_or_else(|| {
                     syntax(&format!("list entry \"{item}\" is not of the form θ,φ"))
                 })?;
-                let t: f64 = t
-                    .trim()
-                    .parse()
-                    .map_err(|_| syntax(&format!("θ \"{t}\" in \"{item}\" is not a number")))?;
-                let p: f64 = p
-                    .trim()
-                    .parse()
-                    .map_err(|_| syntax(&format!("φ \"{p}\" in \"{item}\" is not a number")))?;
+                let angle = |s: &str, what: &str| {
+                    number(s, || {
+                        syntax(&format!("{what} \"{s}\" in \"{item}\" is not a number"))
+                    })
+                };
+                let (t, p): (f64, f64) = (angle(t, "θ")?, angle(p, "φ")?);
                 dirs.push(Direction::from_degrees(t, p));
             }
             validate_list(text, &dirs)?;
@@ -834,22 +835,12 @@ mod tests {
         assert!(e.to_string().contains("1..=4096"), "{e}");
         let e = Sampling::parse("grid:4x4@90").unwrap_err();
         assert!(e.to_string().contains("0 < θmax < 90"), "{e}");
-        assert!(matches!(
-            Sampling::parse("grid:4by4"),
-            Err(SamplingError::Syntax { .. })
-        ));
-        assert!(matches!(
-            Sampling::parse("grid:4x4@abc"),
-            Err(SamplingError::Syntax { .. })
-        ));
-        assert!(matches!(
-            Sampling::parse("list:"),
-            Err(SamplingError::Syntax { .. })
-        ));
-        assert!(matches!(
-            Sampling::parse("list:30"),
-            Err(SamplingError::Syntax { .. })
-        ));
+        for bad in ["grid:4by4", "grid:4x4@abc", "list:", "list:30"] {
+            assert!(
+                matches!(Sampling::parse(bad), Err(SamplingError::Syntax { .. })),
+                "{bad}"
+            );
+        }
         assert!(matches!(
             Sampling::parse("list:95,0"),
             Err(SamplingError::OutOfRange { .. })

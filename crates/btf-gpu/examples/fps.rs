@@ -48,14 +48,7 @@ fn main() -> Result<(), btf_gpu::GpuError> {
             f.fps
         );
     }
-    let lights = vec![
-        Light::default(),
-        Light {
-            theta_deg: 70.0,
-            phi_deg: -30.0,
-            intensity: 1.0,
-        },
-    ];
+    let lights = vec![Light::default(), Light::at(70.0, -30.0)];
     let mut jobs = Vec::new();
     for (tag, on) in [("vdim", true), ("plain", false)] {
         jobs.push(Job {

@@ -111,14 +111,10 @@ pub fn render_cpu(
         if vs.iter().any(|v| v.inv_w <= 0.0) {
             continue; // behind the eye (near-plane clipping is not supported)
         }
-        let miny = vs.iter().map(|v| v.sy).fold(f32::INFINITY, f32::min);
-        let maxy = vs.iter().map(|v| v.sy).fold(f32::NEG_INFINITY, f32::max);
-        let r0 = (miny - 0.5).ceil().max(0.0) as usize;
-        let r1 = (maxy - 0.5).floor();
-        if r1 < 0.0 {
+        let Some((r0, r1)) = pixel_span(vs.map(|v| v.sy), h) else {
             continue;
-        }
-        for bin in bins.iter_mut().take((r1 as usize + 1).min(h)).skip(r0) {
+        };
+        for bin in bins.iter_mut().take(r1).skip(r0) {
             bin.push(ti as u32);
         }
     }
@@ -142,19 +138,10 @@ pub fn render_cpu(
                 if area == 0.0 || !area.is_finite() {
                     continue;
                 }
-                let minx = vs.iter().map(|v| v.sx).fold(f32::INFINITY, f32::min);
-                let maxx = vs.iter().map(|v| v.sx).fold(f32::NEG_INFINITY, f32::max);
-                let c0 = (minx - 0.5).ceil().max(0.0) as usize;
-                let c1 = (maxx - 0.5).floor();
-                if c1 < 0.0 {
+                let Some((c0, c1)) = pixel_span(vs.map(|v| v.sx), w) else {
                     continue;
-                }
-                for (col, slot) in best
-                    .iter_mut()
-                    .enumerate()
-                    .take((c1 as usize + 1).min(w))
-                    .skip(c0)
-                {
+                };
+                for (col, slot) in best.iter_mut().enumerate().take(c1).skip(c0) {
                     let px = col as f32 + 0.5;
                     let l0 = edge(vs[1], vs[2], px, py) / area;
                     let l1 = edge(vs[2], vs[0], px, py) / area;
@@ -285,4 +272,20 @@ fn fragment(
         None
     };
     shade(nt, l, v, kd, spec, u.light[3]).map(|c| c.clamp(0.0, 1.0))
+}
+
+/// The pixels `first..end` whose centres (i + 0.5) lie between the least and the greatest of
+/// `coords`, `end` clipped to `len` (empty when `first >= end`); `None` when all lie left of
+/// the first centre.
+fn pixel_span(coords: [f32; 3], len: usize) -> Option<(usize, usize)> {
+    let lo = coords.iter().copied().fold(f32::INFINITY, f32::min);
+    let hi = coords.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+    let last = (hi - 0.5).floor();
+    if last < 0.0 {
+        return None;
+    }
+    Some((
+        (lo - 0.5).ceil().max(0.0) as usize,
+        (last as usize + 1).min(len),
+    ))
 }

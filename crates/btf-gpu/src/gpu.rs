@@ -288,24 +288,26 @@ impl Renderer {
 
     /// Uploads a mesh.
     pub fn upload_mesh(&self, mesh: &Mesh) -> GpuMesh {
-        let vertices = self
-            .device
-            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("vertices"),
-                contents: bytemuck::cast_slice(&mesh.vertices),
-                usage: wgpu::BufferUsages::VERTEX,
-            });
-        let indices = self
-            .device
-            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("indices"),
-                contents: bytemuck::cast_slice(&mesh.indices),
-                usage: wgpu::BufferUsages::INDEX,
-            });
+        let buffer = |label: &str, contents: &[u8], usage: wgpu::BufferUsages| {
+            let desc = wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents,
+                usage,
+            };
+            self.device.create_buffer_init(&desc)
+        };
         GpuMesh {
             name: mesh.name.clone(),
-            vertices,
-            indices,
+            vertices: buffer(
+                "vertices",
+                bytemuck::cast_slice(&mesh.vertices),
+                wgpu::BufferUsages::VERTEX,
+            ),
+            indices: buffer(
+                "indices",
+                bytemuck::cast_slice(&mesh.indices),
+                wgpu::BufferUsages::INDEX,
+            ),
             index_count: mesh.indices.len() as u32,
         }
     }
@@ -327,20 +329,13 @@ impl Renderer {
         }
         Ok(self.device.create_texture_with_data(
             &self.queue,
-            &wgpu::TextureDescriptor {
-                label: Some(label),
-                size: wgpu::Extent3d {
-                    width: w as u32,
-                    height: h as u32,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
+            &texture_2d(
+                label,
+                w as u32,
+                h as u32,
                 format,
-                usage: wgpu::TextureUsages::TEXTURE_BINDING,
-                view_formats: &[],
-            },
+                wgpu::TextureUsages::TEXTURE_BINDING,
+            ),
             wgpu::util::TextureDataOrder::LayerMajor,
             data,
         ))
@@ -393,18 +388,13 @@ impl Renderer {
             bytemuck::cast_slice(&vdim.reference),
         )?;
         let m = material.resolution;
-        let normals = self.texture(
-            "normal map",
-            (m, m),
-            wgpu::TextureFormat::Rgba16Float,
-            bytemuck::cast_slice(&half4(&material.normals)),
-        )?;
-        let diffuse = self.texture(
-            "diffuse map",
-            (m, m),
-            wgpu::TextureFormat::Rgba16Float,
-            bytemuck::cast_slice(&half4(&material.diffuse)),
-        )?;
+        let map = |label, values: &[[f32; 3]]| {
+            let texels = half4(values);
+            let format = wgpu::TextureFormat::Rgba16Float;
+            self.texture(label, (m, m), format, bytemuck::cast_slice(&texels))
+        };
+        let normals = map("normal map", &material.normals)?;
+        let diffuse = map("diffuse map", &material.diffuse)?;
         let views: Vec<wgpu::TextureView> = [&vdim_tex, &reference, &normals, &diffuse]
             .iter()
             .map(|t| t.create_view(&Default::default()))
@@ -438,20 +428,13 @@ impl Renderer {
     /// A depth buffer for a `width × height` target.
     pub fn depth_target(&self, width: u32, height: u32) -> wgpu::TextureView {
         self.device
-            .create_texture(&wgpu::TextureDescriptor {
-                label: Some("depth"),
-                size: wgpu::Extent3d {
-                    width,
-                    height,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: DEPTH_FORMAT,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-                view_formats: &[],
-            })
+            .create_texture(&texture_2d(
+                "depth",
+                width,
+                height,
+                DEPTH_FORMAT,
+                wgpu::TextureUsages::RENDER_ATTACHMENT,
+            ))
             .create_view(&Default::default())
     }
 
@@ -519,20 +502,13 @@ impl Renderer {
                 "Rgba8Unorm (Renderer::new)",
             ));
         }
-        Ok(self.device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("offscreen colour"),
-            size: wgpu::Extent3d {
-                width,
-                height,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: HEADLESS_FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        }))
+        Ok(self.device.create_texture(&texture_2d(
+            "offscreen colour",
+            width,
+            height,
+            HEADLESS_FORMAT,
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        )))
     }
 
     fn wait(&self) -> Result<()> {
@@ -681,5 +657,29 @@ impl Renderer {
             backend: self.info.backend.to_string(),
             device_type: format!("{:?}", self.info.device_type),
         })
+    }
+}
+
+/// The descriptor of a `width × height` 2D texture with one mip level and one sample.
+fn texture_2d(
+    label: &str,
+    width: u32,
+    height: u32,
+    format: wgpu::TextureFormat,
+    usage: wgpu::TextureUsages,
+) -> wgpu::TextureDescriptor<'_> {
+    wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage,
+        view_formats: &[],
     }
 }

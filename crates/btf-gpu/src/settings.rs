@@ -90,6 +90,15 @@ impl Default for Light {
 }
 
 impl Light {
+    /// A light of intensity 1 at polar angle `theta_deg` and azimuth `phi_deg` (degrees).
+    pub const fn at(theta_deg: f32, phi_deg: f32) -> Self {
+        Light {
+            theta_deg,
+            phi_deg,
+            intensity: 1.0,
+        }
+    }
+
     /// Unit vector towards the light.
     pub fn direction(&self) -> Vec3 {
         let (t, p) = (self.theta_deg.to_radians(), self.phi_deg.to_radians());

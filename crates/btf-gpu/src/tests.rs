@@ -213,11 +213,7 @@ fn cpu_lambert_sphere_centre_pixel() {
             distance: 4.0,
             fov_deg: 40.0,
         },
-        light: Light {
-            theta_deg: 90.0,
-            phi_deg: 0.0,
-            intensity: 1.0,
-        },
+        light: Light::at(90.0, 0.0),
         ..Default::default()
     };
     let f = render_cpu(&Mesh::sphere(1.0, 64, 32), &mat, &vdim, &settings).unwrap();

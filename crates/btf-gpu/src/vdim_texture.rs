@@ -1,4 +1,8 @@
 //! The packed VDIM and the reference map as the GPU stores them.
+//!
+//! Decision: the packed VDIM is `Rgba16Float` by default (filterable on every adapter; at most
+//! 1.2·10⁻⁴ parameter units of error), `Rgba32Float` only where FLOAT32_FILTERABLE exists;
+//! R is `Rg32Float`, read with `textureLoad` (no filtering).
 
 use btf_synth::packed::PackedVdim;
 use half::f16;
@@ -74,29 +78,12 @@ impl VdimTexture {
                 expected: n * n,
             });
         }
-        if let Some((index, t)) = packed
-            .texels
-            .iter()
-            .enumerate()
-            .find(|(_, t)| t.iter().any(|c| !c.is_finite()))
-        {
-            return Err(GpuError::NonFinite {
-                what: "packed VDIM texel",
-                index,
-                value: format!("{t:?}"),
-            });
-        }
-        if let Some((index, r)) = reference
-            .iter()
-            .enumerate()
-            .find(|(_, r)| r.iter().any(|c| !c.is_finite()))
-        {
-            return Err(GpuError::NonFinite {
-                what: "VDIM reference texel",
-                index,
-                value: format!("{r:?}"),
-            });
-        }
+        check_finite("packed VDIM texel", &packed.texels, |t| {
+            t.iter().all(|c| c.is_finite())
+        })?;
+        check_finite("VDIM reference texel", reference, |r| {
+            r.iter().all(|c| c.is_finite())
+        })?;
         let mut packed = packed.clone();
         if format == VdimFormat::Rgba16Float {
             for t in &mut packed.texels {
@@ -203,4 +190,20 @@ pub fn f16_displacement_error(packed: &PackedVdim) -> f64 {
             ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
         })
         .fold(0.0, f64::max)
+}
+
+/// [`GpuError::NonFinite`] naming the first of `values` that is not `finite`.
+fn check_finite<T: std::fmt::Debug>(
+    what: &'static str,
+    values: &[T],
+    finite: impl Fn(&T) -> bool,
+) -> Result<()> {
+    match values.iter().position(|v| !finite(v)) {
+        Some(index) => Err(GpuError::NonFinite {
+            what,
+            index,
+            value: format!("{:?}", values[index]),
+        }),
+        None => Ok(()),
+    }
 }

@@ -37,11 +37,7 @@ fn golden_settings(size: u32) -> RenderSettings {
             distance: 3.0,
             fov_deg: 45.0,
         },
-        light: Light {
-            theta_deg: 45.0,
-            phi_deg: 40.0,
-            intensity: 1.0,
-        },
+        light: Light::at(45.0, 40.0),
         repeat: [8.0, 4.0],
         ..Default::default()
     }
@@ -140,11 +136,7 @@ fn grazing_views_have_no_speckles_or_cracks() {
             distance: 2.4,
             fov_deg: 55.0,
         },
-        light: Light {
-            theta_deg: 90.0,
-            phi_deg: 90.0,
-            intensity: 1.0,
-        },
+        light: Light::at(90.0, 90.0),
         ..Default::default()
     };
     let gm = r.upload_material(&mat, &vdim).unwrap();
@@ -214,11 +206,7 @@ fn plane_settings(theta_deg: f32, phi_deg: f32) -> RenderSettings {
             distance: 100.0,
             fov_deg: 1.0,
         },
-        light: Light {
-            theta_deg: 30.0,
-            phi_deg: 200.0,
-            intensity: 1.0,
-        },
+        light: Light::at(30.0, 200.0),
         repeat: [6.0, 6.0],
         ..Default::default()
     }
@@ -379,14 +367,7 @@ fn render_set_writes_pngs_and_rows() {
                 .unwrap(),
         }],
         meshes: vec![Mesh::vase(32, 24), Mesh::bottle(32, 40)],
-        lights: vec![
-            Light::default(),
-            Light {
-                theta_deg: 70.0,
-                phi_deg: 200.0,
-                intensity: 1.0,
-            },
-        ],
+        lights: vec![Light::default(), Light::at(70.0, 200.0)],
         settings: RenderSettings {
             width: 96,
             height: 96,

@@ -47,7 +47,7 @@
 //! use btf_meso::models::{Model, ModelParams, build};
 //! use btf_meso::{height_field, obj, validate};
 //!
-//! let tile = build("button".parse()?, &ModelParams { resolution: 32, seed: 7 })?;
+//! let tile = build("button".parse()?, &ModelParams::new(32, 7))?;
 //! let report = validate::validate(&tile.mesh)?;
 //! assert_eq!(report.faces, 2 * 32 * 32);
 //! assert!(height_field::max_vertical_crossings(&tile.mesh, 64) >= 3);
@@ -57,6 +57,7 @@
 //! ```
 
 pub mod embedding;
+pub mod grid;
 pub mod height_field;
 pub mod material;
 pub mod mesh;

@@ -64,7 +64,6 @@ pub(crate) fn value_noise3(p: [f64; 3], cells: u32, seed: u64) -> f64 {
     let f = [fade(s[0] - i[0]), fade(s[1] - i[1]), fade(s[2] - i[2])];
     let (ix, iy, iz) = (i[0] as i64, i[1] as i64, i[2] as i64);
     let h0 = mix64(seed ^ 0xA076_1D64_78BD_642F);
-    let lerp = |a: f64, b: f64, t: f64| a + (b - a) * t;
     // corner[dz][dy][dx]
     let mut corner = [[[0.0f64; 2]; 2]; 2];
     for dx in 0..2 {
@@ -80,11 +79,7 @@ pub(crate) fn value_noise3(p: [f64; 3], cells: u32, seed: u64) -> f64 {
             }
         }
     }
-    let x00 = lerp(corner[0][0][0], corner[0][0][1], f[0]);
-    let x10 = lerp(corner[0][1][0], corner[0][1][1], f[0]);
-    let x01 = lerp(corner[1][0][0], corner[1][0][1], f[0]);
-    let x11 = lerp(corner[1][1][0], corner[1][1][1], f[0]);
-    lerp(lerp(x00, x10, f[1]), lerp(x01, x11, f[1]), f[2])
+    trilinear(f, |dx, dy, dz| corner[dz][dy][dx])
 }
 
 /// The lattice values of [`value_noise3`] for one `cells` and seed over a range of lattice
@@ -146,15 +141,9 @@ impl NoiseTable {
         let f = [fade(s[0] - i[0]), fade(s[1] - i[1]), fade(s[2] - i[2])];
         let x = [ix.rem_euclid(n), (ix + 1).rem_euclid(n)];
         let y = [iy.rem_euclid(n), (iy + 1).rem_euclid(n)];
-        let v = |dx: usize, dy: usize, dz: i64| {
-            self.values[(((kz + dz) * n + y[dy]) * n + x[dx]) as usize]
-        };
-        let lerp = |a: f64, b: f64, t: f64| a + (b - a) * t;
-        let x00 = lerp(v(0, 0, 0), v(1, 0, 0), f[0]);
-        let x10 = lerp(v(0, 1, 0), v(1, 1, 0), f[0]);
-        let x01 = lerp(v(0, 0, 1), v(1, 0, 1), f[0]);
-        let x11 = lerp(v(0, 1, 1), v(1, 1, 1), f[0]);
-        lerp(lerp(x00, x10, f[1]), lerp(x01, x11, f[1]), f[2])
+        trilinear(f, |dx, dy, dz| {
+            self.values[(((kz + dz as i64) * n + y[dy]) * n + x[dx]) as usize]
+        })
     }
 }
 
@@ -200,19 +189,26 @@ fn value_noise3_per_corner(p: [f64; 3], cells: u32, seed: u64) -> f64 {
     let i = s.map(|c| c.floor());
     let f = [fade(s[0] - i[0]), fade(s[1] - i[1]), fade(s[2] - i[2])];
     let (ix, iy, iz) = (i[0] as i64, i[1] as i64, i[2] as i64);
-    let corner = |dx: i64, dy: i64, dz: i64| {
+    trilinear(f, |dx, dy, dz| {
+        let d = |k: usize| k as i64;
         hash_unit(
-            (ix + dx).rem_euclid(n),
-            (iy + dy).rem_euclid(n),
-            iz + dz,
+            (ix + d(dx)).rem_euclid(n),
+            (iy + d(dy)).rem_euclid(n),
+            iz + d(dz),
             seed,
         )
-    };
+    })
+}
+
+/// Trilinear interpolation at the (faded) fractions `f` of the cell corner values
+/// `v(dx, dy, dz)`, each offset 0 or 1: x first, then y, then z.
+#[inline]
+fn trilinear(f: [f64; 3], v: impl Fn(usize, usize, usize) -> f64) -> f64 {
     let lerp = |a: f64, b: f64, t: f64| a + (b - a) * t;
-    let x00 = lerp(corner(0, 0, 0), corner(1, 0, 0), f[0]);
-    let x10 = lerp(corner(0, 1, 0), corner(1, 1, 0), f[0]);
-    let x01 = lerp(corner(0, 0, 1), corner(1, 0, 1), f[0]);
-    let x11 = lerp(corner(0, 1, 1), corner(1, 1, 1), f[0]);
+    let x00 = lerp(v(0, 0, 0), v(1, 0, 0), f[0]);
+    let x10 = lerp(v(0, 1, 0), v(1, 1, 0), f[0]);
+    let x01 = lerp(v(0, 0, 1), v(1, 0, 1), f[0]);
+    let x11 = lerp(v(0, 1, 1), v(1, 1, 1), f[0]);
     lerp(lerp(x00, x10, f[1]), lerp(x01, x11, f[1]), f[2])
 }
 

@@ -45,35 +45,21 @@ pub(crate) trait Sheet {
 /// Triangulates `sheet` on an (n + 1) x (n + 1) grid (vertex (i, j) has index j (n + 1) + i).
 pub(crate) fn grid_mesh(sheet: &impl Sheet, n: usize) -> Mesh {
     let m = n + 1;
-    let mut positions = vec![[0.0; 3]; m * m];
-    let mut normals = vec![[0.0; 3]; m * m];
+    let mut points = Vec::with_capacity(n * n);
+    let mut exact = Vec::with_capacity(n * n);
     for j in 0..n {
         for i in 0..n {
             let (u, v) = (i as f64 / n as f64, j as f64 / n as f64);
-            positions[j * m + i] = sheet.point(u, v);
-            normals[j * m + i] = sheet.normal(u, v);
+            points.push(sheet.point(u, v));
+            exact.push(sheet.normal(u, v));
         }
     }
-    for j in 0..m {
-        for i in 0..m {
-            if i < n && j < n {
-                continue;
-            }
-            let (si, sj) = (i % n, j % n);
-            let p = positions[sj * m + si];
-            positions[j * m + i] = [p[0] + (i / n) as f64, p[1] + (j / n) as f64, p[2]];
-            normals[j * m + i] = normals[sj * m + si];
-        }
-    }
-    let mut triangles = Vec::with_capacity(2 * n * n);
-    for j in 0..n {
-        for i in 0..n {
-            let a = (j * m + i) as u32;
-            let (b, c, d) = (a + 1, a + 1 + m as u32, a + m as u32);
-            triangles.push([a, b, c]);
-            triangles.push([a, c, d]);
-        }
-    }
+    let Mesh {
+        positions,
+        mut normals,
+        triangles,
+        ..
+    } = crate::grid::periodic_grid(n, &points, &exact);
     // Area-weighted normals on the periodic grid: seam copies share one accumulator.
     let canonical = |v: u32| -> usize {
         let (i, j) = (v as usize % m, v as usize / m);

@@ -302,25 +302,25 @@ pub fn validate(mesh: &Mesh) -> Result<MeshReport, MeshError> {
     })
 }
 
+/// [`MeshError::NonFinite`] when a coordinate of `attribute` of `vertex` is not finite.
+fn check_finite(vertex: usize, attribute: &'static str, value: &[f64; 3]) -> Result<(), MeshError> {
+    if value.iter().any(|c| !c.is_finite()) {
+        return Err(MeshError::NonFinite {
+            vertex,
+            attribute,
+            value: p3(value),
+        });
+    }
+    Ok(())
+}
+
 fn check_vertices(mesh: &Mesh) -> Result<(), MeshError> {
     let tol = TILE_TOLERANCE;
     for (v, p) in mesh.positions.iter().enumerate() {
-        if p.iter().any(|c| !c.is_finite()) {
-            return Err(MeshError::NonFinite {
-                vertex: v,
-                attribute: "position",
-                value: p3(p),
-            });
-        }
+        check_finite(v, "position", p)?;
     }
     for (v, n) in mesh.normals.iter().enumerate() {
-        if n.iter().any(|c| !c.is_finite()) {
-            return Err(MeshError::NonFinite {
-                vertex: v,
-                attribute: "normal",
-                value: p3(n),
-            });
-        }
+        check_finite(v, "normal", n)?;
         let length = norm(*n);
         if (length - 1.0).abs() > NORMAL_LENGTH_TOLERANCE {
             return Err(MeshError::NonUnitNormal { vertex: v, length });

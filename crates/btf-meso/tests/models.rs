@@ -10,14 +10,7 @@ use glam::DVec3;
 fn every_model_validates_at_every_shipped_resolution() {
     for model in Model::ALL {
         for n in SHIPPED_RESOLUTIONS {
-            let tile = build(
-                model,
-                &ModelParams {
-                    resolution: n,
-                    seed: 1,
-                },
-            )
-            .unwrap();
+            let tile = build(model, &ModelParams::new(n, 1)).unwrap();
             let r = validate(&tile.mesh).unwrap();
             assert_eq!(r.faces, 2 * n * n, "{model} {n}");
             assert_eq!(r.vertices, (n + 1) * (n + 1));
@@ -60,30 +53,9 @@ fn every_model_validates_at_every_shipped_resolution() {
 #[test]
 fn builds_are_deterministic_for_a_seed() {
     for model in Model::ALL {
-        let a = build(
-            model,
-            &ModelParams {
-                resolution: 24,
-                seed: 5,
-            },
-        )
-        .unwrap();
-        let b = build(
-            model,
-            &ModelParams {
-                resolution: 24,
-                seed: 5,
-            },
-        )
-        .unwrap();
-        let c = build(
-            model,
-            &ModelParams {
-                resolution: 24,
-                seed: 6,
-            },
-        )
-        .unwrap();
+        let a = build(model, &ModelParams::new(24, 5)).unwrap();
+        let b = build(model, &ModelParams::new(24, 5)).unwrap();
+        let c = build(model, &ModelParams::new(24, 6)).unwrap();
         assert_eq!(a, b, "{model}");
         let moved = a
             .mesh
@@ -106,14 +78,7 @@ fn builds_are_deterministic_for_a_seed() {
 fn button_and_isba_overhang_pulli_and_sponge_are_height_fields() {
     for model in Model::ALL {
         for n in [SHIPPED_RESOLUTIONS[0], SHIPPED_RESOLUTIONS[1]] {
-            let tile = build(
-                model,
-                &ModelParams {
-                    resolution: n,
-                    seed: 2,
-                },
-            )
-            .unwrap();
+            let tile = build(model, &ModelParams::new(n, 2)).unwrap();
             let counts = vertical_crossings(&tile.mesh, 200);
             let max = *counts.iter().max().unwrap();
             let min = *counts.iter().min().unwrap();
@@ -141,14 +106,7 @@ fn button_and_isba_overhang_pulli_and_sponge_are_height_fields() {
 fn coarse_meshes_are_embedded() {
     for model in Model::ALL {
         for seed in [1, 2] {
-            let tile = build(
-                model,
-                &ModelParams {
-                    resolution: SHIPPED_RESOLUTIONS[0],
-                    seed,
-                },
-            )
-            .unwrap();
+            let tile = build(model, &ModelParams::new(SHIPPED_RESOLUTIONS[0], seed)).unwrap();
             assert_eq!(
                 find_self_intersection(&tile.mesh),
                 None,
@@ -161,14 +119,7 @@ fn coarse_meshes_are_embedded() {
 #[test]
 fn medium_meshes_are_embedded() {
     for model in [Model::Button, Model::Isba] {
-        let tile = build(
-            model,
-            &ModelParams {
-                resolution: SHIPPED_RESOLUTIONS[1],
-                seed: 1,
-            },
-        )
-        .unwrap();
+        let tile = build(model, &ModelParams::new(SHIPPED_RESOLUTIONS[1], 1)).unwrap();
         assert_eq!(find_self_intersection(&tile.mesh), None, "{model}");
     }
 }
@@ -176,14 +127,7 @@ fn medium_meshes_are_embedded() {
 #[test]
 fn albedo_is_periodic_and_in_range() {
     for model in Model::ALL {
-        let tile = build(
-            model,
-            &ModelParams {
-                resolution: 8,
-                seed: 3,
-            },
-        )
-        .unwrap();
+        let tile = build(model, &ModelParams::new(8, 3)).unwrap();
         for p in tile.mesh.positions.iter().take(200) {
             let a = tile.material.albedo.at(*p);
             let b = tile.material.albedo.at([p[0] + 1.0, p[1] - 1.0, p[2]]);
@@ -201,14 +145,7 @@ fn albedo_is_periodic_and_in_range() {
 #[test]
 fn spatially_varying_albedo_varies_and_quasi_uniform_does_not_vary_much() {
     for model in Model::ALL {
-        let tile = build(
-            model,
-            &ModelParams {
-                resolution: 32,
-                seed: 4,
-            },
-        )
-        .unwrap();
+        let tile = build(model, &ModelParams::new(32, 4)).unwrap();
         let g: Vec<f32> = tile
             .mesh
             .positions
@@ -235,15 +172,9 @@ fn names_and_resolutions_are_checked() {
         "{err}"
     );
     for bad in [*RESOLUTION_RANGE.start() - 1, *RESOLUTION_RANGE.end() + 1] {
-        let err = build(
-            Model::Sponge,
-            &ModelParams {
-                resolution: bad,
-                seed: 0,
-            },
-        )
-        .unwrap_err()
-        .to_string();
+        let err = build(Model::Sponge, &ModelParams::new(bad, 0))
+            .unwrap_err()
+            .to_string();
         assert!(
             err.contains(&bad.to_string()) && err.contains("8..=1024"),
             "{err}"

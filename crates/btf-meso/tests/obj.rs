@@ -14,15 +14,7 @@ fn temp_dir(name: &str) -> PathBuf {
 fn write_then_read_gives_back_every_number() {
     let dir = temp_dir("roundtrip");
     for model in Model::ALL {
-        let mut mesh = build(
-            model,
-            &ModelParams {
-                resolution: 16,
-                seed: 9,
-            },
-        )
-        .unwrap()
-        .mesh;
+        let mut mesh = build(model, &ModelParams::new(16, 9)).unwrap().mesh;
         // Some awkward values: tiny, negative zero, many digits.
         mesh.uvs = Some(
             mesh.positions

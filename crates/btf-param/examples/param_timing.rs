@@ -19,13 +19,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         None => 256,
     };
     for model in Model::ALL {
-        let tile = build(
-            model,
-            &ModelParams {
-                resolution,
-                seed: 1,
-            },
-        )?;
+        let tile = build(model, &ModelParams::new(resolution, 1))?;
         let t0 = Instant::now();
         let lp = btf_param::boundary_loop(&tile.mesh)?;
         let t_loop = t0.elapsed().as_secs_f64();

@@ -1,8 +1,16 @@
 //! Distortion of a parameterization: area stretch, conformal (angle) distortion, flips.
+//!
+//! Angle distortion is σ₁/σ₂ of the (s, t) → 3D Jacobian; area stretch is
+//! (A₃D/ΣA₃D)/(A₂D/ΣA₂D), its mean weighted by 3D area (so it is 1 only when area-uniform).
+//! Known risk (DESIGN §8), measured: mean value coordinates give tall features little
+//! parameter area (Button's cap: stretch max 11, mean 3.9; up to 14 on Sponge, 22 on Pulli),
+//! which is why the Flat-BTF resolution M may exceed N; a stretch-minimizing second
+//! parameterization is not built yet.
 
 use std::fmt;
 
 use btf_meso::Mesh;
+use glam::DVec3;
 
 use crate::Parameterization;
 
@@ -72,15 +80,14 @@ impl fmt::Display for DistortionReport {
     }
 }
 
+/// `(p1 − p0) × (p2 − p0)`: twice the area times the unit normal of triangle (p0, p1, p2).
+pub(crate) fn triangle_cross(p0: [f64; 3], p1: [f64; 3], p2: [f64; 3]) -> DVec3 {
+    let p0 = DVec3::from(p0);
+    (DVec3::from(p1) - p0).cross(DVec3::from(p2) - p0)
+}
+
 fn area_3d(p0: [f64; 3], p1: [f64; 3], p2: [f64; 3]) -> f64 {
-    let e1 = [p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]];
-    let e2 = [p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2]];
-    let c = [
-        e1[1] * e2[2] - e1[2] * e2[1],
-        e1[2] * e2[0] - e1[0] * e2[2],
-        e1[0] * e2[1] - e1[1] * e2[0],
-    ];
-    0.5 * (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt()
+    0.5 * triangle_cross(p0, p1, p2).length()
 }
 
 /// Signed area of a 2D triangle (positive when counter-clockwise).

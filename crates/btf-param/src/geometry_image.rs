@@ -117,14 +117,8 @@ fn face_normals(mesh: &Mesh) -> Vec<[f64; 3]> {
             let p0 = mesh.positions[t[0] as usize];
             let p1 = mesh.positions[t[1] as usize];
             let p2 = mesh.positions[t[2] as usize];
-            let e1 = [p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]];
-            let e2 = [p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2]];
-            let c = [
-                e1[1] * e2[2] - e1[2] * e2[1],
-                e1[2] * e2[0] - e1[0] * e2[2],
-                e1[0] * e2[1] - e1[1] * e2[0],
-            ];
-            normalize(c).unwrap_or([0.0, 0.0, 1.0])
+            let c = crate::distortion::triangle_cross(p0, p1, p2);
+            normalize(c.to_array()).unwrap_or([0.0, 0.0, 1.0])
         })
         .collect()
 }

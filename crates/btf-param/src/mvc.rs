@@ -14,6 +14,7 @@ use faer::sparse::linalg::LuError;
 use faer::sparse::linalg::lu::{NumericLu, factorize_symbolic_lu};
 use faer::sparse::{SparseColMat, SparseColMatRef, Triplet};
 use faer::{Conj, Mat, MatMut, Par};
+use glam::DVec3;
 
 use crate::ParamError;
 use crate::boundary::{boundary_loop, boundary_uv};
@@ -53,26 +54,6 @@ impl Parameterization {
     }
 }
 
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-fn norm(a: [f64; 3]) -> f64 {
-    dot(a, a).sqrt()
-}
-
 /// Directed mean value weight contributions `(i, j, w)` of every triangle corner: the triangle
 /// (i, j, l) adds `tan(alpha_i / 2) / |x_j - x_i|` to w_ij and `tan(alpha_i / 2) / |x_l - x_i|`
 /// to w_il. Summing over the triangles gives Floater's weights.
@@ -86,12 +67,12 @@ pub fn weight_contributions(mesh: &Mesh) -> Result<Vec<(u32, u32, f64)>, ParamEr
         };
         for k in 0..3 {
             let (i, j, l) = (t[k], t[(k + 1) % 3], t[(k + 2) % 3]);
-            let xi = mesh.positions[i as usize];
-            let a = sub(mesh.positions[j as usize], xi);
-            let b = sub(mesh.positions[l as usize], xi);
-            let (la, lb) = (norm(a), norm(b));
-            let c = norm(cross(a, b));
-            let denom = la * lb + dot(a, b);
+            let xi = DVec3::from(mesh.positions[i as usize]);
+            let a = DVec3::from(mesh.positions[j as usize]) - xi;
+            let b = DVec3::from(mesh.positions[l as usize]) - xi;
+            let (la, lb) = (a.length(), b.length());
+            let c = a.cross(b).length();
+            let denom = la * lb + a.dot(b);
             // tan(alpha / 2) = sin / (1 + cos) = |a x b| / (|a||b| + a.b), stable near 0.
             if la <= 0.0 || lb <= 0.0 || c <= 1e-14 * la * lb || denom <= 0.0 {
                 return Err(degenerate());

@@ -9,14 +9,7 @@ use btf_param::{boundary_loop, distortion, geometry_image, mean_value};
 /// the test harness runs them in parallel).
 fn no_flipped_triangle_at_any_shipped_resolution(model: Model) {
     for resolution in SHIPPED_RESOLUTIONS {
-        let tile = build(
-            model,
-            &ModelParams {
-                resolution,
-                seed: 1,
-            },
-        )
-        .unwrap();
+        let tile = build(model, &ModelParams::new(resolution, 1)).unwrap();
         let start = Instant::now();
         let p = mean_value(&tile.mesh).unwrap();
         let secs = start.elapsed().as_secs_f64();
@@ -41,37 +34,27 @@ fn no_flipped_triangle_at_any_shipped_resolution(model: Model) {
     }
 }
 
-#[test]
-fn button_has_no_flip_at_any_shipped_resolution() {
-    no_flipped_triangle_at_any_shipped_resolution(Model::Button);
+/// One test per model (named after it), so the harness runs them in parallel.
+macro_rules! no_flip_tests {
+    ($($name:ident: $model:expr),* $(,)?) => {$(
+        #[test]
+        fn $name() {
+            no_flipped_triangle_at_any_shipped_resolution($model);
+        }
+    )*};
 }
 
-#[test]
-fn isba_has_no_flip_at_any_shipped_resolution() {
-    no_flipped_triangle_at_any_shipped_resolution(Model::Isba);
-}
-
-#[test]
-fn pulli_has_no_flip_at_any_shipped_resolution() {
-    no_flipped_triangle_at_any_shipped_resolution(Model::Pulli);
-}
-
-#[test]
-fn sponge_has_no_flip_at_any_shipped_resolution() {
-    no_flipped_triangle_at_any_shipped_resolution(Model::Sponge);
+no_flip_tests! {
+    button_has_no_flip_at_any_shipped_resolution: Model::Button,
+    isba_has_no_flip_at_any_shipped_resolution: Model::Isba,
+    pulli_has_no_flip_at_any_shipped_resolution: Model::Pulli,
+    sponge_has_no_flip_at_any_shipped_resolution: Model::Sponge,
 }
 
 #[test]
 fn seam_parameters_match_across_opposite_sides() {
     for model in Model::ALL {
-        let tile = build(
-            model,
-            &ModelParams {
-                resolution: 32,
-                seed: 3,
-            },
-        )
-        .unwrap();
+        let tile = build(model, &ModelParams::new(32, 3)).unwrap();
         let p = mean_value(&tile.mesh).unwrap();
         let lp = boundary_loop(&tile.mesh).unwrap();
         let mut checked = 0;
@@ -99,14 +82,7 @@ fn seam_parameters_match_across_opposite_sides() {
 #[test]
 fn geometry_images_of_the_models_cover_every_texel() {
     for model in Model::ALL {
-        let tile = build(
-            model,
-            &ModelParams {
-                resolution: 32,
-                seed: 1,
-            },
-        )
-        .unwrap();
+        let tile = build(model, &ModelParams::new(32, 1)).unwrap();
         let p = mean_value(&tile.mesh).unwrap();
         for ss in [1, 2] {
             let start = Instant::now();

@@ -17,14 +17,7 @@ use std::hint::black_box;
 use std::time::Duration;
 
 fn kernels(c: &mut Criterion) {
-    let tile = btf_meso::models::build(
-        Model::Button,
-        &ModelParams {
-            resolution: 48,
-            seed: 1,
-        },
-    )
-    .unwrap();
+    let tile = btf_meso::models::build(Model::Button, &ModelParams::new(48, 1)).unwrap();
     let param = btf_param::mean_value(&tile.mesh).unwrap();
     let n = 64;
     let gi = btf_param::geometry_image(&tile.mesh, &param, &tile.material.albedo, n, 2).unwrap();

@@ -181,13 +181,7 @@ fn main() -> AnyResult<()> {
     for &model in &args.models {
         let mut t = Times::default();
         let t0 = Watch::start();
-        let tile = btf_meso::models::build(
-            model,
-            &ModelParams {
-                resolution: args.mesh_resolution,
-                seed: 1,
-            },
-        )?;
+        let tile = btf_meso::models::build(model, &ModelParams::new(args.mesh_resolution, 1))?;
         let param = btf_param::mean_value(&tile.mesh)?;
         let gi = btf_param::geometry_image(
             &tile.mesh,

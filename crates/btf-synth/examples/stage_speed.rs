@@ -58,13 +58,7 @@ fn main() -> AnyResult<()> {
     lights.truncate(nlights);
     // Views spread over the rings.
     let views: Vec<Direction> = (0..k).map(|i| views[(i * 81 / k.max(1)) % 81]).collect();
-    let tile = btf_meso::models::build(
-        model,
-        &ModelParams {
-            resolution: 96,
-            seed: 1,
-        },
-    )?;
+    let tile = btf_meso::models::build(model, &ModelParams::new(96, 1))?;
     let scene = Scene::new(&tile.mesh, tile.material.clone())?;
     let pairs = (k * n * n * lights.len()) as f64;
     for (name, visibility) in [

@@ -3,6 +3,10 @@
 //! Rays given to [`TileBvh`] are expressed in the frame of the tile copy being tested
 //! (the periodic repetition is handled by [`crate::trace`]), so all f32 coordinates stay
 //! within about [0, 1] and keep their precision.
+//!
+//! Decision: obvhs `Bvh2` with a PLOC build; obvhs 0.4's compressed CWBVH lost rays near flat
+//! geometry in our tests. The BVH serves indirect bounces and is the oracle of the parallel
+//! caster ([`crate::parallel`]), which answers the hot path's parallel rays.
 
 use std::time::Duration;
 
@@ -120,14 +124,20 @@ impl TileBvh {
         let nv = mesh.positions.len();
         let mut z_min = f64::INFINITY;
         let mut z_max = f64::NEG_INFINITY;
-        for (i, p) in mesh.positions.iter().enumerate() {
-            if !p.iter().all(|c| c.is_finite()) {
-                return Err(SynthError::NonFinite {
+        // The first non-finite coordinate of `what` (position or normal) of vertex i.
+        let finite = |i: usize, what: &'static str, value: &[f64; 3]| {
+            if value.iter().all(|c| c.is_finite()) {
+                Ok(())
+            } else {
+                Err(SynthError::NonFinite {
                     vertex: i,
-                    what: "position",
-                    value: *p,
-                });
+                    what,
+                    value: *value,
+                })
             }
+        };
+        for (i, p) in mesh.positions.iter().enumerate() {
+            finite(i, "position", p)?;
             let outside = |c: f64| !(-TILE_TOLERANCE..=1.0 + TILE_TOLERANCE).contains(&c);
             if outside(p[0]) || outside(p[1]) {
                 return Err(SynthError::OutsideTile {
@@ -147,13 +157,7 @@ impl TileBvh {
             });
         }
         for (i, n) in mesh.normals.iter().enumerate() {
-            if !n.iter().all(|c| c.is_finite()) {
-                return Err(SynthError::NonFinite {
-                    vertex: i,
-                    what: "normal",
-                    value: *n,
-                });
-            }
+            finite(i, "normal", n)?;
         }
         let mut obvhs_tris = Vec::with_capacity(mesh.triangles.len());
         let mut geometric_normals = Vec::with_capacity(mesh.triangles.len());

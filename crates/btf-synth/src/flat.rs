@@ -257,6 +257,25 @@ impl<'a> FlatBtfBuilder<'a> {
         Ok((true, values))
     }
 
+    /// The undefined-texel mask of view `v` alone (true where the texel's point is visible
+    /// from `v`): what [`FlatBtfBuilder::view`] returns as `mask`, without the shading.
+    pub fn visibility(&self, v: Direction) -> Result<Vec<bool>> {
+        check_direction("view", v)?;
+        let d = DVec3::from_array(v.to_vec());
+        let caster = ParallelCaster::new(self.scene.tracer(), d);
+        Ok(seen_mask(self.scene, &self.points, d, &caster))
+    }
+
+    /// [`FlatBtfBuilder::visibility`] with the view's caster already built.
+    pub(crate) fn visibility_with(&self, v: Direction, caster: &ParallelCaster) -> Vec<bool> {
+        seen_mask(
+            self.scene,
+            &self.points,
+            DVec3::from_array(v.to_vec()),
+            caster,
+        )
+    }
+
     /// The Flat-BTF of view `v`: values (0 outside the mask) and the visibility mask.
     pub fn view(&self, v: Direction) -> Result<FlatViewData> {
         check_direction("view", v)?;

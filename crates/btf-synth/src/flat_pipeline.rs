@@ -22,6 +22,7 @@ use btf_param::GeometryImage;
 use crate::error::{Result, SynthError};
 use crate::fill_view::PushPullPlan;
 use crate::flat::{FlatBtfBuilder, FlatViewData};
+use crate::parallax::{self, ParallaxMode};
 use crate::reconstruct::reconstruct_view;
 use crate::scene::Scene;
 use crate::vdim::{VdimEncoding, VdimParams, VdimView, vdim_view};
@@ -38,19 +39,54 @@ pub struct EncodedView {
     pub vdim: VdimView,
 }
 
-/// What the decoder reads besides the codec stream, as stored bytes.
+/// What the decoder reads besides the codec stream: the parallax side information of one of
+/// the [`ParallaxMode`]s (never `auto`, which only chooses).
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub struct SideInfo {
-    /// The stored VDIM of every view (`vdim_store::store`).
-    pub vdim: Vec<u8>,
-    /// The stored Flat-BTF mask (`vdim_store::store_mask`).
-    pub mask: Vec<u8>,
+pub enum SideInfo {
+    /// Nothing stored: VDIM = texel centres, every Flat-BTF texel defined. The decoder knows
+    /// the number of views and M from the codec stream's shape, N from the experiment.
+    Identity {
+        /// Number of views.
+        views: usize,
+        /// N.
+        resolution: usize,
+        /// M.
+        flat_resolution: usize,
+    },
+    /// `height-map` or `mesh`: a geometry stream of [`parallax::encode_geometry`].
+    Geometry {
+        /// `HeightMap` or `Mesh`.
+        mode: ParallaxMode,
+        /// The stream.
+        bytes: Vec<u8>,
+    },
+    /// The stored VDIM of every view (`vdim_store::store`) and the stored Flat-BTF mask
+    /// (`vdim_store::store_mask`).
+    Sampled {
+        /// The stored VDIM.
+        vdim: Vec<u8>,
+        /// The stored mask.
+        mask: Vec<u8>,
+    },
 }
 
 impl SideInfo {
     /// Every byte the decoder reads besides the codec stream.
     pub fn bytes(&self) -> usize {
-        self.vdim.len() + self.mask.len()
+        match self {
+            SideInfo::Identity { .. } => 0,
+            SideInfo::Geometry { bytes, .. } => bytes.len(),
+            SideInfo::Sampled { vdim, mask } => vdim.len() + mask.len(),
+        }
+    }
+
+    /// The mode.
+    pub fn mode(&self) -> ParallaxMode {
+        match self {
+            SideInfo::Identity { .. } => ParallaxMode::Identity,
+            SideInfo::Geometry { mode, .. } => *mode,
+            SideInfo::Sampled { .. } => ParallaxMode::Sampled,
+        }
     }
 }
 
@@ -197,13 +233,23 @@ impl<'a> FlatPipeline<'a> {
             maps.push(self.vdim_view(views[vi])?);
             each(vi)
         })?;
-        let encoding = VdimEncoding::encode(&self.reference_indirection()?, &maps)?;
-        let side = SideInfo {
-            vdim: vdim_store::store(&encoding, storage)?,
-            mask: vdim_store::store_mask(&mask),
-        };
+        let side = sampled_side(&self.reference_indirection()?, &maps, &mask, storage)?;
         Ok(Encoded { fbtf, mask, side })
     }
+}
+
+/// The `sampled` side information of exact VDIMs `maps` (with R) and `mask`.
+fn sampled_side(
+    r: &VdimView,
+    maps: &[VdimView],
+    mask: &Mask,
+    storage: VdimStorage,
+) -> Result<SideInfo> {
+    let encoding = VdimEncoding::encode(r, maps)?;
+    Ok(SideInfo::Sampled {
+        vdim: vdim_store::store(&encoding, storage)?,
+        mask: vdim_store::store_mask(mask),
+    })
 }
 
 /// Fills the holes of every `m × m` light image of `values` by push-pull from `defined`.
@@ -241,32 +287,69 @@ pub struct FlatDecoder {
 
 impl FlatDecoder {
     /// Opens the side information: reads the stored VDIM and mask back (so reconstruction
-    /// sees the quantized maps). Errors: a corrupt stream, or a mask and a VDIM that disagree
-    /// on the number of views.
+    /// sees the quantized maps), or rebuilds them from the stored geometry, or takes the
+    /// identity. Errors: a corrupt stream, or a mask and a VDIM that disagree on the views.
     pub fn open(side: &SideInfo) -> Result<Self> {
-        let encoding = vdim_store::load(&side.vdim)?;
-        let mask = vdim_store::load_mask(&side.mask)?;
-        let views = encoding.directions.len();
-        if mask.views() != views {
-            return Err(SynthError::Length {
-                what: "stored mask views",
-                found: mask.views(),
-                expected: views,
-            });
+        match side {
+            SideInfo::Identity {
+                views,
+                resolution: n,
+                flat_resolution: m,
+            } => {
+                let centre = |i: usize| (i as f64 + 0.5) / *n as f64;
+                let coords: Vec<[f64; 2]> =
+                    (0..n * n).map(|k| [centre(k % n), centre(k / n)]).collect();
+                Ok(Self::from_parts(
+                    *n,
+                    *m,
+                    vec![coords; *views],
+                    vec![vec![true; m * m]; *views],
+                ))
+            }
+            SideInfo::Geometry { bytes, .. } => {
+                let (mesh, params) = parallax::decode_geometry(bytes)?;
+                let (maps, masks) = parallax::rebuild(&mesh, &params)?;
+                Ok(Self::from_parts(
+                    params.vdim.resolution,
+                    params.flat_resolution,
+                    maps.into_iter().map(|v| v.coords).collect(),
+                    masks,
+                ))
+            }
+            SideInfo::Sampled { vdim, mask } => {
+                let encoding = vdim_store::load(vdim)?;
+                let mask = vdim_store::load_mask(mask)?;
+                let views = encoding.directions.len();
+                if mask.views() != views {
+                    return Err(SynthError::Length {
+                        what: "stored mask views",
+                        found: mask.views(),
+                        expected: views,
+                    });
+                }
+                let n = encoding.resolution;
+                let coords = (0..views)
+                    .map(|v| (0..n * n).map(|t| encoding.sample(v, t)).collect())
+                    .collect();
+                let defined = (0..views).map(|v| mask.view_bools(v)).collect();
+                Ok(Self::from_parts(n, mask.rows(), coords, defined))
+            }
         }
-        let n = encoding.resolution;
-        let coords = (0..views)
-            .map(|v| (0..n * n).map(|t| encoding.sample(v, t)).collect())
-            .collect();
-        let m = mask.rows();
-        let defined = (0..views).map(|v| mask.view_bools(v)).collect();
-        Ok(Self {
+    }
+
+    fn from_parts(n: usize, m: usize, coords: Vec<Vec<[f64; 2]>>, defined: Vec<Vec<bool>>) -> Self {
+        Self {
             n,
             m,
             coords,
             defined,
             filler: PushPull::default(),
-        })
+        }
+    }
+
+    /// The mask of view `v` (true = defined), row-major M × M.
+    pub fn defined(&self, v: usize) -> &[bool] {
+        &self.defined[v]
     }
 
     /// Number of views.
@@ -339,4 +422,210 @@ impl FlatDecoder {
         self.refill(v, values)?;
         self.reconstruct(v, values)
     }
+}
+
+/// A tile as an experiment built it: what the encode side of every parallax mode starts from.
+#[derive(Debug, Clone, Copy)]
+pub struct TileInput<'a> {
+    /// The tile mesh.
+    pub mesh: &'a btf_meso::Mesh,
+    /// Its material (the decoded tile of a geometric mode is shaded with it too).
+    pub material: &'a btf_meso::Material,
+    /// Its scene.
+    pub scene: &'a Scene,
+    /// Its geometry image at M.
+    pub gi: &'a GeometryImage,
+    /// (s, t) of every vertex.
+    pub uv: &'a [[f64; 2]],
+}
+
+/// How the parallax side information is chosen and stored.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ParallaxConfig {
+    /// The mode (`auto` chooses).
+    pub mode: ParallaxMode,
+    /// Precision of the `sampled` VDIM.
+    pub storage: VdimStorage,
+    /// `auto`: largest mean VDIM error in texels of N (default 0.1).
+    pub tolerance_mean: f64,
+    /// `auto`: largest 99th-percentile VDIM error in texels of N (default 1).
+    pub tolerance_p99: f64,
+    /// `identity` applies only where at least this fraction of Flat-BTF texels is defined in
+    /// every view (default 0.999).
+    pub identity_defined: f64,
+}
+
+impl Default for ParallaxConfig {
+    fn default() -> Self {
+        Self {
+            mode: ParallaxMode::Auto,
+            storage: VdimStorage::default(),
+            tolerance_mean: 0.1,
+            tolerance_p99: 1.0,
+            identity_defined: 0.999,
+        }
+    }
+}
+
+/// The encode side of a tile with its parallax side information chosen, and the decoder a
+/// reader of that side information gets.
+#[derive(Debug)]
+pub struct Prepared {
+    /// The filled Flat-BTF (f16) a codec is given, and the mask it is given with it (the
+    /// decoder's: all defined for `identity`).
+    pub fbtf: Btf,
+    /// See `fbtf`.
+    pub mask: Mask,
+    /// The side information (never `auto`).
+    pub side: SideInfo,
+    /// The decode side, opened from `side` alone.
+    pub decoder: FlatDecoder,
+    /// VDIM error of the decoder's maps against the exact VDIMs of the tile, in texels of N:
+    /// (mean, p99).
+    pub vdim_error: (f64, f64),
+    /// Seconds [`FlatDecoder::open`] took on `side`.
+    pub side_decode_seconds: f64,
+    /// Why modes were skipped or fell back (empty when the first choice was taken).
+    pub notes: Vec<String>,
+}
+
+/// Chooses the parallax side information of `tile` for `views` (see [`ParallaxMode`]):
+/// `auto` takes the cheapest mode in bytes whose decoder VDIM meets the tolerance against the
+/// exact VDIMs; an explicit geometric mode that does not apply (not a grid tile, not a height
+/// field, a quantization that would flip a triangle) falls back to `sampled`, said in
+/// `notes`; an explicit `identity` on a tile where it does not hold is an error. Then builds
+/// the encode side from the tile the decoder will see (the decoded tile for geometric modes).
+pub fn prepare(
+    tile: TileInput<'_>,
+    views: &[Direction],
+    lights: &[Direction],
+    vdim: VdimParams,
+    config: &ParallaxConfig,
+) -> Result<Prepared> {
+    let original = FlatPipeline::new(tile.scene, tile.gi, tile.uv, lights, vdim)?;
+    let m = original.flat_resolution();
+    let exact: Vec<VdimView> = views
+        .iter()
+        .map(|&v| original.vdim_view(v))
+        .collect::<Result<_>>()?;
+    let masks: Vec<Vec<bool>> = views
+        .iter()
+        .map(|&v| original.builder.visibility(v))
+        .collect::<Result<_>>()?;
+    let mut notes = Vec::new();
+    let rebuild = parallax::RebuildParams {
+        views: views.to_vec(),
+        vdim,
+        flat_resolution: m,
+    };
+    let sampled = || -> Result<SideInfo> {
+        let mut mask = Mask::new(views.len(), m, m, false)?;
+        for (v, d) in masks.iter().enumerate() {
+            mask.set_view_bools(v, d)?;
+        }
+        sampled_side(
+            &original.reference_indirection()?,
+            &exact,
+            &mask,
+            config.storage,
+        )
+    };
+    let identity_holds = masks.iter().all(|d| {
+        d.iter().filter(|&&x| x).count() as f64 >= config.identity_defined * d.len() as f64
+    });
+    let identity = SideInfo::Identity {
+        views: views.len(),
+        resolution: vdim.resolution,
+        flat_resolution: m,
+    };
+    let geometry = |mode: ParallaxMode| {
+        parallax::encode_geometry(tile.mesh, mode, &rebuild)
+            .map(|bytes| SideInfo::Geometry { mode, bytes })
+    };
+    // Candidates in the order they are tried.
+    let mut candidates: Vec<SideInfo> = Vec::new();
+    match config.mode {
+        ParallaxMode::Auto => {
+            if identity_holds {
+                candidates.push(identity);
+            } else {
+                notes.push("identity: Flat-BTF texels undefined in some view".into());
+            }
+            for mode in [ParallaxMode::HeightMap, ParallaxMode::Mesh] {
+                match geometry(mode) {
+                    Ok(side) => candidates.push(side),
+                    Err(why) => notes.push(format!("{mode}: {why}")),
+                }
+            }
+            candidates.push(sampled()?);
+            candidates.sort_by_key(SideInfo::bytes);
+        }
+        ParallaxMode::Identity if !identity_holds => {
+            return Err(SynthError::Parameter {
+                name: "parallax",
+                value: "identity".into(),
+                expected: "a flat tile, its Flat-BTF defined for >= 99.9 % of texels in every view (else use auto)",
+            });
+        }
+        ParallaxMode::Identity => candidates.push(identity),
+        ParallaxMode::HeightMap | ParallaxMode::Mesh => match geometry(config.mode) {
+            Ok(side) => candidates.push(side),
+            Err(why) => {
+                notes.push(format!("{}: {why}; fell back to sampled", config.mode));
+                candidates.push(sampled()?);
+            }
+        },
+        ParallaxMode::Sampled => candidates.push(sampled()?),
+    }
+    let last = candidates.len() - 1;
+    for (k, side) in candidates.into_iter().enumerate() {
+        let clock = std::time::Instant::now();
+        let decoder = FlatDecoder::open(&side)?;
+        let side_decode_seconds = clock.elapsed().as_secs_f64();
+        let rebuilt: Vec<&[[f64; 2]]> = (0..views.len()).map(|v| decoder.coords(v)).collect();
+        let vdim_error = parallax::vdim_error(&exact, &rebuilt);
+        let meets = vdim_error.0 <= config.tolerance_mean && vdim_error.1 <= config.tolerance_p99;
+        if config.mode == ParallaxMode::Auto && !meets && k < last {
+            notes.push(format!(
+                "{}: VDIM error mean {:.3}, p99 {:.3} texels (tolerance {}, {})",
+                side.mode(),
+                vdim_error.0,
+                vdim_error.1,
+                config.tolerance_mean,
+                config.tolerance_p99
+            ));
+            continue;
+        }
+        // The encode side sees the tile the decoder sees.
+        let (fbtf, mut mask) = match &side {
+            SideInfo::Geometry { bytes, .. } => {
+                let (mesh, _) = parallax::decode_geometry(bytes)?;
+                let decoded = parallax::DecodedTile::new(&mesh, m, Some(tile.material))?;
+                FlatPipeline::new(&decoded.scene, &decoded.gi, &decoded.uv, lights, vdim)?
+                    .encode_flat(views, |_, _, _| Ok(()))?
+            }
+            _ => original.encode_flat(views, |_, _, _| Ok(()))?,
+        };
+        for v in 0..views.len() {
+            if side.mode() == ParallaxMode::Identity {
+                mask.set_view_bools(v, decoder.defined(v))?;
+            } else if mask.view_bools(v) != decoder.defined(v) {
+                return Err(SynthError::Corrupt {
+                    what: "decoder mask",
+                    found: format!("a mask of view {v} unlike the encoder's"),
+                    expected: "the encoder's mask, bit for bit".into(),
+                });
+            }
+        }
+        return Ok(Prepared {
+            fbtf,
+            mask,
+            side,
+            decoder,
+            vdim_error,
+            side_decode_seconds,
+            notes,
+        });
+    }
+    unreachable!("the last candidate is always taken")
 }

@@ -93,6 +93,7 @@ pub mod flat;
 pub mod flat_pipeline;
 mod lanes;
 pub mod packed;
+pub mod parallax;
 pub mod parallel;
 pub mod pipeline;
 pub mod reconstruct;
@@ -109,6 +110,8 @@ mod test_scenes;
 mod tests;
 #[cfg(test)]
 mod tests_fast;
+#[cfg(test)]
+mod tests_parallax;
 #[cfg(test)]
 mod tests_pipeline;
 #[cfg(test)]

@@ -70,22 +70,7 @@ pub fn compare_masked(
     recon: &[Rgb],
     defined: Option<&[bool]>,
 ) -> Result<ViewError> {
-    if reference.len() != recon.len() {
-        return Err(SynthError::Length {
-            what: "reconstructed view",
-            found: recon.len(),
-            expected: reference.len(),
-        });
-    }
-    if let Some(d) = defined
-        && d.len() != reference.len()
-    {
-        return Err(SynthError::Length {
-            what: "comparison mask",
-            found: d.len(),
-            expected: reference.len(),
-        });
-    }
+    check_lengths(reference.len(), recon, defined)?;
     compare_inner(Reference::Rgb(reference), recon, defined)
 }
 
@@ -104,23 +89,29 @@ pub fn compare_lab(
     recon: &[Rgb],
     defined: Option<&[bool]>,
 ) -> Result<ViewError> {
-    if reference_lab.len() != recon.len() {
+    check_lengths(reference_lab.len(), recon, defined)?;
+    compare_inner(Reference::Lab(reference_lab), recon, defined)
+}
+
+/// The reconstruction and the mask of a comparison have the reference's length `len`.
+fn check_lengths(len: usize, recon: &[Rgb], defined: Option<&[bool]>) -> Result<()> {
+    if recon.len() != len {
         return Err(SynthError::Length {
             what: "reconstructed view",
             found: recon.len(),
-            expected: reference_lab.len(),
+            expected: len,
         });
     }
     if let Some(d) = defined
-        && d.len() != reference_lab.len()
+        && d.len() != len
     {
         return Err(SynthError::Length {
             what: "comparison mask",
             found: d.len(),
-            expected: reference_lab.len(),
+            expected: len,
         });
     }
-    compare_inner(Reference::Lab(reference_lab), recon, defined)
+    Ok(())
 }
 
 /// The reference of a comparison: linear RGB or its precomputed CIELAB.

@@ -18,6 +18,7 @@ use crate::lanes::{BrdfLanes, Lanes, LanesRef};
 use crate::parallel::ParallelCaster;
 use crate::scene::{Scene, SurfacePoint};
 use crate::shadow_map::ShadowMap;
+use crate::vdim::VdimParams;
 
 /// How cast shadows are decided.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -61,20 +62,12 @@ impl Default for ReferenceParams {
 impl ReferenceParams {
     /// Checks the ranges: resolution 1..=8192, samples 1..=16, shadow-map resolution 1..=16384.
     pub fn validate(&self) -> Result<()> {
-        if !(1..=8192).contains(&self.resolution) {
-            return Err(SynthError::Parameter {
-                name: "resolution",
-                value: self.resolution.to_string(),
-                expected: "1..=8192",
-            });
+        // The same grid ranges as a VDIM's.
+        VdimParams {
+            resolution: self.resolution,
+            samples_per_axis: self.samples_per_axis,
         }
-        if !(1..=16).contains(&self.samples_per_axis) {
-            return Err(SynthError::Parameter {
-                name: "samples per axis",
-                value: self.samples_per_axis.to_string(),
-                expected: "1..=16",
-            });
-        }
+        .validate()?;
         if let Visibility::ShadowMap { resolution } = self.visibility
             && !(1..=16384).contains(&resolution)
         {

@@ -1,5 +1,11 @@
 //! The shading scene: the periodic tracer, shading normals and the material, lit by one
 //! directional light with cast shadows, plus optional Monte-Carlo indirect bounces.
+//!
+//! Visibility rules: a point is visible from `v` only if both its shading and geometric
+//! normals face `v` ([`Scene::faces`]); shadow rays start 2·10⁻⁵ × the scene extent along the
+//! geometric normal and ignore the originating triangle; a point whose geometric normal faces
+//! away from the light is in shadow without a ray. The scene caches one
+//! [`crate::parallel::ParallelCaster`] per light and one shadow map per (light, resolution).
 
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, MutexGuard};

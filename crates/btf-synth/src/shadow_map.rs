@@ -19,6 +19,13 @@
 //! `ShadowMap::lit_from_code` per lane) runs in f32 in three loops — texel indices
 //! (vectorized), the code gather, the biased test (vectorized) — so the map's cache misses
 //! overlap and no branch depends on the data.
+//! Storage: 16-bit codes rounded up over the map's height range (half the memory of f32; the
+//! step is about 3·10⁻⁶ tile units on Button), looked up per lane in f32. Resolution: paper
+//! scale uses m = 256 for speed (one map texel per reference texel) and m = 1024 for accuracy
+//! (BENCHMARKS.md has time and ΔE against exact shadows per model and resolution); the bias
+//! constants (0.5, 0.75) come from a sweep on 40 views there. Phong lobes below
+//! [`crate::brdf::LOBE_CUTOFF`] are skipped (values change ≤ 1e-8).
+//!
 //! Architecture invariant: it answers the f64 point test [`ShadowMap::lit_at`] except where
 //! f32 rounding moves a foot across a texel edge or a depth across the bias (tested: at most
 //! 1 in 1000 lookups on Button).

@@ -1,6 +1,7 @@
 //! Test fixtures built in code: a flat plane, a raised box (plateau) with uv = (x, y), a thin
 //! plate above a plane, and a small UV-space rasterizer producing geometry images.
 
+use crate::Scene;
 use btf_meso::{Albedo, Brdf, Material, Mesh};
 use btf_param::GeometryImage;
 
@@ -149,6 +150,13 @@ pub fn thin_plate(z: f64, thickness: f64) -> Mesh {
     m
 }
 
+/// [`plateau`]`(h)` with its [`Scene`] of a grey Lambertian of albedo `a`.
+pub fn lambert_plateau(h: f64, a: f32) -> (Mesh, Vec<[f64; 2]>, Scene) {
+    let (mesh, uv) = plateau(h);
+    let scene = Scene::new(&mesh, lambert([a; 3])).unwrap();
+    (mesh, uv, scene)
+}
+
 /// A constant-albedo Lambertian material.
 pub fn lambert(albedo: [f32; 3]) -> Material {
     Material {
@@ -193,4 +201,29 @@ pub fn geometry_image(mesh: &Mesh, uv: &[[f64; 2]], albedo: [f32; 3], m: usize) 
         }
     }
     gi
+}
+
+/// The reference BTF of `scene` (`n` × `n`, one sample per texel) with exact shadows and with
+/// a shadow map of `map` × `map` texels.
+pub fn exact_and_shadow_mapped(
+    scene: &Scene,
+    views: &[btf_core::Direction],
+    lights: &[btf_core::Direction],
+    n: usize,
+    map: usize,
+) -> (Vec<btf_core::Rgb>, Vec<btf_core::Rgb>) {
+    use crate::reference::{ReferenceParams, Visibility, reference_btf_all};
+    let exact = ReferenceParams {
+        resolution: n,
+        samples_per_axis: 1,
+        visibility: Visibility::Exact,
+    };
+    let fast = ReferenceParams {
+        visibility: Visibility::ShadowMap { resolution: map },
+        ..exact
+    };
+    (
+        reference_btf_all(scene, views, lights, &exact).unwrap(),
+        reference_btf_all(scene, views, lights, &fast).unwrap(),
+    )
 }

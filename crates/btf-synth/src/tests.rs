@@ -8,7 +8,10 @@ use crate::flat::flat_btf;
 use crate::packed::PackedVdim;
 use crate::reconstruct::{reconstruct_view, sample_periodic};
 use crate::reference::{ReferenceParams, Visibility, reference_btf, reference_btf_all};
-use crate::test_scenes::{BOX_HI, BOX_LO, geometry_image, lambert, plane, plateau, thin_plate};
+use crate::test_scenes::{
+    BOX_HI, BOX_LO, exact_and_shadow_mapped, geometry_image, lambert, lambert_plateau, plane,
+    plateau, thin_plate,
+};
 use crate::vdim::{VdimEncoding, VdimParams, vdim_view};
 use crate::{Indirect, Scene, SynthError};
 
@@ -214,10 +217,7 @@ fn flat_plane_identity_vdim_and_exact_reconstruction() {
         deg(89.0, 0.0),
         deg(89.9, 270.0),
     ];
-    let params = VdimParams {
-        resolution: n,
-        samples_per_axis: 2,
-    };
+    let params = VdimParams::new(n, 2);
     let reference = vdim_view(&scene, &uv, views[0], &params).unwrap();
     let maps: Vec<_> = views
         .iter()
@@ -276,13 +276,9 @@ fn flat_plane_identity_vdim_and_exact_reconstruction() {
 #[test]
 fn plateau_vdim_matches_the_analytic_first_hit() {
     let h = 0.1;
-    let (mesh, uv) = plateau(h);
-    let scene = Scene::new(&mesh, lambert([1.0; 3])).unwrap();
+    let (_, uv, scene) = lambert_plateau(h, 1.0);
     let n = 32;
-    let params = VdimParams {
-        resolution: n,
-        samples_per_axis: 1,
-    };
+    let params = VdimParams::new(n, 1);
     let zen = vdim_view(&scene, &uv, deg(0.0, 0.0), &params).unwrap();
     let mut on_top = 0;
     for v in [
@@ -415,16 +411,7 @@ fn grazing_views_and_lights_are_finite_and_masks_consistent() {
             Ok::<(), SynthError>(())
         })
         .unwrap();
-        let map = vdim_view(
-            &scene,
-            &uv,
-            d,
-            &VdimParams {
-                resolution: 16,
-                samples_per_axis: 1,
-            },
-        )
-        .unwrap();
+        let map = vdim_view(&scene, &uv, d, &VdimParams::new(16, 1)).unwrap();
         assert!(map.hit.iter().all(|&x| x));
         assert!(
             map.coords
@@ -437,13 +424,9 @@ fn grazing_views_and_lights_are_finite_and_masks_consistent() {
 #[test]
 fn vdim_interpolation_is_directional_over_azimuth() {
     let h = 0.05;
-    let (mesh, uv) = plateau(h);
-    let scene = Scene::new(&mesh, lambert([1.0; 3])).unwrap();
+    let (_, uv, scene) = lambert_plateau(h, 1.0);
     let n = 16;
-    let params = VdimParams {
-        resolution: n,
-        samples_per_axis: 1,
-    };
+    let params = VdimParams::new(n, 1);
     // grid:4x8@60: rows 0, 20, 40, 60 degrees; the pole row repeated.
     let (p, a, tmax) = (4usize, 8usize, 60.0);
     let grid: Vec<Direction> = (0..p)
@@ -556,17 +539,7 @@ fn shadow_map_agrees_with_exact_shadows() {
     let n = 32;
     let views = [deg(0.0, 0.0), deg(45.0, 200.0)];
     let lights = [deg(30.0, 0.0), deg(60.0, 135.0), deg(75.0, 270.0)];
-    let exact = ReferenceParams {
-        resolution: n,
-        samples_per_axis: 1,
-        visibility: Visibility::Exact,
-    };
-    let fast = ReferenceParams {
-        visibility: Visibility::ShadowMap { resolution: 128 },
-        ..exact
-    };
-    let a = reference_btf_all(&scene, &views, &lights, &exact).unwrap();
-    let b = reference_btf_all(&scene, &views, &lights, &fast).unwrap();
+    let (a, b) = exact_and_shadow_mapped(&scene, &views, &lights, n, 128);
     let differ = a
         .iter()
         .zip(&b)
@@ -634,8 +607,7 @@ fn indirect_bounces_add_light_only_where_geometry_reflects() {
 
 #[test]
 fn flat_btf_hole_filling_and_streaming() {
-    let (mesh, uv) = plateau(0.1);
-    let scene = Scene::new(&mesh, lambert([0.5; 3])).unwrap();
+    let (mesh, uv, scene) = lambert_plateau(0.1, 0.5);
     let m = 32;
     let gi = geometry_image(&mesh, &uv, [0.5; 3], m);
     // A filler that writes the mean of the defined values into the holes.
@@ -770,26 +742,8 @@ fn bad_inputs_give_typed_errors() {
     };
     let e = reference_btf_all(&scene, &[deg(95.0, 0.0)], &[deg(0.0, 0.0)], &rp).unwrap_err();
     assert!(e.to_string().contains("theta=95"), "{e}");
-    let e = vdim_view(
-        &scene,
-        &uv[..2],
-        deg(0.0, 0.0),
-        &VdimParams {
-            resolution: 4,
-            samples_per_axis: 1,
-        },
-    )
-    .unwrap_err();
+    let e = vdim_view(&scene, &uv[..2], deg(0.0, 0.0), &VdimParams::new(4, 1)).unwrap_err();
     assert!(matches!(e, SynthError::VertexIndex { .. }));
-    let v = vdim_view(
-        &scene,
-        &uv,
-        deg(10.0, 0.0),
-        &VdimParams {
-            resolution: 4,
-            samples_per_axis: 1,
-        },
-    )
-    .unwrap();
+    let v = vdim_view(&scene, &uv, deg(10.0, 0.0), &VdimParams::new(4, 1)).unwrap();
     assert!(VdimEncoding::encode(&v, std::slice::from_ref(&v)).is_err());
 }

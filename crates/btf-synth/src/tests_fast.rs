@@ -7,8 +7,7 @@ use glam::DVec3;
 use crate::Scene;
 use crate::parallel::ParallelCaster;
 use crate::pipeline::{compare_lab, compare_masked, compare_view, lab_view};
-use crate::reference::{ReferenceParams, Visibility, reference_btf_all};
-use crate::test_scenes::{lambert, plateau, thin_plate};
+use crate::test_scenes::{exact_and_shadow_mapped, lambert, plateau, thin_plate};
 
 fn deg(t: f64, p: f64) -> Direction {
     Direction::from_degrees(t, p)
@@ -56,17 +55,7 @@ fn fast_visibility_delta_e_is_small_on_a_box_scene() {
         deg(60.0, 300.0),
         deg(75.0, 30.0),
     ];
-    let exact = ReferenceParams {
-        resolution: 48,
-        samples_per_axis: 1,
-        visibility: Visibility::Exact,
-    };
-    let fast = ReferenceParams {
-        visibility: Visibility::ShadowMap { resolution: 192 },
-        ..exact
-    };
-    let a = reference_btf_all(&scene, &views, &lights, &exact).unwrap();
-    let b = reference_btf_all(&scene, &views, &lights, &fast).unwrap();
+    let (a, b) = exact_and_shadow_mapped(&scene, &views, &lights, 48, 192);
     let e = compare_view(&a, &b).unwrap();
     eprintln!(
         "fast vs exact: dE mean {:.4} max {:.2} over {}",

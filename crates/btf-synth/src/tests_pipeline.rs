@@ -9,7 +9,7 @@ use crate::flat::{FlatBtfBuilder, fill_with, flat_btf};
 use crate::parallel::ParallelCaster;
 use crate::pipeline::{ViewError, compare_masked, compare_view, reconstruct};
 use crate::reference::{ReferenceParams, Visibility, reference_btf, reference_view};
-use crate::test_scenes::{geometry_image, lambert, plane, plateau};
+use crate::test_scenes::{geometry_image, lambert, lambert_plateau, plane, plateau};
 use crate::vdim::{VdimParams, vdim_view};
 use crate::{Scene, SynthError};
 
@@ -18,14 +18,7 @@ fn deg(t: f64, p: f64) -> Direction {
 }
 
 fn button_scene() -> Scene {
-    let tile = btf_meso::models::build(
-        Model::Button,
-        &ModelParams {
-            resolution: 24,
-            seed: 3,
-        },
-    )
-    .unwrap();
+    let tile = btf_meso::models::build(Model::Button, &ModelParams::new(24, 3)).unwrap();
     Scene::new(&tile.mesh, tile.material).unwrap()
 }
 
@@ -127,8 +120,7 @@ fn reference_view_matches_the_stream() {
 /// The builder's views and fills equal the streaming `flat_btf` output.
 #[test]
 fn flat_builder_matches_streaming_and_fills_holes() {
-    let (mesh, uv) = plateau(0.1);
-    let scene = Scene::new(&mesh, lambert([0.5; 3])).unwrap();
+    let (mesh, uv, scene) = lambert_plateau(0.1, 0.5);
     let m = 32;
     let gi = geometry_image(&mesh, &uv, [0.5; 3], m);
     let lights = [deg(0.0, 0.0), deg(50.0, 180.0)];
@@ -226,16 +218,7 @@ fn reconstruct_on_a_flat_plane_reproduces_the_reference() {
     let flat = builder.view(v).unwrap();
     assert!(flat.mask.iter().all(|d| *d));
     let filled = builder.fill(&flat, &PushPull::default());
-    let vdim = vdim_view(
-        &scene,
-        &uv,
-        v,
-        &VdimParams {
-            resolution: n,
-            samples_per_axis: 1,
-        },
-    )
-    .unwrap();
+    let vdim = vdim_view(&scene, &uv, v, &VdimParams::new(n, 1)).unwrap();
     let recon = reconstruct(&filled, n, &vdim, n, lights.len()).unwrap();
     let reference = reference_view(
         &scene,
@@ -264,14 +247,7 @@ fn reconstruct_on_a_flat_plane_reproduces_the_reference() {
 /// (Button at mesh resolution 24: overhangs, Phong, cast shadows).
 #[test]
 fn flat_builder_texel_matches_the_view() {
-    let tile = btf_meso::models::build(
-        Model::Button,
-        &ModelParams {
-            resolution: 24,
-            seed: 3,
-        },
-    )
-    .unwrap();
+    let tile = btf_meso::models::build(Model::Button, &ModelParams::new(24, 3)).unwrap();
     let scene = Scene::new(&tile.mesh, tile.material.clone()).unwrap();
     let param = btf_param::mvc::mean_value(&tile.mesh).unwrap();
     let m = 32;

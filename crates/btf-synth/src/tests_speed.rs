@@ -72,22 +72,9 @@ fn f32_mismatches(a: &[[f32; 3]], b: &[[f32; 3]]) -> (usize, f32) {
 fn reference_kernel_equals_the_per_pair_loop() {
     // A small Button (smooth normals, overhangs, Phong with an integer exponent) and a
     // plateau with a non-integer Phong exponent (powf path).
-    let button = btf_meso::models::build(
-        Model::Button,
-        &ModelParams {
-            resolution: 16,
-            seed: 3,
-        },
-    )
-    .unwrap();
+    let button = btf_meso::models::build(Model::Button, &ModelParams::new(16, 3)).unwrap();
     let (box_mesh, _) = plateau(0.2);
-    let box_material = Material {
-        albedo: btf_meso::Albedo::Constant([0.4, 0.5, 0.6]),
-        brdf: Brdf::Phong {
-            ks: [0.3; 3],
-            exponent: 12.5,
-        },
-    };
+    let box_material = phong_grey_blue(12.5);
     let scenes = [
         Scene::new(&button.mesh, button.material.clone()).unwrap(),
         Scene::new(&box_mesh, box_material).unwrap(),
@@ -142,13 +129,7 @@ fn reference_kernel_equals_the_per_pair_loop() {
 #[test]
 fn flat_kernel_equals_the_per_pair_loop() {
     let (mesh, uv) = plateau(0.2);
-    let material = Material {
-        albedo: btf_meso::Albedo::Constant([0.4, 0.5, 0.6]),
-        brdf: Brdf::Phong {
-            ks: [0.3; 3],
-            exponent: 20.0,
-        },
-    };
+    let material = phong_grey_blue(20.0);
     let scene = Scene::new(&mesh, material).unwrap();
     let gi = geometry_image(&mesh, &uv, [0.4, 0.5, 0.6], 24);
     let builder = FlatBtfBuilder::new(&scene, &gi, &lights()).unwrap();
@@ -177,14 +158,7 @@ fn flat_kernel_equals_the_per_pair_loop() {
 
 #[test]
 fn shadow_map_lane_lookup_agrees_with_the_f64_point_test() {
-    let button = btf_meso::models::build(
-        Model::Button,
-        &ModelParams {
-            resolution: 16,
-            seed: 5,
-        },
-    )
-    .unwrap();
+    let button = btf_meso::models::build(Model::Button, &ModelParams::new(16, 5)).unwrap();
     let scene = Scene::new(&button.mesh, button.material.clone()).unwrap();
     let v = DVec3::from_array(deg(40.0, 70.0).to_vec());
     let points = crate::reference::primaries(&scene, v, 40, 1);
@@ -228,15 +202,10 @@ fn shadow_map_lane_lookup_agrees_with_the_f64_point_test() {
     );
 }
 
-/// A deterministic pseudo-random sequence in [0, 1).
+/// A deterministic pseudo-random sequence in [0, 1) (btf-core's SplitMix64).
 fn lcg(seed: u64) -> impl FnMut() -> f32 {
-    let mut s = seed;
-    move || {
-        s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (s >> 40) as f32 / (1u64 << 24) as f32
-    }
+    let mut rng = btf_core::rng::SplitMix64::new(seed);
+    move || rng.uniform() as f32
 }
 
 #[test]
@@ -252,18 +221,9 @@ fn push_pull_plan_equals_btf_core_push_pull_on_random_masks() {
             let mask = ImageMask::from_bools(w, h, &defined).unwrap();
             for filler in [
                 PushPull::default(),
-                PushPull {
-                    periodic: false,
-                    levels: None,
-                },
-                PushPull {
-                    periodic: true,
-                    levels: Some(2),
-                },
-                PushPull {
-                    periodic: false,
-                    levels: Some(0),
-                },
+                PushPull::new(false, None),
+                PushPull::new(true, Some(2)),
+                PushPull::new(false, Some(0)),
             ] {
                 let plan = PushPullPlan::new(&filler, w, h, &defined).unwrap();
                 let lights = 3;
@@ -313,4 +273,15 @@ fn push_pull_plan_equals_btf_core_push_pull_on_random_masks() {
         one.iter()
             .all(|c| (c[0] - 0.25).abs() < 1e-6 && (c[2] - 0.75).abs() < 1e-6)
     );
+}
+
+/// A constant (0.4, 0.5, 0.6) albedo with a Phong lobe of k_s 0.3 and `exponent`.
+fn phong_grey_blue(exponent: f32) -> Material {
+    Material {
+        albedo: btf_meso::Albedo::Constant([0.4, 0.5, 0.6]),
+        brdf: Brdf::Phong {
+            ks: [0.3; 3],
+            exponent,
+        },
+    }
 }

@@ -30,6 +30,35 @@ pub struct VdimParams {
     pub samples_per_axis: usize,
 }
 
+impl VdimParams {
+    /// N × N maps of S × S subsamples per texel.
+    pub const fn new(resolution: usize, samples_per_axis: usize) -> Self {
+        VdimParams {
+            resolution,
+            samples_per_axis,
+        }
+    }
+
+    /// Checks the ranges: resolution 1..=8192, samples 1..=16 (the reference BTF's too).
+    pub fn validate(&self) -> Result<()> {
+        if !(1..=8192).contains(&self.resolution) {
+            return Err(SynthError::Parameter {
+                name: "resolution",
+                value: self.resolution.to_string(),
+                expected: "1..=8192",
+            });
+        }
+        if !(1..=16).contains(&self.samples_per_axis) {
+            return Err(SynthError::Parameter {
+                name: "samples per axis",
+                value: self.samples_per_axis.to_string(),
+                expected: "1..=16",
+            });
+        }
+        Ok(())
+    }
+}
+
 /// The VDIM of one view.
 #[derive(Debug, Clone, PartialEq)]
 pub struct VdimView {
@@ -53,25 +82,24 @@ pub fn vdim_view(
 ) -> Result<VdimView> {
     check_direction("view", view)?;
     check_uv(scene, uv)?;
-    if !(1..=8192).contains(&params.resolution) {
-        return Err(SynthError::Parameter {
-            name: "resolution",
-            value: params.resolution.to_string(),
-            expected: "1..=8192",
-        });
-    }
-    if !(1..=16).contains(&params.samples_per_axis) {
-        return Err(SynthError::Parameter {
-            name: "samples per axis",
-            value: params.samples_per_axis.to_string(),
-            expected: "1..=16",
-        });
-    }
+    params.validate()?;
+    let caster =
+        crate::parallel::ParallelCaster::new(scene.tracer(), DVec3::from_array(view.to_vec()));
+    Ok(vdim_with_caster(scene, uv, view, params, &caster))
+}
+
+/// [`vdim_view`] with the view's caster already built (checked arguments), for callers that
+/// cast other rays along the same view (the decoder of geometric side information).
+pub(crate) fn vdim_with_caster(
+    scene: &Scene,
+    uv: &[[f64; 2]],
+    view: Direction,
+    params: &VdimParams,
+    caster: &crate::parallel::ParallelCaster,
+) -> VdimView {
     let n = params.resolution;
     let s = params.samples_per_axis;
-    let v = view.to_vec();
     let tris = scene.triangles();
-    let caster = crate::parallel::ParallelCaster::new(scene.tracer(), DVec3::from_array(v));
     let per: Vec<([f64; 2], bool)> = (0..n * n)
         .into_par_iter()
         .map(|k| {
@@ -104,12 +132,12 @@ pub fn vdim_view(
             }
         })
         .collect();
-    Ok(VdimView {
+    VdimView {
         direction: view,
         resolution: n,
         coords: per.iter().map(|p| p.0).collect(),
         hit: per.iter().map(|p| p.1).collect(),
-    })
+    }
 }
 
 /// VDIMs of several views, streamed to `consumer` in order.

@@ -22,7 +22,10 @@
 //! - δ: its angle `a = atan2(δy, δx)` as `round(a / 2π · 2^b) mod 2^b`, step `2π / 2^b`; decoded
 //!   as `(cos a, sin a)`.
 //!
-//! Planes of b ≤ 8 bits are 8-bit PNGs, others 16-bit.
+//! Planes of b ≤ 8 bits are 8-bit PNGs, others 16-bit. The default b = 12 gives a step of
+//! d_max / 4095 for d and 0.09° for the angle of δ. The Flat-BTF mask is stored beside it
+//! ([`store_mask`], one 1-bit PNG); the stored VDIM and mask are what a Flat-BTF pipeline adds
+//! to a codec's bytes.
 
 use crate::error::{Result, SynthError};
 use crate::vdim::VdimEncoding;
@@ -59,7 +62,11 @@ impl Default for VdimStorage {
 
 const MAGIC: &[u8; 4] = b"VDIM";
 
-fn corrupt(what: &'static str, found: impl ToString, expected: impl ToString) -> SynthError {
+pub(crate) fn corrupt(
+    what: &'static str,
+    found: impl ToString,
+    expected: impl ToString,
+) -> SynthError {
     SynthError::Corrupt {
         what,
         found: found.to_string(),
@@ -67,7 +74,7 @@ fn corrupt(what: &'static str, found: impl ToString, expected: impl ToString) ->
     }
 }
 
-fn png_plane(width: usize, height: usize, bits: u8, data: &[u16]) -> Vec<u8> {
+pub(crate) fn png_plane(width: usize, height: usize, bits: u8, data: &[u16]) -> Vec<u8> {
     let mut out = Vec::new();
     {
         let mut enc = png::Encoder::new(&mut out, width as u32, height as u32);
@@ -87,7 +94,7 @@ fn png_plane(width: usize, height: usize, bits: u8, data: &[u16]) -> Vec<u8> {
     out
 }
 
-fn read_plane(
+pub(crate) fn read_plane(
     bytes: &[u8],
     width: usize,
     height: usize,
@@ -138,7 +145,7 @@ fn read_plane(
     })
 }
 
-fn block(out: &mut Vec<u8>, b: &[u8]) {
+pub(crate) fn block(out: &mut Vec<u8>, b: &[u8]) {
     out.extend_from_slice(&(b.len() as u32).to_le_bytes());
     out.extend_from_slice(b);
 }
@@ -237,13 +244,17 @@ pub fn store(enc: &VdimEncoding, storage: VdimStorage) -> Result<Vec<u8>> {
     Ok(out)
 }
 
-struct Reader<'a> {
+pub(crate) struct Reader<'a> {
     b: &'a [u8],
     pos: usize,
 }
 
 impl<'a> Reader<'a> {
-    fn take(&mut self, n: usize, what: &'static str) -> Result<&'a [u8]> {
+    /// A reader at the start of `b`.
+    pub(crate) fn new(b: &'a [u8]) -> Self {
+        Self { b, pos: 0 }
+    }
+    pub(crate) fn take(&mut self, n: usize, what: &'static str) -> Result<&'a [u8]> {
         if self.b.len() - self.pos < n {
             return Err(corrupt(
                 what,
@@ -255,11 +266,11 @@ impl<'a> Reader<'a> {
         self.pos += n;
         Ok(s)
     }
-    fn u32(&mut self, what: &'static str) -> Result<u32> {
+    pub(crate) fn u32(&mut self, what: &'static str) -> Result<u32> {
         let s = self.take(4, what)?;
         Ok(u32::from_le_bytes([s[0], s[1], s[2], s[3]]))
     }
-    fn f32(&mut self, what: &'static str) -> Result<f32> {
+    pub(crate) fn f32(&mut self, what: &'static str) -> Result<f32> {
         let s = self.take(4, what)?;
         let x = f32::from_le_bytes([s[0], s[1], s[2], s[3]]);
         if !x.is_finite() {
@@ -267,7 +278,48 @@ impl<'a> Reader<'a> {
         }
         Ok(x)
     }
-    fn block(&mut self, what: &'static str) -> Result<&'a [u8]> {
+    pub(crate) fn f64(&mut self, what: &'static str) -> Result<f64> {
+        let s = self.take(8, what)?;
+        let x = f64::from_le_bytes([s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7]]);
+        if !x.is_finite() {
+            return Err(corrupt(what, x, "a finite number"));
+        }
+        Ok(x)
+    }
+    /// Two u32 sizes named `names`, each in its range, checked together as `what`
+    /// ("a × b").
+    pub(crate) fn dims(
+        &mut self,
+        names: [&'static str; 2],
+        what: &'static str,
+        ranges: [std::ops::RangeInclusive<usize>; 2],
+    ) -> Result<(usize, usize)> {
+        let a = self.u32(names[0])? as usize;
+        let b = self.u32(names[1])? as usize;
+        if !ranges[0].contains(&a) || !ranges[1].contains(&b) {
+            let range =
+                |r: &std::ops::RangeInclusive<usize>| format!("{}..={}", r.start(), r.end());
+            return Err(corrupt(
+                what,
+                format!("{a} × {b}"),
+                format!("{} × {}", range(&ranges[0]), range(&ranges[1])),
+            ));
+        }
+        Ok((a, b))
+    }
+    /// Errors unless every byte was read.
+    pub(crate) fn finish(&self, what: &'static str) -> Result<()> {
+        if self.pos == self.b.len() {
+            Ok(())
+        } else {
+            Err(corrupt(
+                what,
+                format!("{} trailing bytes", self.b.len() - self.pos),
+                "none",
+            ))
+        }
+    }
+    pub(crate) fn block(&mut self, what: &'static str) -> Result<&'a [u8]> {
         let n = self.u32(what)? as usize;
         self.take(n, what)
     }
@@ -283,15 +335,11 @@ pub fn load(bytes: &[u8]) -> Result<VdimEncoding> {
     if version != [1, 0] {
         return Err(corrupt("version", format!("{version:?}"), 1));
     }
-    let n = r.u32("resolution")? as usize;
-    let views = r.u32("view count")? as usize;
-    if !(1..=8192).contains(&n) || !(1..=65536).contains(&views) {
-        return Err(corrupt(
-            "resolution × views",
-            format!("{n} × {views}"),
-            "1..=8192 × 1..=65536",
-        ));
-    }
+    let (n, views) = r.dims(
+        ["resolution", "view count"],
+        "resolution × views",
+        [1..=8192, 1..=65536],
+    )?;
     let head = r.take(2, "precision")?;
     let (prec, bits) = (head[0], head[1]);
     if prec > 1 || !(8..=16).contains(&bits) {
@@ -401,15 +449,11 @@ pub fn load_mask(bytes: &[u8]) -> Result<btf_core::Mask> {
     if r.take(4, "mask magic")? != b"FMSK" {
         return Err(corrupt("mask magic", "other bytes", "b\"FMSK\""));
     }
-    let v = r.u32("mask views")? as usize;
-    let m = r.u32("mask resolution")? as usize;
-    if !(1..=65536).contains(&v) || !(1..=8192).contains(&m) {
-        return Err(corrupt(
-            "mask views × resolution",
-            format!("{v} × {m}"),
-            "1..=65536 × 1..=8192",
-        ));
-    }
+    let (v, m) = r.dims(
+        ["mask views", "mask resolution"],
+        "mask views × resolution",
+        [1..=65536, 1..=8192],
+    )?;
     let png_bytes = r.block("mask plane")?;
     if r.pos != bytes.len() {
         return Err(corrupt("mask stream end", "trailing bytes", "none"));

@@ -6,6 +6,7 @@
 //! the s iso-lines are blue and the t iso-lines red (the report's colours).
 
 use btf_core::Direction;
+use glam::DVec3;
 
 /// An sRGB 8-bit picture, row 0 at the top.
 pub struct Picture {
@@ -31,40 +32,22 @@ pub struct IsoLineView<'a> {
     pub lines: f64,
 }
 
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-fn normalize(a: [f64; 3]) -> [f64; 3] {
-    let n = dot(a, a).sqrt();
-    if n > 0.0 {
-        [a[0] / n, a[1] / n, a[2] / n]
-    } else {
-        a
-    }
-}
-
 /// Renders the surface seen from `view` (a direction towards the viewer) into a `size` × `size`
 /// picture with the parameterization's iso-lines on it.
 pub fn render_iso_lines(scene: &IsoLineView<'_>, view: Direction, size: usize) -> Picture {
-    let w = normalize(view.to_vec());
+    let w = DVec3::from(view.to_vec()).normalize_or_zero();
     // Camera basis: right = up_world × w, up = w × right.
-    let up_world = if w[2].abs() > 0.999 {
-        [0.0, 1.0, 0.0]
+    let up_world = if w.z.abs() > 0.999 {
+        DVec3::Y
     } else {
-        [0.0, 0.0, 1.0]
+        DVec3::Z
     };
-    let right = normalize(cross(up_world, w));
-    let up = cross(w, right);
-    let project = |p: [f64; 3]| [dot(p, right), dot(p, up), dot(p, w)];
+    let right = up_world.cross(w).normalize_or_zero();
+    let up = w.cross(right);
+    let project = |p: [f64; 3]| {
+        let p = DVec3::from(p);
+        [p.dot(right), p.dot(up), p.dot(w)]
+    };
     let projected: Vec<[f64; 3]> = scene.positions.iter().map(|&p| project(p)).collect();
     let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
     for p in &projected {
@@ -113,9 +96,10 @@ pub fn render_iso_lines(scene: &IsoLineView<'_>, view: Direction, size: usize) -
                     continue;
                 }
                 depth[k] = z;
-                let n = normalize([0, 1, 2].map(|d| {
+                let n = DVec3::from([0, 1, 2].map(|d| {
                     l1 * scene.normals[a][d] + l2 * scene.normals[b][d] + l3 * scene.normals[c][d]
-                }));
+                }))
+                .normalize_or_zero();
                 let uv =
                     [0, 1].map(|d| l1 * scene.uv[a][d] + l2 * scene.uv[b][d] + l3 * scene.uv[c][d]);
                 pixels[k] = shade(n, w, uv, scene.lines);
@@ -129,9 +113,9 @@ pub fn render_iso_lines(scene: &IsoLineView<'_>, view: Direction, size: usize) -
     }
 }
 
-fn shade(n: [f64; 3], w: [f64; 3], uv: [f64; 2], lines: f64) -> [u8; 3] {
+fn shade(n: DVec3, w: DVec3, uv: [f64; 2], lines: f64) -> [u8; 3] {
     // Two-sided headlight shading: back faces (seen through undercuts) are drawn darker.
-    let c = dot(n, w);
+    let c = n.dot(w);
     let light = if c >= 0.0 {
         0.35 + 0.65 * c
     } else {

@@ -95,6 +95,11 @@ impl Default for ModelParams {
 }
 
 impl ModelParams {
+    /// `resolution` grid cells per side, variations from `seed`.
+    pub fn new(resolution: usize, seed: u64) -> Self {
+        ModelParams { resolution, seed }
+    }
+
     /// Checks the parameters.
     pub fn validate(&self) -> Result<(), MesoError> {
         if RESOLUTION_RANGE.contains(&self.resolution) {

@@ -11,9 +11,9 @@
 //! the polar angle.
 
 use super::figures::{Series, line_plot};
-use super::rows::{Row, Setting};
+use super::rows::{Row, Setting, markdown_header};
 use super::schema::Plan;
-use super::setup::setup;
+use super::setup::prelude;
 use super::{Experiment, Job, JobContext};
 use anyhow::{Result, bail};
 use btf_core::{Direction, RunningStats, Sampling};
@@ -85,10 +85,8 @@ fn round2(x: f64) -> f64 {
 impl Experiment for Fig10 {
     fn run(&self, plan: &Plan, job: &Job, cx: &JobContext<'_>) -> Result<Vec<Row>> {
         let (figures, bar) = (cx.figures, cx.bar);
-        let mut rows = Vec::new();
-        let s = setup(plan, job.model, &mut rows)?;
-        let model = job.model.to_string();
-        let n = plan.resolution;
+        let (mut rows, s, _, _) = prelude(plan, job.model)?;
+        let (model, n) = (job.model.to_string(), plan.resolution);
         let params = VdimParams {
             resolution: n,
             samples_per_axis: self.vdim_spp,
@@ -97,14 +95,8 @@ impl Experiment for Fig10 {
         let sampled: usize = self.samplings.iter().map(Sampling::len).sum();
         bar.set_length((sampled + tests.len() + 1) as u64);
         bar.set_message("sampled VDIMs");
-        let row = |rep: &str, setting: Setting, metric: &str, value: f64| Row {
-            table: plan.kind().to_string(),
-            model: model.clone(),
-            representation: rep.into(),
-            codec: String::new(),
-            setting,
-            metric: metric.into(),
-            value,
+        let row = |rep: &str, setting: Setting, metric: &str, value: f64| {
+            Row::new(plan.kind(), &model, rep, "", setting, metric, value)
         };
 
         let r = vdim_view(
@@ -243,15 +235,9 @@ impl Experiment for Fig10 {
         );
         for m in &plan.models {
             let model = m.to_string();
-            let _ = write!(out, "## {model}\n\n| θ (°) |");
-            for n in &names {
-                let _ = write!(out, " {n} mean / max |");
-            }
-            out.push_str("\n| ---: |");
-            for _ in &names {
-                out.push_str(" ---: |");
-            }
-            out.push('\n');
+            let _ = write!(out, "## {model}\n\n");
+            let columns = names.iter().map(|n| format!("{n} mean / max"));
+            markdown_header(&mut out, "| θ (°) |", "| ---: |", columns);
             let mut thetas: Vec<String> = Vec::new();
             for r in rows {
                 if r.model == model

@@ -51,15 +51,16 @@ pub struct Gpu {
 pub const LIGHTS: [(f32, f32); 2] = [(40.0, 30.0), (65.0, 330.0)];
 
 fn row(plan: &Plan, job: &Job, codec: &str, setting: Setting, metric: &str, value: f64) -> Row {
-    Row {
-        table: plan.kind().to_string(),
-        model: job.model.to_string(),
-        representation: "fbtf-vdim".into(),
-        codec: codec.into(),
+    let model = job.model.to_string();
+    Row::new(
+        plan.kind(),
+        &model,
+        "fbtf-vdim",
+        codec,
         setting,
-        metric: metric.into(),
+        metric,
         value,
-    }
+    )
 }
 
 /// The Flat-BTF material and packed VDIM of a model.
@@ -78,6 +79,9 @@ fn material(
         samples_per_axis: cfg.vdim_spp,
     };
     let pipeline = FlatPipeline::new(&s.scene, &s.gi, &s.param.uv, &lights, vparams)?;
+    let mut push = |codec: &str, setting: Setting, metric: &str, value: f64| {
+        rows.push(row(plan, job, codec, setting, metric, value));
+    };
     bar.set_length(views.len() as u64);
     bar.set_message("Flat-BTF");
     let clock = Instant::now();
@@ -85,14 +89,12 @@ fn material(
         bar.inc(1);
         Ok(())
     })?;
-    rows.push(row(
-        plan,
-        job,
+    push(
         "",
         Setting::of("stage", "flat_btf"),
         "seconds",
         clock.elapsed().as_secs_f64(),
-    ));
+    );
     let clock = Instant::now();
     let params = NormalDiffuseParams {
         specular: Specular::Phong,
@@ -103,22 +105,18 @@ fn material(
     let input = EncodeInput::new(&values, &views, &lights)?.with_mask(&mask)?;
     let stream = codec.encode(&input)?;
     let maps = codec_normal_diffuse::maps(&stream)?;
-    rows.push(row(
-        plan,
-        job,
+    push(
         "normal-diffuse",
         Setting::of("stage", "fit"),
         "seconds",
         clock.elapsed().as_secs_f64(),
-    ));
-    rows.push(row(
-        plan,
-        job,
+    );
+    push(
         "normal-diffuse",
         Setting::new(),
         "bytes",
         stream.len() as f64,
-    ));
+    );
     let (ks, exponent) = match &maps.specular {
         Some(sp) => (
             sp.ks.iter().map(|&k| f64::from(k)).sum::<f64>() / sp.ks.len().max(1) as f64,
@@ -126,14 +124,7 @@ fn material(
         ),
         None => (0.0, 1.0),
     };
-    rows.push(row(
-        plan,
-        job,
-        "normal-diffuse",
-        Setting::new(),
-        "ks_mean",
-        ks,
-    ));
+    push("normal-diffuse", Setting::new(), "ks_mean", ks);
     let mat = FlatMaterial {
         resolution: pipeline.flat_resolution(),
         normals: maps.normals.clone(),
@@ -166,14 +157,12 @@ fn material(
     let enc = VdimEncoding::encode(&r, &maps_v)?;
     let packed = PackedVdim::pack(&enc, polar, azimuth, theta_max_deg)?;
     let vdim = VdimTexture::new(&packed, &enc.reference, VdimFormat::Rgba16Float)?;
-    rows.push(row(
-        plan,
-        job,
+    push(
         "",
         Setting::of("stage", "packed_vdim"),
         "seconds",
         clock.elapsed().as_secs_f64(),
-    ));
+    );
     Ok((mat, vdim))
 }
 
@@ -182,11 +171,7 @@ fn settings(cfg: &Gpu, light: (f32, f32), vdim: bool) -> RenderSettings {
         width: cfg.image_size as u32,
         height: cfg.image_size as u32,
         camera: Camera::default(),
-        light: Light {
-            theta_deg: light.0,
-            phi_deg: light.1,
-            intensity: 1.0,
-        },
+        light: Light::at(light.0, light.1),
         vdim,
         ..RenderSettings::default()
     }
@@ -197,6 +182,9 @@ impl Experiment for Gpu {
         let (figures, bar) = (cx.figures, cx.bar);
         let mut rows = Vec::new();
         let (mat, vdim) = material(self, plan, job, &mut rows, bar)?;
+        let mut push = |codec: &str, setting: Setting, metric: &str, value: f64| {
+            rows.push(row(plan, job, codec, setting, metric, value));
+        };
         let renderer = Renderer::new()
             .context("no GPU adapter (on CPU-only machines install mesa-vulkan-drivers)")?;
         let info = renderer.adapter_info();
@@ -245,7 +233,7 @@ impl Experiment for Gpu {
                     .with("size", self.image_size)
                     .with("frames", fps.frames)
                     .with("adapter", &adapter);
-                rows.push(row(plan, job, "normal-diffuse", setting, "fps", fps.fps));
+                push("normal-diffuse", setting, "fps", fps.fps);
             }
             bar.inc(1);
         }
@@ -259,30 +247,24 @@ impl Experiment for Gpu {
         let cpu = render_cpu(&meshes[0], &mat, &vdim, &s)?;
         let diff = gpu.compare(&cpu.image)?;
         let setting = Setting::of("mesh", "sphere").with("size", size);
-        rows.push(row(
-            plan,
-            job,
+        push(
             "normal-diffuse",
             setting.clone(),
             "gpu_vs_cpu_de_mean",
             diff.mean,
-        ));
-        rows.push(row(
-            plan,
-            job,
+        );
+        push(
             "normal-diffuse",
             setting.clone(),
             "gpu_vs_cpu_de_p99",
             diff.p99,
-        ));
-        rows.push(row(
-            plan,
-            job,
+        );
+        push(
             "normal-diffuse",
             setting,
             "gpu_vs_cpu_coverage_mismatch",
             diff.coverage_mismatch as f64,
-        ));
+        );
         Ok(rows)
     }
 

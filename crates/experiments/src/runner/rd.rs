@@ -2,16 +2,22 @@
 //! the report leaves open: "feed this improved dataset to some standard BTF compression
 //! techniques").
 //!
-//! Per model: the reference BTF (f16), the push-pull filled Flat-BTF (f16) with its mask and
-//! the VDIMs of every sampled view, stored by [`btf_synth::vdim_store`] at the plan's precision
-//! and read back (so reconstruction sees the quantized maps). Then for every codec setting and
-//! representation: encode (timed), decode view by view (timed), reconstruct through the stored
-//! VDIM for `fbtf-vdim`, and compare with the reference in CIELAB, streamed over views.
+//! Per model: the reference BTF (f16), then [`btf_synth::flat_pipeline::prepare`]: the
+//! parallax side information chosen by the file's `parallax` key (default `auto`: the
+//! cheapest mode whose VDIM is within mean 0.1 / p99 1 texel of the exact one), the push-pull
+//! filled Flat-BTF (f16) and mask built from the tile the decoder sees, and the decoder opened
+//! from the side information alone. Then for every codec setting and representation: encode
+//! (timed), decode view by view (timed; for `fbtf-vdim` this includes re-filling the masked
+//! values by push-pull from the decoder's mask), reconstruct through the decoder's VDIM, and
+//! compare with the reference in CIELAB, streamed over views.
 //!
-//! Sizes: `bytes` is the codec stream plus, for `fbtf-vdim`, the stored VDIM and mask
-//! (`vdim_bytes`, of which `mask_bytes` is the mask); `codec_bytes` is the codec's part. Masked
-//! values are "don't care" for codecs, so the decoding side re-fills each decoded Flat-BTF
-//! slice's holes by push-pull from the stored mask (timed as decoding) before the VDIM lookup. The baseline `raw8_bytes` is views · lights · N² · 3 (8-bit RGB).
+//! Rows: per model one `fbtf-vdim` row set with an empty codec and setting `parallax=MODE`
+//! (the mode chosen): `side_bytes` (everything the decoder reads besides the codec stream),
+//! `vdim_err_mean` / `vdim_err_p99` (texels of N, against the exact VDIMs of the tile) and
+//! `side_decode_seconds` (opening the side information: for geometric modes the whole rebuild).
+//! `bytes` of every `fbtf-vdim` point is the codec stream plus `side_bytes`; `codec_bytes` the
+//! codec's part; the baseline `raw8_bytes` is views · lights · N² · 3 (8-bit RGB).
+//!
 
 use super::figures::Canvas;
 use super::rows::{Row, Setting};
@@ -20,9 +26,9 @@ use super::setup::setup;
 use super::{Experiment, Job, JobContext};
 use anyhow::{Context, Result};
 use btf_codec::{DynCodec, EncodeInput, view_len};
-use btf_core::{Btf, BtfShape, Direction, Image, Mask, Rgb};
-use btf_synth::SynthError;
-use btf_synth::flat_pipeline::{FlatDecoder, FlatPipeline};
+use btf_core::{Btf, BtfShape, Direction, Image, Rgb};
+use btf_synth::flat_pipeline::{ParallaxConfig, Prepared, TileInput, prepare};
+use btf_synth::parallax::ParallaxMode;
 use btf_synth::pipeline::{ViewError, compare_view};
 use btf_synth::reference::{ReferenceParams, Visibility, reference_view};
 use btf_synth::vdim::VdimParams;
@@ -43,6 +49,13 @@ pub struct Rd {
     pub vdim: vdim_store::VdimStorage,
     /// The codecs (`[[codecs]]`), each with its sweep.
     pub codecs: Vec<CodecSpec>,
+    /// How the parallax side information is coded (`parallax`, default `auto`).
+    #[serde(serialize_with = "as_name")]
+    pub parallax: ParallaxMode,
+}
+
+fn as_name<S: serde::Serializer>(m: &ParallaxMode, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(m.name())
 }
 
 fn storage_fields<S: serde::Serializer>(
@@ -62,13 +75,8 @@ struct Data {
     views: Vec<Direction>,
     lights: Vec<Direction>,
     btf: Btf,
-    fbtf: Btf,
-    mask: Mask,
-    /// The decode side, opened from the stored side information.
-    decoder: FlatDecoder,
-    /// Stored VDIM plus stored mask.
-    side_bytes: usize,
-    mask_bytes: usize,
+    /// The encode side with its parallax side information and the decoder of it.
+    prepared: Prepared,
     n: usize,
 }
 
@@ -114,40 +122,56 @@ fn build(cfg: &Rd, plan: &Plan, job: &Job, rows: &mut Vec<Row>, bar: &ProgressBa
         samples_per_axis: plan.spp,
         visibility: Visibility::Exact,
     };
-    let pipeline = FlatPipeline::new(&s.scene, &s.gi, &s.param.uv, &lights, vparams)?;
     let mut btf = Btf::zeros_f16(BtfShape::new(views.len(), lights.len(), n, n)?)?;
     bar.set_length(views.len() as u64);
-    bar.set_message("reference, Flat-BTF, VDIM");
+    bar.set_message("reference");
     let clock = Instant::now();
-    let encoded = pipeline.encode(&views, cfg.vdim, |vi| {
-        let reference = reference_view(&s.scene, views[vi], &lights, &rparams)?;
-        set_view(&mut btf, vi, &reference.values, n).map_err(|e| SynthError::Consumer {
-            view: vi,
-            message: e.to_string(),
-        })?;
+    for (vi, &v) in views.iter().enumerate() {
+        let reference = reference_view(&s.scene, v, &lights, &rparams)?;
+        set_view(&mut btf, vi, &reference.values, n)?;
         bar.inc(1);
-        Ok(())
-    })?;
-    let decoder = FlatDecoder::open(&encoded.side)?;
-    let t = clock.elapsed().as_secs_f64();
+    }
     rows.push(row(
         plan,
         job,
+        "btf",
         "",
-        "",
-        Setting::of("stage", "synthesis"),
+        Setting::of("stage", "reference"),
         "seconds",
-        t,
+        clock.elapsed().as_secs_f64(),
+    ));
+    bar.set_message("Flat-BTF and parallax side information");
+    let clock = Instant::now();
+    let tile = TileInput {
+        mesh: &s.tile.mesh,
+        material: &s.tile.material,
+        scene: &s.scene,
+        gi: &s.gi,
+        uv: &s.param.uv,
+    };
+    let config = ParallaxConfig {
+        mode: cfg.parallax,
+        storage: cfg.vdim,
+        ..ParallaxConfig::default()
+    };
+    let prepared = prepare(tile, &views, &lights, vparams, &config)?;
+    for note in &prepared.notes {
+        eprintln!("  {}: parallax {note}", job.id);
+    }
+    rows.push(row(
+        plan,
+        job,
+        "fbtf-vdim",
+        "",
+        Setting::of("stage", "flat_btf"),
+        "seconds",
+        clock.elapsed().as_secs_f64(),
     ));
     Ok(Data {
         views,
         lights,
         btf,
-        fbtf: encoded.fbtf,
-        mask: encoded.mask,
-        decoder,
-        side_bytes: encoded.side.bytes(),
-        mask_bytes: encoded.side.mask.len(),
+        prepared,
         n,
     })
 }
@@ -161,15 +185,15 @@ fn row(
     metric: &str,
     value: f64,
 ) -> Row {
-    Row {
-        table: plan.kind().to_string(),
-        model: job.model.to_string(),
-        representation: representation.into(),
-        codec: codec.into(),
+    Row::new(
+        plan.kind(),
+        &job.model.to_string(),
+        representation,
+        codec,
         setting,
-        metric: metric.into(),
+        metric,
         value,
-    }
+    )
 }
 
 /// Decodes `decode(v)` for every view, re-fills and reconstructs through the VDIM for
@@ -181,7 +205,7 @@ fn measure(
 ) -> Result<(f64, ViewError, f64)> {
     let shape = match rep {
         Representation::Btf => d.btf.shape(),
-        Representation::FbtfVdim => d.fbtf.shape(),
+        Representation::FbtfVdim => d.prepared.fbtf.shape(),
     };
     let mut buf = vec![0.0f32; view_len(shape)];
     let (mut decode_s, mut total, mut se, mut count) = (0.0, ViewError::empty(), 0.0f64, 0usize);
@@ -190,12 +214,12 @@ fn measure(
         decode(v, &mut buf)?;
         let mut decoded: Vec<Rgb> = buf.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
         if rep == Representation::FbtfVdim {
-            d.decoder.refill(v, &mut decoded)?;
+            d.prepared.decoder.refill(v, &mut decoded)?;
         }
         decode_s += clock.elapsed().as_secs_f64();
         let recon = match rep {
             Representation::Btf => decoded,
-            Representation::FbtfVdim => d.decoder.reconstruct(v, &decoded)?,
+            Representation::FbtfVdim => d.prepared.decoder.reconstruct(v, &decoded)?,
         };
         let reference = view_rgb(&d.btf, v);
         total.merge(&compare_view(&reference, &recon)?);
@@ -214,7 +238,7 @@ fn evaluate(d: &Data, codec: &dyn DynCodec, rep: Representation, seed: u64) -> R
     let input = match rep {
         Representation::Btf => EncodeInput::new(&d.btf, &d.views, &d.lights)?,
         Representation::FbtfVdim => {
-            EncodeInput::new(&d.fbtf, &d.views, &d.lights)?.with_mask(&d.mask)?
+            EncodeInput::new(&d.prepared.fbtf, &d.views, &d.lights)?.with_mask(&d.prepared.mask)?
         }
     }
     .with_seed(seed);
@@ -257,26 +281,19 @@ impl Experiment for Rd {
             "raw8_bytes",
             raw8,
         ));
-        rows.push(row(
-            plan,
-            job,
-            "fbtf-vdim",
-            "",
-            Setting::new(),
-            "vdim_bytes",
-            d.side_bytes as f64,
-        ));
-        rows.push(row(
-            plan,
-            job,
-            "fbtf-vdim",
-            "",
-            Setting::new(),
-            "mask_bytes",
-            d.mask_bytes as f64,
-        ));
+        // The parallax side information: one row per metric, setting = the mode chosen.
+        let p = &d.prepared;
+        let mode = Setting::of("parallax", p.side.mode());
+        for (metric, value) in [
+            ("side_bytes", p.side.bytes() as f64),
+            ("vdim_err_mean", p.vdim_error.0),
+            ("vdim_err_p99", p.vdim_error.1),
+            ("side_decode_seconds", p.side_decode_seconds),
+        ] {
+            rows.push(row(plan, job, "fbtf-vdim", "", mode.clone(), metric, value));
+        }
         // The preconditioning alone: the uncompressed (f16) Flat-BTF through the stored VDIM.
-        let fb = &d.fbtf;
+        let fb = &d.prepared.fbtf;
         let (_, floor, mse) = measure(&d, Representation::FbtfVdim, |v, out| {
             let vals = view_rgb(fb, v);
             for (o, x) in out.chunks_exact_mut(3).zip(vals) {
@@ -320,7 +337,7 @@ impl Experiment for Rd {
                         format!("codec {} ({key}) on {}", spec.name, rep.name())
                     })?;
                     let vdim = if rep == Representation::FbtfVdim {
-                        d.side_bytes
+                        d.prepared.side.bytes()
                     } else {
                         0
                     };
@@ -609,6 +626,15 @@ fn crossover_text(signs: &[(f64, bool)]) -> String {
     }
 }
 
+/// The `side_bytes` of a model's parallax side information (whatever mode was chosen); CSVs
+/// written before the parallax modes have `vdim_bytes` (stored VDIM + mask) instead.
+fn side_bytes(rows: &[Row], model: &str) -> f64 {
+    ["side_bytes", "vdim_bytes"]
+        .iter()
+        .find_map(|m| rows.iter().find(|r| r.model == model && r.metric == *m))
+        .map_or(f64::NAN, |r| r.value)
+}
+
 fn report(plan: &Plan, rows: &[Row]) -> String {
     let curves = curves_of(rows);
     let mut md = String::new();
@@ -617,7 +643,7 @@ fn report(plan: &Plan, rows: &[Row]) -> String {
         "# Rate–distortion: codecs on BTF vs Flat-BTF + VDIM input\n\n\
          {} × {} texels (Flat-BTF {} × {}), {} views × {} lights. Error: CIELAB ΔE76 against the \
          reference BTF after decoding (and, for `fbtf-vdim`, reconstruction through the stored \
-         VDIM). `bytes` of `fbtf-vdim` include the stored VDIM. Plots: `{}/MODEL.png` (de_mean \
+         VDIM). `bytes` of `fbtf-vdim` include the parallax side information (`side_bytes`:          the mode in the CSV's `parallax=` setting). Plots: `{}/MODEL.png` (de_mean \
          against bytes, log axis; solid = Flat-BTF + VDIM, dashed = BTF).\n",
         plan.resolution,
         plan.resolution,
@@ -632,7 +658,7 @@ fn report(plan: &Plan, rows: &[Row]) -> String {
     models.dedup();
     let _ = writeln!(
         md,
-        "## Preconditioning alone\n\n| model | raw 8-bit bytes | VDIM bytes | ΔE mean of uncompressed Flat-BTF ∘ VDIM | ΔE max |\n| --- | ---: | ---: | ---: | ---: |"
+        "## Preconditioning alone\n\n| model | raw 8-bit bytes | side bytes | ΔE mean of uncompressed Flat-BTF ∘ VDIM | ΔE max |\n| --- | ---: | ---: | ---: | ---: |"
     );
     for m in &models {
         let g = |rep: &str, codec: &str, metric: &str| {
@@ -642,7 +668,7 @@ fn report(plan: &Plan, rows: &[Row]) -> String {
             md,
             "| {m} | {:.0} | {:.0} | {:.3} | {:.2} |",
             g("btf", "", "raw8_bytes"),
-            g("fbtf-vdim", "", "vdim_bytes"),
+            side_bytes(rows, m),
             g("fbtf-vdim", "none", "de_mean"),
             g("fbtf-vdim", "none", "de_max")
         );
@@ -722,9 +748,11 @@ mod tests {
         };
         // f16 raw storage of the BTF itself: only f16 rounding (ΔE far below 1).
         assert!(get("btf", "raw", "precision=f16", "de_mean") < 0.05);
-        // Flat-BTF bytes include the stored VDIM.
-        let vdim = get("fbtf-vdim", "", "", "vdim_bytes");
-        assert!(vdim > 0.0);
+        // Pulli is a height field: `auto` codes its parallax as heights, within tolerance.
+        let side = |metric: &str| get("fbtf-vdim", "", "parallax=height-map", metric);
+        let vdim = side("side_bytes");
+        assert!(vdim > 1000.0 && vdim < 20_000.0, "{vdim}");
+        assert!(side("vdim_err_mean") <= 0.1 && side("vdim_err_p99") <= 1.0);
         assert_eq!(
             get("fbtf-vdim", "raw", "precision=f16", "bytes"),
             get("fbtf-vdim", "raw", "precision=f16", "codec_bytes") + vdim

@@ -108,6 +108,48 @@ pub struct Row {
     pub value: f64,
 }
 
+impl Row {
+    /// A row of experiment `table` for `model`.
+    pub fn new(
+        table: &str,
+        model: &str,
+        representation: &str,
+        codec: &str,
+        setting: Setting,
+        metric: &str,
+        value: f64,
+    ) -> Row {
+        Row {
+            table: table.into(),
+            model: model.into(),
+            representation: representation.into(),
+            codec: codec.into(),
+            setting,
+            metric: metric.into(),
+            value,
+        }
+    }
+}
+
+/// Appends the two header lines of a Markdown table: `first` (the leading cells, e.g.
+/// `"| model |"`) then one cell per column, and the separator line: `align` (the leading cells'
+/// separators, e.g. `"| --- |"`) then one right-aligned cell per column.
+pub fn markdown_header<T: std::fmt::Display>(
+    out: &mut String,
+    first: &str,
+    align: &str,
+    columns: impl IntoIterator<Item = T>,
+) {
+    let mut sep = format!("\n{align}");
+    out.push_str(first);
+    for c in columns {
+        let _ = write!(out, " {c} |");
+        sep.push_str(" ---: |");
+    }
+    out.push_str(&sep);
+    out.push('\n');
+}
+
 /// The CSV header.
 pub const HEADER: &str = "table,model,representation,codec,setting,metric,value";
 
@@ -197,15 +239,13 @@ pub fn markdown_table(rows: &[Row]) -> String {
             keys.push(k);
         }
     }
-    let mut out = String::from("| model | representation | codec | setting |");
-    for m in &metrics {
-        let _ = write!(out, " {m} |");
-    }
-    out.push_str("\n| --- | --- | --- | --- |");
-    for _ in &metrics {
-        out.push_str(" ---: |");
-    }
-    out.push('\n');
+    let mut out = String::new();
+    markdown_header(
+        &mut out,
+        "| model | representation | codec | setting |",
+        "| --- | --- | --- | --- |",
+        &metrics,
+    );
     for k in &keys {
         let _ = write!(out, "| {} | {} | {} | {} |", k.0, k.1, k.2, k.3);
         for m in &metrics {

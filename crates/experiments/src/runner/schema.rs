@@ -13,6 +13,7 @@ use super::table3::Table3;
 use btf_codec::Registry;
 use btf_core::sampling::Sampling;
 use btf_meso::models::Model;
+use btf_synth::parallax::ParallaxMode;
 use btf_synth::vdim_store::{ReferencePrecision, VdimStorage};
 use serde::{Deserialize, Serialize};
 use std::ops::Range;
@@ -72,6 +73,7 @@ struct RawExperiment {
     test_views: Option<Spanned<String>>,
     vdim_reference: Option<Spanned<String>>,
     vdim_bits: Option<Spanned<i64>>,
+    parallax: Option<Spanned<String>>,
     codecs: Option<Spanned<Vec<RawCodec>>>,
     frames: Option<Spanned<i64>>,
     image_size: Option<Spanned<i64>>,
@@ -170,7 +172,8 @@ impl ExperimentConfig {
 pub const KINDS: [&str; 6] = ["table1", "table2", "table3", "fig10", "rd", "gpu"];
 
 /// The kind-specific keys and the kinds that take them (every other key is common to all).
-const KIND_KEYS: [(&str, &[&str]); 11] = [
+const KIND_KEYS: [(&str, &[&str]); 12] = [
+    ("parallax", &["rd"]),
     ("texel1", &["table3"]),
     ("texel2", &["table3"]),
     ("vdim_spp", &["table1", "fig10", "rd", "gpu"]),
@@ -457,6 +460,7 @@ fn present_kind_keys(raw: &RawExperiment) -> Vec<(&'static str, Range<usize>)> {
         at("test_views", &raw.test_views),
         at("vdim_reference", &raw.vdim_reference),
         at("vdim_bits", &raw.vdim_bits),
+        at("parallax", &raw.parallax),
         at("codecs", &raw.codecs),
         at("frames", &raw.frames),
         at("image_size", &raw.image_size),
@@ -723,10 +727,18 @@ fn rd_config(
             "experiment 'rd' has no [[codecs]] entry (expected at least one, e.g. [[codecs]] name = \"pca-view\")".into(),
         ));
     }
+    let parallax = match &raw.parallax {
+        Some(v) => v
+            .get_ref()
+            .parse::<ParallaxMode>()
+            .map_err(|e| ctx.err(&v.span(), format!("key 'parallax': {e}")))?,
+        None => ParallaxMode::Auto,
+    };
     Ok(Rd {
         vdim_spp,
         vdim,
         codecs,
+        parallax,
     })
 }
 

@@ -3,12 +3,14 @@
 use super::rows::{Row, Setting};
 use super::schema::Plan;
 use anyhow::{Context, Result};
+use btf_core::Direction;
 use btf_meso::models::{MesoTile, Model, ModelParams, build};
 use btf_param::GeometryImage;
 use btf_param::Parameterization;
 use btf_param::geometry_image::geometry_image;
 use btf_param::mvc::mean_value;
 use btf_synth::Scene;
+use btf_synth::reference::{ReferenceParams, Visibility};
 use std::time::Instant;
 
 /// Supersampling of the geometry images (S x S samples per Flat-BTF texel).
@@ -29,37 +31,29 @@ pub struct ModelSetup {
 
 /// Builds the setup of `model` and appends the time of each stage to `rows`.
 pub fn setup(plan: &Plan, model: Model, rows: &mut Vec<Row>) -> Result<ModelSetup> {
+    let model_name = model.to_string();
     let mut stage = |name: &str, clock: Instant| {
-        rows.push(Row {
-            table: plan.kind().to_string(),
-            model: model.to_string(),
-            representation: String::new(),
-            codec: String::new(),
-            setting: Setting::of("stage", name),
-            metric: "seconds".into(),
-            value: clock.elapsed().as_secs_f64(),
-        });
+        let setting = Setting::of("stage", name);
+        let secs = clock.elapsed().as_secs_f64();
+        rows.push(Row::new(
+            plan.kind(),
+            &model_name,
+            "",
+            "",
+            setting,
+            "seconds",
+            secs,
+        ));
     };
     let clock = Instant::now();
-    let tile = build(
-        model,
-        &ModelParams {
-            resolution: plan.mesh_resolution,
-            seed: plan.seed,
-        },
-    )?;
+    let tile = build(model, &ModelParams::new(plan.mesh_resolution, plan.seed))?;
     stage("mesh", clock);
     let clock = Instant::now();
     let param = mean_value(&tile.mesh).with_context(|| format!("cannot parameterize {model}"))?;
     stage("parameterize", clock);
     let clock = Instant::now();
-    let gi = geometry_image(
-        &tile.mesh,
-        &param,
-        &tile.material.albedo,
-        plan.flat_resolution,
-        GI_SUPERSAMPLE,
-    )?;
+    let (albedo, m) = (&tile.material.albedo, plan.flat_resolution);
+    let gi = geometry_image(&tile.mesh, &param, albedo, m, GI_SUPERSAMPLE)?;
     stage("geometry_image", clock);
     let clock = Instant::now();
     let scene = Scene::new(&tile.mesh, tile.material.clone())?;
@@ -70,4 +64,24 @@ pub fn setup(plan: &Plan, model: Model, rows: &mut Vec<Row>) -> Result<ModelSetu
         gi,
         scene,
     })
+}
+
+/// The setup's stage rows, the setup, and the plan's view and light directions.
+pub type Prelude = (Vec<Row>, ModelSetup, Vec<Direction>, Vec<Direction>);
+
+/// What every per-model experiment starts from: the [`setup`] of `model` with its stage rows
+/// (to which the experiment appends its own), and the plan's view and light directions.
+pub fn prelude(plan: &Plan, model: Model) -> Result<Prelude> {
+    let mut rows = Vec::new();
+    let s = setup(plan, model, &mut rows)?;
+    Ok((rows, s, plan.views.directions(), plan.lights.directions()))
+}
+
+/// The plan's reference BTF parameters with exact visibility (the tables' ground truth).
+pub fn exact_reference(plan: &Plan) -> ReferenceParams {
+    ReferenceParams {
+        resolution: plan.resolution,
+        samples_per_axis: plan.spp,
+        visibility: Visibility::Exact,
+    }
 }

@@ -9,16 +9,16 @@
 use super::figures::{
     coords_image, delta_image, difference_image, linear_image, magnify, side_by_side, zoom_for,
 };
-use super::rows::{Row, Setting};
+use super::rows::{Row, Setting, markdown_header};
 use super::schema::Plan;
-use super::setup::setup;
+use super::setup::{exact_reference, prelude};
 use super::{Experiment, Job, JobContext};
 use anyhow::Result;
 use btf_core::{Direction, Sampling};
 use btf_meso::Rgb;
 use btf_synth::flat_pipeline::FlatPipeline;
 use btf_synth::pipeline::{ViewError, compare_view, reconstruct};
-use btf_synth::reference::{ReferenceParams, Visibility, reference_view};
+use btf_synth::reference::reference_view;
 use btf_synth::vdim::{VdimParams, VdimView};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -73,21 +73,12 @@ struct FigureView {
 impl Experiment for Table1 {
     fn run(&self, plan: &Plan, job: &Job, cx: &JobContext<'_>) -> Result<Vec<Row>> {
         let (figures, bar) = (cx.figures, cx.bar);
-        let mut rows = Vec::new();
-        let s = setup(plan, job.model, &mut rows)?;
-        let model = job.model.to_string();
-        let n = plan.resolution;
-        let views = plan.views.directions();
-        let lights = plan.lights.directions();
-        let nl = lights.len();
+        let (mut rows, s, views, lights) = prelude(plan, job.model)?;
+        let (model, n, nl) = (job.model.to_string(), plan.resolution, lights.len());
+        let rparams = exact_reference(plan);
         let vparams = VdimParams {
             resolution: n,
             samples_per_axis: self.vdim_spp,
-        };
-        let rparams = ReferenceParams {
-            resolution: n,
-            samples_per_axis: plan.spp,
-            visibility: Visibility::Exact,
         };
         let mut secs: BTreeMap<&str, f64> = BTreeMap::new();
         let mut timed = |name: &'static str, clock: Instant| {
@@ -165,14 +156,8 @@ impl Experiment for Table1 {
             bar.inc(1);
         }
 
-        let row = |setting: Setting, metric: &str, value: f64| Row {
-            table: plan.kind().to_string(),
-            model: model.clone(),
-            representation: "fbtf-vdim".into(),
-            codec: String::new(),
-            setting,
-            metric: metric.into(),
-            value,
+        let row = |setting: Setting, metric: &str, value: f64| {
+            Row::new(plan.kind(), &model, "fbtf-vdim", "", setting, metric, value)
         };
         let setting = Setting::of("vdim_spp", self.vdim_spp)
             .with("flat_resolution", m)
@@ -298,7 +283,7 @@ impl Experiment for Table1 {
                 cell(get(&model, "de_var"), rep.map(|r| r.3)),
             );
         }
-        out.push_str("\nMean ΔE per view ring (polar angle θ of the view):\n\n| model |");
+        out.push_str("\nMean ΔE per view ring (polar angle θ of the view):\n\n");
         let mut thetas: Vec<String> = Vec::new();
         for r in rows {
             if r.metric == "de_mean"
@@ -308,14 +293,8 @@ impl Experiment for Table1 {
                 thetas.push(t.to_string());
             }
         }
-        for t in &thetas {
-            let _ = write!(out, " θ={t}° |");
-        }
-        out.push_str("\n| --- |");
-        for _ in &thetas {
-            out.push_str(" ---: |");
-        }
-        out.push('\n');
+        let columns = thetas.iter().map(|t| format!("θ={t}°"));
+        markdown_header(&mut out, "| model |", "| --- |", columns);
         for m in &plan.models {
             let model = m.to_string();
             let _ = write!(out, "| {model} |");

@@ -19,12 +19,12 @@
 use super::figures::{colorbar, log_map, magnify, side_by_side, zoom_for};
 use super::rows::{Row, Setting};
 use super::schema::Plan;
-use super::setup::setup;
+use super::setup::{exact_reference, prelude};
 use super::{Experiment, Job, JobContext};
 use anyhow::Result;
 use btf_core::rgb_to_lab;
 use btf_synth::flat_pipeline::FlatPipeline;
-use btf_synth::reference::{ReferenceParams, Visibility, reference_view};
+use btf_synth::reference::reference_view;
 use btf_synth::vdim::VdimParams;
 use rayon::prelude::*;
 use std::fmt::Write as _;
@@ -131,23 +131,14 @@ pub fn summarize(vars: &[Option<f64>]) -> (f64, f64, usize) {
 impl Experiment for Table2 {
     fn run(&self, plan: &Plan, job: &Job, cx: &JobContext<'_>) -> Result<Vec<Row>> {
         let (figures, bar) = (cx.figures, cx.bar);
-        let mut rows = Vec::new();
-        let s = setup(plan, job.model, &mut rows)?;
-        let model = job.model.to_string();
-        let n = plan.resolution;
-        let views = plan.views.directions();
-        let lights = plan.lights.directions();
-        let nl = lights.len();
+        let (mut rows, s, views, lights) = prelude(plan, job.model)?;
+        let (model, n, nl) = (job.model.to_string(), plan.resolution, lights.len());
         let mut stage: Vec<(&str, &str, f64)> = Vec::new();
         bar.set_length(2 * views.len() as u64);
 
         // The reference BTF, view by view.
         bar.set_message("BTF views");
-        let rparams = ReferenceParams {
-            resolution: n,
-            samples_per_axis: plan.spp,
-            visibility: Visibility::Exact,
-        };
+        let rparams = exact_reference(plan);
         let (mut t_ref, mut t_acc) = (0.0, 0.0);
         let mut btf = Coherency::new(n * n, nl);
         for &v in &views {
@@ -210,14 +201,16 @@ impl Experiment for Table2 {
         let visible_var = visible_acc.variances();
         drop(visible_acc);
 
-        let row = |representation: &str, setting: Setting, metric: &str, value: f64| Row {
-            table: plan.kind().to_string(),
-            model: model.clone(),
-            representation: representation.into(),
-            codec: String::new(),
-            setting,
-            metric: metric.into(),
-            value,
+        let row = |representation: &str, setting: Setting, metric: &str, value: f64| {
+            Row::new(
+                plan.kind(),
+                &model,
+                representation,
+                "",
+                setting,
+                metric,
+                value,
+            )
         };
         let mut hi = 0.0f64;
         for (rep, vars) in REPRESENTATIONS

@@ -237,16 +237,17 @@ impl Experiment for Table3 {
 
         let model = job.model.to_string();
         let (w, h) = (lights.len() as u32, views.len() as u32);
-        let row =
-            |representation: &str, codec: &str, setting: Setting, metric: &str, value: f64| Row {
-                table: plan.kind().to_string(),
-                model: model.clone(),
-                representation: representation.into(),
-                codec: codec.into(),
+        let row = |representation: &str, codec: &str, setting: Setting, metric: &str, value| {
+            Row::new(
+                plan.kind(),
+                &model,
+                representation,
+                codec,
                 setting,
-                metric: metric.into(),
+                metric,
                 value,
-            };
+            )
+        };
         let viewfill = [
             view_filled(&fbtf[0], lights.len()),
             view_filled(&fbtf[1], lights.len()),

@@ -1,0 +1,202 @@
+//! Parallax side information: mode choice, bit-identical encoder and decoder maps, damaged
+//! streams.
+
+use crate::Scene;
+use crate::flat_pipeline::{
+    FlatDecoder, FlatPipeline, ParallaxConfig, SideInfo, TileInput, prepare,
+};
+use crate::parallax::{self, ParallaxMode, RebuildParams, decode_geometry, encode_geometry};
+use crate::test_scenes;
+use crate::vdim::VdimParams;
+use btf_core::{Direction, Sampling};
+use btf_meso::models::{Model, ModelParams, build};
+use btf_param::geometry_image::geometry_image;
+use btf_param::mvc::mean_value;
+
+const N: usize = 16;
+
+fn views() -> Vec<Direction> {
+    "grid:3x4@60".parse::<Sampling>().unwrap().directions()
+}
+
+fn vdim() -> VdimParams {
+    VdimParams {
+        resolution: N,
+        samples_per_axis: 1,
+    }
+}
+
+/// A model tile at mesh resolution 12 and what `prepare` chooses for it.
+fn prepared(model: Model, mode: ParallaxMode) -> (crate::flat_pipeline::Prepared, btf_meso::Mesh) {
+    let tile = build(
+        model,
+        &ModelParams {
+            resolution: 12,
+            seed: 1,
+        },
+    )
+    .unwrap();
+    let param = mean_value(&tile.mesh).unwrap();
+    let gi = geometry_image(&tile.mesh, &param, &tile.material.albedo, N, 2).unwrap();
+    let scene = Scene::new(&tile.mesh, tile.material.clone()).unwrap();
+    let input = TileInput {
+        mesh: &tile.mesh,
+        material: &tile.material,
+        scene: &scene,
+        gi: &gi,
+        uv: &param.uv,
+    };
+    let lights = [Direction::from_degrees(30.0, 40.0)];
+    let config = ParallaxConfig {
+        mode,
+        ..ParallaxConfig::default()
+    };
+    let p = prepare(input, &views(), &lights, vdim(), &config).unwrap();
+    (p, tile.mesh)
+}
+
+#[test]
+fn auto_codes_height_fields_as_heights_and_sheets_as_meshes() {
+    for (model, want) in [
+        (Model::Pulli, ParallaxMode::HeightMap),
+        (Model::Sponge, ParallaxMode::HeightMap),
+        (Model::Button, ParallaxMode::Mesh),
+        (Model::Isba, ParallaxMode::Mesh),
+    ] {
+        let (p, _) = prepared(model, ParallaxMode::Auto);
+        assert_eq!(p.side.mode(), want, "{model}: {:?}", p.notes);
+        // Within the default tolerance (mean 0.1, p99 1 texel), and far below it.
+        assert!(
+            p.vdim_error.0 < 0.01 && p.vdim_error.1 < 0.05,
+            "{model}: {:?}",
+            p.vdim_error
+        );
+        // Cheaper than the sampled VDIM it replaces.
+        let (sampled, _) = prepared(model, ParallaxMode::Sampled);
+        assert!(
+            p.side.bytes() < sampled.side.bytes(),
+            "{model}: {} vs {}",
+            p.side.bytes(),
+            sampled.side.bytes()
+        );
+        // The sampled VDIM's error is its quantization only.
+        assert!(
+            sampled.vdim_error.1 < 0.05,
+            "{model}: {:?}",
+            sampled.vdim_error
+        );
+    }
+    // Sheets with undercuts are not height fields: an explicit height map falls back, and says so.
+    let (p, _) = prepared(Model::Button, ParallaxMode::HeightMap);
+    assert_eq!(p.side.mode(), ParallaxMode::Sampled);
+    assert!(
+        p.notes.iter().any(|n| n.contains("not a height field")),
+        "{:?}",
+        p.notes
+    );
+}
+
+#[test]
+fn encoder_and_decoder_maps_are_bit_identical() {
+    for model in [Model::Pulli, Model::Button] {
+        let (p, _) = prepared(model, ParallaxMode::Auto);
+        let SideInfo::Geometry { bytes, .. } = &p.side else {
+            panic!("{model}: {:?}", p.side.mode());
+        };
+        // The encoder's own maps: its pipeline on the decoded tile, as `prepare` builds it.
+        let (mesh, params) = decode_geometry(bytes).unwrap();
+        let tile = parallax::DecodedTile::new(&mesh, N, None).unwrap();
+        let lights = [Direction::from_degrees(30.0, 40.0)];
+        let pipeline = FlatPipeline::new(&tile.scene, &tile.gi, &tile.uv, &lights, vdim()).unwrap();
+        // The decoder's: from the bytes alone.
+        let decoder = FlatDecoder::open(&p.side).unwrap();
+        assert_eq!(params.views, views());
+        for (v, &d) in views().iter().enumerate() {
+            let enc = pipeline.vdim_view(d).unwrap();
+            let same =
+                enc.coords.iter().zip(decoder.coords(v)).all(|(a, b)| {
+                    a[0].to_bits() == b[0].to_bits() && a[1].to_bits() == b[1].to_bits()
+                });
+            assert!(same, "{model} view {v}: VDIMs differ");
+            assert_eq!(
+                pipeline.builder().visibility(d).unwrap(),
+                decoder.defined(v)
+            );
+            assert_eq!(p.mask.view_bools(v), decoder.defined(v));
+        }
+    }
+}
+
+#[test]
+fn a_flat_tile_needs_no_side_information() {
+    let (mesh, uv) = test_scenes::plane(4, 0.0);
+    let material = test_scenes::lambert([0.5; 3]);
+    let scene = Scene::new(&mesh, material.clone()).unwrap();
+    let gi = test_scenes::geometry_image(&mesh, &uv, [0.5; 3], N);
+    let input = TileInput {
+        mesh: &mesh,
+        material: &material,
+        scene: &scene,
+        gi: &gi,
+        uv: &uv,
+    };
+    let lights = [Direction::from_degrees(0.0, 0.0)];
+    let p = prepare(input, &views(), &lights, vdim(), &ParallaxConfig::default()).unwrap();
+    assert_eq!((p.side.mode(), p.side.bytes()), (ParallaxMode::Identity, 0));
+    assert!(p.vdim_error.1 < 1e-9, "{:?}", p.vdim_error);
+    assert!(p.mask.view_bools(0).iter().all(|&d| d));
+    // A raised plateau has parallax: identity is refused when asked for.
+    let (mesh, uv) = test_scenes::plateau(0.2);
+    let scene = Scene::new(&mesh, material.clone()).unwrap();
+    let gi = test_scenes::geometry_image(&mesh, &uv, [0.5; 3], N);
+    let input = TileInput {
+        mesh: &mesh,
+        material: &material,
+        scene: &scene,
+        gi: &gi,
+        uv: &uv,
+    };
+    let config = ParallaxConfig {
+        mode: ParallaxMode::Identity,
+        ..ParallaxConfig::default()
+    };
+    let e = prepare(input, &views(), &lights, vdim(), &config).unwrap_err();
+    assert!(e.to_string().contains("parallax"), "{e}");
+}
+
+#[test]
+fn damaged_geometry_streams_are_errors_never_panics() {
+    let (p, mesh) = prepared(Model::Pulli, ParallaxMode::HeightMap);
+    let SideInfo::Geometry { bytes, .. } = &p.side else {
+        panic!("{:?}", p.side.mode());
+    };
+    assert!(decode_geometry(bytes).is_ok());
+    for len in 0..bytes.len() {
+        assert!(
+            decode_geometry(&bytes[..len]).is_err(),
+            "truncated to {len}"
+        );
+    }
+    let mut seed = 7u64;
+    for _ in 0..200 {
+        let mut b = bytes.clone();
+        seed = btf_core::rng::mix64(seed);
+        let at = (seed % b.len() as u64) as usize;
+        b[at] ^= 1 << (seed >> 61);
+        // Either refused or a tile (a flipped height code is a valid height map).
+        if let Ok((m, _)) = decode_geometry(&b) {
+            assert_eq!(m.triangles.len(), mesh.triangles.len());
+        }
+    }
+    let mut extended = bytes.clone();
+    extended.push(0);
+    assert!(decode_geometry(&extended).is_err());
+    // Not a grid tile: the geometric modes do not apply.
+    let (plane, _) = test_scenes::plane(2, 0.0);
+    let params = RebuildParams {
+        views: views(),
+        vdim: vdim(),
+        flat_resolution: N,
+    };
+    assert!(encode_geometry(&plane, ParallaxMode::Mesh, &params).is_err());
+}
