@@ -83,6 +83,50 @@ fn bad_experiment_files_give_one_line_exit_2_and_no_results() {
     for e in ["bad.toml:2", "models", "velvet", "button", "sponge"] {
         assert!(stderr.contains(e), "{stderr:?} lacks {e:?}");
     }
+    // OBJ tiles named in the file: missing, unreadable, not a tile.
+    std::fs::write(dir.join("junk.obj"), "v 0 0 0\nf 1 2 3\n").unwrap();
+    std::fs::write(
+        dir.join("one.obj"),
+        "v 0 0 0\nv 1 0 0\nv 1 1 0\nvn 0 0 1\nvn 0 0 1\nvn 0 0 1\nf 1//1 2//2 3//3\n",
+    )
+    .unwrap();
+    for (spec, expect) in [
+        ("mesh:missing.obj", "cannot read"),
+        ("mesh:junk.obj", "junk.obj"),
+        ("mesh:one.obj", "not a valid tile"),
+    ] {
+        let (output, out) = run_file(
+            &dir,
+            &format!("experiment = \"table3\"\nmodels = [\"pulli\", \"{spec}\"]\n"),
+        );
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(2), "{spec}: {stderr}");
+        assert_eq!(stderr.trim().lines().count(), 1, "{spec}: {stderr}");
+        for e in ["bad.toml:2", "key 'models'", spec, expect] {
+            assert!(stderr.contains(e), "{stderr:?} lacks {e:?}");
+        }
+        assert!(!out.join("bad.csv").exists());
+    }
+    // An unknown parallax mode, and a key the experiment kind does not read.
+    for (text, expect) in [
+        (
+            "experiment = \"rd\"\nmodels = [\"pulli\"]\nparallax = \"magic\"\n[[codecs]]\nname = \"raw\"\n",
+            &["bad.toml:3", "key 'parallax'", "magic", "height-map"][..],
+        ),
+        (
+            "experiment = \"table3\"\nmodels = [\"pulli\"]\nparallax = \"mesh\"\n",
+            &["bad.toml:3", "'parallax'", "rd"][..],
+        ),
+    ] {
+        let (output, out) = run_file(&dir, text);
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(2), "{stderr}");
+        assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
+        for e in expect {
+            assert!(stderr.contains(e), "{stderr:?} lacks {e:?}");
+        }
+        assert!(!out.join("bad.csv").exists());
+    }
     let output = bin()
         .args(["run", "no-such-experiment.toml", "--out"])
         .arg(dir.join("r"))

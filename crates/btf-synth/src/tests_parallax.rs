@@ -127,9 +127,11 @@ fn encoder_and_decoder_maps_are_bit_identical() {
     }
 }
 
-#[test]
-fn a_flat_tile_needs_no_side_information() {
-    let (mesh, uv) = test_scenes::plane(4, 0.0);
+/// `prepare` on a test scene with (x, y) texture coordinates, lit from the zenith.
+fn prepare_scene(
+    (mesh, uv): (btf_meso::Mesh, Vec<[f64; 2]>),
+    mode: ParallaxMode,
+) -> crate::Result<crate::flat_pipeline::Prepared> {
     let material = test_scenes::lambert([0.5; 3]);
     let scene = Scene::new(&mesh, material.clone()).unwrap();
     let gi = test_scenes::geometry_image(&mesh, &uv, [0.5; 3], N);
@@ -140,28 +142,26 @@ fn a_flat_tile_needs_no_side_information() {
         gi: &gi,
         uv: &uv,
     };
+    let config = ParallaxConfig {
+        mode,
+        ..ParallaxConfig::default()
+    };
     let lights = [Direction::from_degrees(0.0, 0.0)];
-    let p = prepare(input, &views(), &lights, vdim(), &ParallaxConfig::default()).unwrap();
+    prepare(input, &views(), &lights, vdim(), &config)
+}
+
+#[test]
+fn a_flat_tile_needs_no_side_information() {
+    let p = prepare_scene(test_scenes::plane(4, 0.0), ParallaxMode::Auto).unwrap();
     assert_eq!((p.side.mode(), p.side.bytes()), (ParallaxMode::Identity, 0));
     assert!(p.vdim_error.1 < 1e-9, "{:?}", p.vdim_error);
     assert!(p.mask.view_bools(0).iter().all(|&d| d));
-    // A raised plateau has parallax: identity is refused when asked for.
-    let (mesh, uv) = test_scenes::plateau(0.2);
-    let scene = Scene::new(&mesh, material.clone()).unwrap();
-    let gi = test_scenes::geometry_image(&mesh, &uv, [0.5; 3], N);
-    let input = TileInput {
-        mesh: &mesh,
-        material: &material,
-        scene: &scene,
-        gi: &gi,
-        uv: &uv,
-    };
-    let config = ParallaxConfig {
-        mode: ParallaxMode::Identity,
-        ..ParallaxConfig::default()
-    };
-    let e = prepare(input, &views(), &lights, vdim(), &config).unwrap_err();
+    // A raised plateau has parallax: identity is refused when asked for, and `auto` does not
+    // take it (the plateau is no grid tile: its VDIM is sampled).
+    let e = prepare_scene(test_scenes::plateau(0.2), ParallaxMode::Identity).unwrap_err();
     assert!(e.to_string().contains("parallax"), "{e}");
+    let p = prepare_scene(test_scenes::plateau(0.2), ParallaxMode::Auto).unwrap();
+    assert_eq!(p.side.mode(), ParallaxMode::Sampled, "{:?}", p.notes);
 }
 
 #[test]

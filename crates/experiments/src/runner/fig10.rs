@@ -85,7 +85,7 @@ fn round2(x: f64) -> f64 {
 impl Experiment for Fig10 {
     fn run(&self, plan: &Plan, job: &Job, cx: &JobContext<'_>) -> Result<Vec<Row>> {
         let (figures, bar) = (cx.figures, cx.bar);
-        let (mut rows, s, _, _) = prelude(plan, job.model)?;
+        let (mut rows, s, _, _) = prelude(plan, &job.model)?;
         let (model, n) = (job.model.to_string(), plan.resolution);
         let params = VdimParams {
             resolution: n,

@@ -71,7 +71,7 @@ fn material(
     rows: &mut Vec<Row>,
     bar: &ProgressBar,
 ) -> Result<(FlatMaterial, VdimTexture)> {
-    let s = setup(plan, job.model, rows)?;
+    let s = setup(plan, &job.model, rows)?;
     let views = plan.views.directions();
     let lights = plan.lights.directions();
     let vparams = VdimParams {

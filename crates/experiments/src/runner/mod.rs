@@ -5,17 +5,18 @@
 //! leaves no output behind. Outputs are written atomically, and the CSV depends only on the
 //! plan (and its seed), never on whether the run was resumed.
 
-mod fig10;
+pub mod fig10;
 mod figures;
-mod gpu;
+pub mod gpu;
 pub mod jobs;
-mod rd;
+pub mod model_spec;
+pub mod rd;
 pub mod rows;
 pub mod schema;
 mod setup;
-mod table1;
-mod table2;
-mod table3;
+pub mod table1;
+pub mod table2;
+pub mod table3;
 
 use anyhow::{Context, Result};
 use btf_codec::Registry;
@@ -72,7 +73,7 @@ pub struct Job {
     /// Unique id within the plan, e.g. `table3/button`.
     pub id: String,
     /// The model it computes.
-    pub model: btf_meso::models::Model,
+    pub model: model_spec::ModelSpec,
 }
 
 /// What a running job may use besides its plan.
@@ -92,9 +93,9 @@ pub trait Experiment {
     fn jobs(&self, plan: &Plan) -> Vec<Job> {
         plan.models
             .iter()
-            .map(|&m| Job {
+            .map(|m| Job {
                 id: format!("{}/{m}", plan.name),
-                model: m,
+                model: m.clone(),
             })
             .collect()
     }

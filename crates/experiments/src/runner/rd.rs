@@ -109,7 +109,7 @@ fn set_view(b: &mut Btf, v: usize, values: &[Rgb], size: usize) -> Result<()> {
 }
 
 fn build(cfg: &Rd, plan: &Plan, job: &Job, rows: &mut Vec<Row>, bar: &ProgressBar) -> Result<Data> {
-    let s = setup(plan, job.model, rows)?;
+    let s = setup(plan, &job.model, rows)?;
     let n = plan.resolution;
     let views = plan.views.directions();
     let lights = plan.lights.directions();
@@ -775,6 +775,53 @@ mod tests {
         let md = std::fs::read_to_string(out.join("rd.md")).unwrap();
         assert!(md.contains("at equal bytes") && md.contains("| pulli | pca-view |"));
         let _ = std::fs::remove_dir_all(out);
+    }
+
+    #[test]
+    fn a_flat_obj_tile_needs_no_side_information() {
+        // A flat grid tile written as an OBJ next to the experiment file (models = mesh:PATH).
+        let dir = std::env::temp_dir().join(format!("flatbtf-rd-obj-{}", std::process::id()));
+        std::fs::create_dir_all(dir.join("tiles")).unwrap();
+        let n = 4;
+        let grid: Vec<[f64; 3]> = (0..n * n)
+            .map(|k| [(k % n) as f64 / n as f64, (k / n) as f64 / n as f64, 0.0])
+            .collect();
+        let flat = btf_meso::grid::periodic_grid(n, &grid, &vec![[0.0, 0.0, 1.0]; n * n]);
+        btf_meso::obj::write_obj(dir.join("tiles/flat.obj"), &flat).unwrap();
+        let text = "experiment = 'rd'\nmodels = ['mesh:tiles/flat.obj', 'pulli']\n\
+                    resolution = 16\nmesh_resolution = 16\nviews = 'grid:3x6@60'\n\
+                    lights = 'grid:2x4@45'\nvdim_spp = 1\n\
+                    [[codecs]]\nname = 'raw'\nparams = { precision = 'u8' }\n";
+        std::fs::write(dir.join("obj.toml"), text).unwrap();
+        let registry = crate::codecs::registry();
+        let options = crate::runner::RunOptions {
+            print_report: false,
+            ..crate::runner::RunOptions::new(dir.join("out"))
+        };
+        let (_, rows) =
+            crate::runner::run_file(&dir.join("obj.toml"), &options, &registry).unwrap();
+        let side = |model: &str, mode: &str| {
+            value(
+                &rows,
+                model,
+                "fbtf-vdim",
+                "",
+                &format!("parallax={mode}"),
+                "side_bytes",
+            )
+        };
+        assert_eq!(side("flat", "identity"), Some(0.0));
+        assert!(side("pulli", "height-map").is_some_and(|b| b > 0.0));
+        // Identity reconstructs a flat tile exactly but for the codec: raw u8 on both inputs
+        // gives about the same error.
+        let de = |rep: &str| value(&rows, "flat", rep, "raw", "precision=u8", "de_mean").unwrap();
+        assert!(
+            (de("fbtf-vdim") - de("btf")).abs() < 0.2,
+            "{} vs {}",
+            de("fbtf-vdim"),
+            de("btf")
+        );
+        std::fs::remove_dir_all(&dir).ok();
     }
 
     #[test]

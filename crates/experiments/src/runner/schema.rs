@@ -6,13 +6,13 @@
 use super::Experiment;
 use super::fig10::Fig10;
 use super::gpu::Gpu;
+use super::model_spec::ModelSpec;
 use super::rd::Rd;
 use super::table1::Table1;
 use super::table2::Table2;
 use super::table3::Table3;
 use btf_codec::Registry;
 use btf_core::sampling::Sampling;
-use btf_meso::models::Model;
 use btf_synth::parallax::ParallaxMode;
 use btf_synth::vdim_store::{ReferencePrecision, VdimStorage};
 use serde::{Deserialize, Serialize};
@@ -198,9 +198,8 @@ pub struct Plan {
     pub file: PathBuf,
     /// The experiment's name (the file stem), used for output files.
     pub name: String,
-    /// Models, in file order.
-    #[serde(serialize_with = "as_strings")]
-    pub models: Vec<Model>,
+    /// Models, in file order: built-in names or OBJ tiles (`mesh:PATH`).
+    pub models: Vec<ModelSpec>,
     /// Seed of the procedural models and of every random choice.
     pub seed: u64,
     /// Mesh resolution of the procedural models (grid cells per side).
@@ -220,13 +219,6 @@ pub struct Plan {
     pub scale: Scale,
     /// The kind and its own configuration.
     pub experiment: ExperimentConfig,
-}
-
-fn as_strings<S: serde::Serializer, T: std::fmt::Display>(
-    items: &[T],
-    s: S,
-) -> Result<S::Ok, S::Error> {
-    s.collect_seq(items.iter().map(ToString::to_string))
 }
 
 /// Version of the fingerprint's canonical form; bump it when a change to the runner changes
@@ -296,6 +288,8 @@ struct Ctx<'a> {
     file: String,
     text: &'a str,
     quick: bool,
+    /// The folder of the experiment file: `mesh:PATH` is relative to it.
+    base: PathBuf,
 }
 
 type Key<T> = Option<Spanned<T>>;
@@ -383,19 +377,18 @@ impl Ctx<'_> {
             None => Ok(if self.quick { default.1 } else { default.0 }),
         }
     }
-    fn models(&self, v: &Spanned<Vec<Spanned<String>>>) -> Result<Vec<Model>, PlanError> {
+    fn models(&self, v: &Spanned<Vec<Spanned<String>>>) -> Result<Vec<ModelSpec>, PlanError> {
         if v.get_ref().is_empty() {
             return Err(self.err(
                 &v.span(),
-                "key 'models': empty list (expected at least one of button, isba, pulli, sponge)"
+                "key 'models': empty list (expected at least one of button, isba, pulli, sponge or mesh:PATH)"
                     .into(),
             ));
         }
         v.get_ref()
             .iter()
             .map(|m| {
-                m.get_ref()
-                    .parse::<Model>()
+                ModelSpec::parse(m.get_ref(), &self.base)
                     .map_err(|e| self.err(&m.span(), format!("key 'models': {e}")))
             })
             .collect()
@@ -508,6 +501,7 @@ pub fn parse(
         file: path.display().to_string(),
         text,
         quick: false,
+        base: path.parent().map(Path::to_path_buf).unwrap_or_default(),
     };
     let raw: RawExperiment = toml::from_str(text).map_err(|e| toml_error(&ctx, &e))?;
     let kind_key = match (&raw.experiment, &raw.table) {

@@ -1,10 +1,11 @@
 //! The per-model setup every experiment shares: tile, parameterization, geometry images, scene.
 
+use super::model_spec::ModelSpec;
 use super::rows::{Row, Setting};
 use super::schema::Plan;
 use anyhow::{Context, Result};
 use btf_core::Direction;
-use btf_meso::models::{MesoTile, Model, ModelParams, build};
+use btf_meso::models::{MesoTile, ModelParams};
 use btf_param::GeometryImage;
 use btf_param::Parameterization;
 use btf_param::geometry_image::geometry_image;
@@ -30,7 +31,7 @@ pub struct ModelSetup {
 }
 
 /// Builds the setup of `model` and appends the time of each stage to `rows`.
-pub fn setup(plan: &Plan, model: Model, rows: &mut Vec<Row>) -> Result<ModelSetup> {
+pub fn setup(plan: &Plan, model: &ModelSpec, rows: &mut Vec<Row>) -> Result<ModelSetup> {
     let model_name = model.to_string();
     let mut stage = |name: &str, clock: Instant| {
         let setting = Setting::of("stage", name);
@@ -46,7 +47,7 @@ pub fn setup(plan: &Plan, model: Model, rows: &mut Vec<Row>) -> Result<ModelSetu
         ));
     };
     let clock = Instant::now();
-    let tile = build(model, &ModelParams::new(plan.mesh_resolution, plan.seed))?;
+    let tile = model.tile(&ModelParams::new(plan.mesh_resolution, plan.seed))?;
     stage("mesh", clock);
     let clock = Instant::now();
     let param = mean_value(&tile.mesh).with_context(|| format!("cannot parameterize {model}"))?;
@@ -71,7 +72,7 @@ pub type Prelude = (Vec<Row>, ModelSetup, Vec<Direction>, Vec<Direction>);
 
 /// What every per-model experiment starts from: the [`setup`] of `model` with its stage rows
 /// (to which the experiment appends its own), and the plan's view and light directions.
-pub fn prelude(plan: &Plan, model: Model) -> Result<Prelude> {
+pub fn prelude(plan: &Plan, model: &ModelSpec) -> Result<Prelude> {
     let mut rows = Vec::new();
     let s = setup(plan, model, &mut rows)?;
     Ok((rows, s, plan.views.directions(), plan.lights.directions()))

@@ -73,7 +73,7 @@ struct FigureView {
 impl Experiment for Table1 {
     fn run(&self, plan: &Plan, job: &Job, cx: &JobContext<'_>) -> Result<Vec<Row>> {
         let (figures, bar) = (cx.figures, cx.bar);
-        let (mut rows, s, views, lights) = prelude(plan, job.model)?;
+        let (mut rows, s, views, lights) = prelude(plan, &job.model)?;
         let (model, n, nl) = (job.model.to_string(), plan.resolution, lights.len());
         let rparams = exact_reference(plan);
         let vparams = VdimParams {

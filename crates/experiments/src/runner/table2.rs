@@ -131,7 +131,7 @@ pub fn summarize(vars: &[Option<f64>]) -> (f64, f64, usize) {
 impl Experiment for Table2 {
     fn run(&self, plan: &Plan, job: &Job, cx: &JobContext<'_>) -> Result<Vec<Row>> {
         let (figures, bar) = (cx.figures, cx.bar);
-        let (mut rows, s, views, lights) = prelude(plan, job.model)?;
+        let (mut rows, s, views, lights) = prelude(plan, &job.model)?;
         let (model, n, nl) = (job.model.to_string(), plan.resolution, lights.len());
         let mut stage: Vec<(&str, &str, f64)> = Vec::new();
         bar.set_length(2 * views.len() as u64);

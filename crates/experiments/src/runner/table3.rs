@@ -180,7 +180,7 @@ impl Experiment for Table3 {
     fn run(&self, plan: &Plan, job: &Job, cx: &JobContext<'_>) -> Result<Vec<Row>> {
         let (figures, bar) = (cx.figures, cx.bar);
         let mut rows = Vec::new();
-        let s = setup(plan, job.model, &mut rows)?;
+        let s = setup(plan, &job.model, &mut rows)?;
         let n = plan.resolution;
         let views = plan.views.directions();
         let lights = plan.lights.directions();
