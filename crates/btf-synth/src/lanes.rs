@@ -488,6 +488,22 @@ fn pow_int_lanes(x: &mut [f32], mut k: u32, out: &mut [f32]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Lanes of samples with the given n·v and albedo (everything else `Sample::NONE`).
+    fn lanes_of(nv: &[f64], albedo: &[[f32; 3]]) -> Lanes {
+        let samples: Vec<Sample> = nv
+            .iter()
+            .zip(albedo)
+            .map(|(&nv, &albedo)| Sample {
+                nv,
+                albedo,
+                ..Sample::NONE
+            })
+            .collect();
+        let mut lanes = Lanes::default();
+        lanes.fill_from(&samples);
+        lanes
+    }
     use crate::brdf::Shader;
     use btf_meso::LafortuneLobe;
 
@@ -539,15 +555,7 @@ mod tests {
             .map(|_| [rnd() as f32, rnd() as f32, rnd() as f32])
             .collect();
         let vis: Vec<f32> = (0..n).map(|j| if j % 7 == 3 { 0.0 } else { 1.0 }).collect();
-        let samples: Vec<Sample> = (0..n)
-            .map(|j| Sample {
-                nv: nv[j],
-                albedo: albedo[j],
-                ..Sample::NONE
-            })
-            .collect();
-        let mut lanes = Lanes::default();
-        lanes.fill_from(&samples);
+        let lanes = lanes_of(&nv, &albedo);
         let s = lanes.slice(0..n);
         let nl32: Vec<f32> = nl.iter().map(|&x| x as f32).collect();
         let mut compared = 0;
@@ -612,15 +620,7 @@ mod tests {
         let albedo: Vec<[f32; 3]> = (0..n)
             .map(|_| [0.0; 3].map(|_: f32| rng.uniform() as f32))
             .collect();
-        let samples: Vec<Sample> = (0..n)
-            .map(|j| Sample {
-                nv: nv[j],
-                albedo: albedo[j],
-                ..Sample::NONE
-            })
-            .collect();
-        let mut lanes = Lanes::default();
-        lanes.fill_from(&samples);
+        let lanes = lanes_of(&nv, &albedo);
         let s = lanes.slice(0..n);
         let vis = vec![1.0f32; n];
         let mut checked = 0;
