@@ -41,7 +41,7 @@ pub struct EncodedView {
 
 /// What the decoder reads besides the codec stream: the parallax side information of one of
 /// the [`ParallaxMode`]s (never `auto`, which only chooses).
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum SideInfo {
     /// Nothing stored: VDIM = texel centres, every Flat-BTF texel defined. The decoder knows
     /// the number of views and M from the codec stream's shape, N from the experiment.
@@ -60,13 +60,17 @@ pub enum SideInfo {
         /// The stream.
         bytes: Vec<u8>,
     },
-    /// The stored VDIM of every view (`vdim_store::store`) and the stored Flat-BTF mask
-    /// (`vdim_store::store_mask`).
+    /// The stored VDIM (`vdim_store::store`) and the stored Flat-BTF mask
+    /// (`vdim_store::store_mask`, one view per experiment view).
     Sampled {
-        /// The stored VDIM.
+        /// The stored VDIM: of every experiment view, or of another sampling (`at`).
         vdim: Vec<u8>,
         /// The stored mask.
         mask: Vec<u8>,
+        /// When the VDIM is stored at another sampling than the experiment's views: the views
+        /// to interpolate it at (R + d·δ, report §3.4). The BTF's own view list, not side
+        /// information: not counted in `bytes`.
+        at: Option<Vec<Direction>>,
     },
 }
 
@@ -76,7 +80,7 @@ impl SideInfo {
         match self {
             SideInfo::Identity { .. } => 0,
             SideInfo::Geometry { bytes, .. } => bytes.len(),
-            SideInfo::Sampled { vdim, mask } => vdim.len() + mask.len(),
+            SideInfo::Sampled { vdim, mask, .. } => vdim.len() + mask.len(),
         }
     }
 
@@ -249,6 +253,7 @@ fn sampled_side(
     Ok(SideInfo::Sampled {
         vdim: vdim_store::store(&encoding, storage)?,
         mask: vdim_store::store_mask(mask),
+        at: None,
     })
 }
 
@@ -316,9 +321,26 @@ impl FlatDecoder {
                     masks,
                 ))
             }
-            SideInfo::Sampled { vdim, mask } => {
+            SideInfo::Sampled { vdim, mask, at } => {
                 let encoding = vdim_store::load(vdim)?;
                 let mask = vdim_store::load_mask(mask)?;
+                if let Some(views) = at {
+                    if mask.views() != views.len() {
+                        return Err(SynthError::Length {
+                            what: "stored mask views",
+                            found: mask.views(),
+                            expected: views.len(),
+                        });
+                    }
+                    let coords = views.iter().map(|&d| encoding.evaluate_view(d)).collect();
+                    let defined = (0..views.len()).map(|v| mask.view_bools(v)).collect();
+                    return Ok(Self::from_parts(
+                        encoding.resolution,
+                        mask.rows(),
+                        coords,
+                        defined,
+                    ));
+                }
                 let views = encoding.directions.len();
                 if mask.views() != views {
                     return Err(SynthError::Length {
@@ -440,7 +462,7 @@ pub struct TileInput<'a> {
 }
 
 /// How the parallax side information is chosen and stored.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct ParallaxConfig {
     /// The mode (`auto` chooses).
     pub mode: ParallaxMode,
@@ -453,6 +475,9 @@ pub struct ParallaxConfig {
     /// `identity` applies only where at least this fraction of Flat-BTF texels is defined in
     /// every view (default 0.999).
     pub identity_defined: f64,
+    /// `sampled`: store the VDIM at these directions (any sampling; the decoder interpolates
+    /// it at the experiment's views) instead of at the experiment's views (default `None`).
+    pub sampled_views: Option<Vec<Direction>>,
 }
 
 impl Default for ParallaxConfig {
@@ -463,6 +488,7 @@ impl Default for ParallaxConfig {
             tolerance_mean: 0.1,
             tolerance_p99: 1.0,
             identity_defined: 0.999,
+            sampled_views: None,
         }
     }
 }
@@ -523,12 +549,22 @@ pub fn prepare(
         for (v, d) in masks.iter().enumerate() {
             mask.set_view_bools(v, d)?;
         }
-        sampled_side(
-            &original.reference_indirection()?,
-            &exact,
-            &mask,
-            config.storage,
-        )
+        let r = original.reference_indirection()?;
+        let Some(dirs) = &config.sampled_views else {
+            return sampled_side(&r, &exact, &mask, config.storage);
+        };
+        let maps: Vec<VdimView> = dirs
+            .iter()
+            .map(|&d| original.vdim_view(d))
+            .collect::<Result<_>>()?;
+        Ok(match sampled_side(&r, &maps, &mask, config.storage)? {
+            SideInfo::Sampled { vdim, mask, .. } => SideInfo::Sampled {
+                vdim,
+                mask,
+                at: Some(views.to_vec()),
+            },
+            other => other,
+        })
     };
     let identity_holds = masks.iter().all(|d| {
         d.iter().filter(|&&x| x).count() as f64 >= config.identity_defined * d.len() as f64

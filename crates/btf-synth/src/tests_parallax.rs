@@ -28,6 +28,20 @@ fn vdim() -> VdimParams {
 
 /// A model tile at mesh resolution 12 and what `prepare` chooses for it.
 fn prepared(model: Model, mode: ParallaxMode) -> (crate::flat_pipeline::Prepared, btf_meso::Mesh) {
+    prepared_with(
+        model,
+        &ParallaxConfig {
+            mode,
+            ..ParallaxConfig::default()
+        },
+    )
+}
+
+/// [`prepared`] with a whole configuration.
+fn prepared_with(
+    model: Model,
+    config: &ParallaxConfig,
+) -> (crate::flat_pipeline::Prepared, btf_meso::Mesh) {
     let tile = build(
         model,
         &ModelParams {
@@ -47,11 +61,7 @@ fn prepared(model: Model, mode: ParallaxMode) -> (crate::flat_pipeline::Prepared
         uv: &param.uv,
     };
     let lights = [Direction::from_degrees(30.0, 40.0)];
-    let config = ParallaxConfig {
-        mode,
-        ..ParallaxConfig::default()
-    };
-    let p = prepare(input, &views(), &lights, vdim(), &config).unwrap();
+    let p = prepare(input, &views(), &lights, vdim(), config).unwrap();
     (p, tile.mesh)
 }
 
@@ -199,4 +209,31 @@ fn damaged_geometry_streams_are_errors_never_panics() {
         flat_resolution: N,
     };
     assert!(encode_geometry(&plane, ParallaxMode::Mesh, &params).is_err());
+}
+
+#[test]
+fn a_sampled_vdim_at_fewer_views_costs_fewer_bytes_and_interpolation_error() {
+    let config = |sampled_views: Option<&str>| ParallaxConfig {
+        mode: ParallaxMode::Sampled,
+        sampled_views: sampled_views.map(|s| s.parse::<Sampling>().unwrap().directions()),
+        ..ParallaxConfig::default()
+    };
+    let (own, _) = prepared_with(Model::Pulli, &config(None));
+    let (fewer, _) = prepared_with(Model::Pulli, &config(Some("grid:2x3@60")));
+    assert!(
+        fewer.side.bytes() < own.side.bytes(),
+        "{} vs {}",
+        fewer.side.bytes(),
+        own.side.bytes()
+    );
+    // Interpolated between 6 stored views (report Figure 10's price): worse than the views'
+    // own maps, but a map of every experiment view, finite and within a few texels.
+    assert!(
+        fewer.vdim_error.0 > own.vdim_error.0,
+        "{:?} vs {:?}",
+        fewer.vdim_error,
+        own.vdim_error
+    );
+    assert!(fewer.vdim_error.1 < 4.0, "{:?}", fewer.vdim_error);
+    assert_eq!(fewer.decoder.views(), views().len());
 }

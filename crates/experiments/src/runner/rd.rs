@@ -52,6 +52,9 @@ pub struct Rd {
     /// How the parallax side information is coded (`parallax`, default `auto`).
     #[serde(serialize_with = "as_name")]
     pub parallax: ParallaxMode,
+    /// `sampled` parallax: the sampling the VDIM is stored at (`vdim_views`, default: the
+    /// experiment's views; otherwise the decoder interpolates it at them, report §3.4).
+    pub vdim_views: Option<btf_core::Sampling>,
 }
 
 fn as_name<S: serde::Serializer>(m: &ParallaxMode, s: S) -> Result<S::Ok, S::Error> {
@@ -152,6 +155,7 @@ fn build(cfg: &Rd, plan: &Plan, job: &Job, rows: &mut Vec<Row>, bar: &ProgressBa
     let config = ParallaxConfig {
         mode: cfg.parallax,
         storage: cfg.vdim,
+        sampled_views: cfg.vdim_views.as_ref().map(|s| s.directions()),
         ..ParallaxConfig::default()
     };
     let prepared = prepare(tile, &views, &lights, vparams, &config)?;

@@ -74,6 +74,7 @@ struct RawExperiment {
     vdim_reference: Option<Spanned<String>>,
     vdim_bits: Option<Spanned<i64>>,
     parallax: Option<Spanned<String>>,
+    vdim_views: Option<Spanned<String>>,
     codecs: Option<Spanned<Vec<RawCodec>>>,
     frames: Option<Spanned<i64>>,
     image_size: Option<Spanned<i64>>,
@@ -172,8 +173,9 @@ impl ExperimentConfig {
 pub const KINDS: [&str; 6] = ["table1", "table2", "table3", "fig10", "rd", "gpu"];
 
 /// The kind-specific keys and the kinds that take them (every other key is common to all).
-const KIND_KEYS: [(&str, &[&str]); 12] = [
+const KIND_KEYS: [(&str, &[&str]); 13] = [
     ("parallax", &["rd"]),
+    ("vdim_views", &["rd"]),
     ("texel1", &["table3"]),
     ("texel2", &["table3"]),
     ("vdim_spp", &["table1", "fig10", "rd", "gpu"]),
@@ -454,6 +456,7 @@ fn present_kind_keys(raw: &RawExperiment) -> Vec<(&'static str, Range<usize>)> {
         at("vdim_reference", &raw.vdim_reference),
         at("vdim_bits", &raw.vdim_bits),
         at("parallax", &raw.parallax),
+        at("vdim_views", &raw.vdim_views),
         at("codecs", &raw.codecs),
         at("frames", &raw.frames),
         at("image_size", &raw.image_size),
@@ -728,11 +731,16 @@ fn rd_config(
             .map_err(|e| ctx.err(&v.span(), format!("key 'parallax': {e}")))?,
         None => ParallaxMode::Auto,
     };
+    let vdim_views = match &raw.vdim_views {
+        Some(v) => Some(ctx.sampling(v, "vdim_views")?),
+        None => None,
+    };
     Ok(Rd {
         vdim_spp,
         vdim,
         codecs,
         parallax,
+        vdim_views,
     })
 }
 
