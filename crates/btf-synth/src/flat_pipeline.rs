@@ -528,7 +528,8 @@ pub fn prepare(
     vdim: VdimParams,
     config: &ParallaxConfig,
 ) -> Result<Prepared> {
-    let original = FlatPipeline::new(tile.scene, tile.gi, tile.uv, lights, vdim)?;
+    // The original tile without lights: its exact VDIMs and masks (no shadow masks needed).
+    let original = FlatPipeline::new(tile.scene, tile.gi, tile.uv, &[], vdim)?;
     let m = original.flat_resolution();
     let exact: Vec<VdimView> = views
         .iter()
@@ -640,7 +641,8 @@ pub fn prepare(
                 FlatPipeline::new(&decoded.scene, &decoded.gi, &decoded.uv, lights, vdim)?
                     .encode_flat(views, |_, _, _| Ok(()))?
             }
-            _ => original.encode_flat(views, |_, _, _| Ok(()))?,
+            _ => FlatPipeline::new(tile.scene, tile.gi, tile.uv, lights, vdim)?
+                .encode_flat(views, |_, _, _| Ok(()))?,
         };
         for v in 0..views.len() {
             if side.mode() == ParallaxMode::Identity {
