@@ -55,7 +55,7 @@ impl TileArgs {
             (None, Some(path)) => {
                 let mesh = btf_meso::obj::read_obj(path)?;
                 let material = Material {
-                    albedo: Albedo::Constant([0.8, 0.8, 0.8]),
+                    albedo: Albedo::Constant(crate::runner::model_spec::OBJ_ALBEDO),
                     brdf: Brdf::Lambert,
                 };
                 let name = path
