@@ -187,4 +187,20 @@ pub enum ParamError {
         /// Number of triangles.
         triangles: usize,
     },
+    /// A parameter of the stretch-minimizing parameterization is out of range.
+    #[error("invalid stretch parameter {name} = {value} (expected {expected})")]
+    InvalidStretchParam {
+        /// The parameter, e.g. `exponent`.
+        name: &'static str,
+        /// The value given.
+        value: f64,
+        /// The accepted range.
+        expected: &'static str,
+    },
+    /// An unknown parameterization method name.
+    #[error("unknown parameterization {name:?} (expected \"mvc\" or \"stretch\")")]
+    UnknownMethod {
+        /// The name given.
+        name: String,
+    },
 }

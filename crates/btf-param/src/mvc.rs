@@ -11,8 +11,8 @@
 use btf_meso::Mesh;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::linalg::LuError;
-use faer::sparse::linalg::lu::{NumericLu, factorize_symbolic_lu};
-use faer::sparse::{SparseColMat, SparseColMatRef, Triplet};
+use faer::sparse::linalg::lu::{NumericLu, SymbolicLu, factorize_symbolic_lu};
+use faer::sparse::{Argsort, Pair, SparseColMat, SparseColMatRef, SymbolicSparseColMat};
 use faer::{Conj, Mat, MatMut, Par};
 use glam::DVec3;
 
@@ -95,100 +95,203 @@ pub fn weight_contributions(mesh: &Mesh) -> Result<Vec<(u32, u32, f64)>, ParamEr
 /// boundary errors of [`boundary_loop`] and [`boundary_uv`], a singular system or a non-finite
 /// result.
 pub fn mean_value(mesh: &Mesh) -> Result<Parameterization, ParamError> {
-    check_mesh(mesh, true)?;
-    let boundary = boundary_loop(mesh)?;
-    let fixed = boundary_uv(mesh, &boundary)?;
-    let n = mesh.positions.len();
-    let mut uv = vec![[0.0f64; 2]; n];
-    let mut row_of: Vec<usize> = vec![usize::MAX; n];
-    let mut is_boundary = vec![false; n];
-    for &(v, p) in &fixed {
-        uv[v as usize] = p;
-        is_boundary[v as usize] = true;
-    }
-    let mut interior: Vec<usize> = Vec::new();
-    for v in 0..n {
-        if !is_boundary[v] {
-            row_of[v] = interior.len();
-            interior.push(v);
-        }
-    }
-    let m = interior.len();
-    if m == 0 {
-        return Ok(Parameterization { uv });
+    let system = InteriorSystem::new(mesh)?;
+    if system.interior.is_empty() {
+        return Ok(Parameterization {
+            uv: system.uv_fixed,
+        });
     }
     let contributions = weight_contributions(mesh)?;
-    let mut row_sum = vec![0.0f64; n];
-    for &(i, _, w) in &contributions {
-        row_sum[i as usize] += w;
-    }
-    let mut triplets: Vec<Triplet<usize, usize, f64>> = Vec::with_capacity(contributions.len() + m);
-    let mut rhs = Mat::<f64>::zeros(m, 2);
-    for r in 0..m {
-        triplets.push(Triplet::new(r, r, 1.0));
-    }
-    for &(i, j, w) in &contributions {
-        let r = row_of[i as usize];
-        if r == usize::MAX {
-            continue;
-        }
-        let lambda = w / row_sum[i as usize];
-        let c = row_of[j as usize];
-        if c == usize::MAX {
-            let p = uv[j as usize];
-            rhs[(r, 0)] += lambda * p[0];
-            rhs[(r, 1)] += lambda * p[1];
-        } else {
-            triplets.push(Triplet::new(r, c, -lambda));
-        }
-    }
-    let a = SparseColMat::<usize, f64>::try_new_from_triplets(m, m, &triplets).map_err(|e| {
-        ParamError::SingularSystem {
-            detail: format!("could not assemble the {m}x{m} matrix: {e:?}"),
-        }
-    })?;
-    // Sequential on purpose: faer's rayon-parallel sparse LU left the rayon pool about 1.7x
-    // slower for every later job of the process (measured: the reference BTF after
-    // `mean_value`, BENCHMARKS.md), and this system takes milliseconds either way.
-    sparse_lu_solve(a.as_ref(), rhs.as_mut(), Par::Seq).map_err(|e| {
-        ParamError::SingularSystem {
-            detail: format!("sparse LU of the {m}x{m} matrix failed: {e}"),
-        }
-    })?;
-    for (r, &v) in interior.iter().enumerate() {
-        let p = [rhs[(r, 0)], rhs[(r, 1)]];
-        if !p[0].is_finite() || !p[1].is_finite() {
-            return Err(ParamError::NonFiniteResult { vertex: v, uv: p });
-        }
-        uv[v] = p;
-    }
-    Ok(Parameterization { uv })
+    let mut solver = InteriorSolver::new(&system, &contributions)?;
+    solver.solve(&system, &contributions)
 }
 
-/// Solves `a x = rhs` in place by faer's sparse LU (what `SparseColMat::sp_lu` and `solve` do)
-/// with the parallelism `par` given here instead of faer's process-wide setting.
-fn sparse_lu_solve(
-    a: SparseColMatRef<'_, usize, f64>,
-    rhs: MatMut<'_, f64>,
-    par: Par,
-) -> Result<(), LuError> {
-    let symbolic = factorize_symbolic_lu(a.symbolic(), Default::default())?;
-    let mut numeric = NumericLu::<usize, f64>::new();
-    let lu = symbolic.factorize_numeric_lu(
-        &mut numeric,
-        a,
-        par,
-        MemStack::new(&mut MemBuffer::try_new(
-            symbolic.factorize_numeric_lu_scratch::<f64>(par, Default::default()),
-        )?),
-        Default::default(),
-    )?;
-    let scratch = symbolic.solve_in_place_scratch::<f64>(rhs.ncols(), par);
-    lu.solve_in_place_with_conj(
-        Conj::No,
-        rhs,
-        par,
-        MemStack::new(&mut MemBuffer::new(scratch)),
-    );
-    Ok(())
+/// The fixed part of a tile's parameterization: the boundary pinned to the unit square and the
+/// numbering of the interior vertices (the unknowns of the linear system).
+pub(crate) struct InteriorSystem {
+    /// (s, t) per vertex: the boundary's from [`boundary_uv`], (0, 0) for interior vertices.
+    pub(crate) uv_fixed: Vec<[f64; 2]>,
+    /// Row of each interior vertex in the system, `usize::MAX` for boundary vertices.
+    pub(crate) row_of: Vec<usize>,
+    /// Interior vertices in row order.
+    pub(crate) interior: Vec<usize>,
+}
+
+impl InteriorSystem {
+    /// Checks the mesh, finds its boundary loop and pins it to the unit square.
+    pub(crate) fn new(mesh: &Mesh) -> Result<Self, ParamError> {
+        check_mesh(mesh, true)?;
+        let boundary = boundary_loop(mesh)?;
+        let fixed = boundary_uv(mesh, &boundary)?;
+        let n = mesh.positions.len();
+        let mut uv_fixed = vec![[0.0f64; 2]; n];
+        let mut row_of: Vec<usize> = vec![usize::MAX; n];
+        let mut is_boundary = vec![false; n];
+        for &(v, p) in &fixed {
+            uv_fixed[v as usize] = p;
+            is_boundary[v as usize] = true;
+        }
+        let mut interior: Vec<usize> = Vec::new();
+        for v in 0..n {
+            if !is_boundary[v] {
+                row_of[v] = interior.len();
+                interior.push(v);
+            }
+        }
+        Ok(InteriorSystem {
+            uv_fixed,
+            row_of,
+            interior,
+        })
+    }
+}
+
+/// The sparse system `u_i - sum_j (w_ij / sum_k w_ik) u_j = 0` of the interior vertices for a
+/// fixed list of directed weights `(i, j, w)` (the pairs fixed, the weights free): its sparsity
+/// pattern and symbolic LU are computed once, so that re-solving with new weights (the
+/// stretch-minimizing iterations) only refactorizes numerically.
+///
+/// Bit-identical to assembling the matrix from triplets in the order (diagonal, then the
+/// weights in list order) and solving it with faer's sparse LU, which is what
+/// [`mean_value`] did before this structure existed.
+pub(crate) struct InteriorSolver {
+    symbolic: SymbolicSparseColMat<usize>,
+    argsort: Argsort<usize>,
+    lu_symbolic: SymbolicLu<usize>,
+    numeric: NumericLu<usize, f64>,
+    /// Per weight: the index of its matrix value (after the m diagonal ones), or `usize::MAX`
+    /// when its row is a boundary vertex (skipped) or its column is one (right-hand side).
+    slot: Vec<usize>,
+    values: Vec<f64>,
+    row_sum: Vec<f64>,
+}
+
+impl InteriorSolver {
+    /// Builds the sparsity pattern and the symbolic LU of the system for the pairs of
+    /// `contributions` (the weights themselves are not read).
+    pub(crate) fn new(
+        system: &InteriorSystem,
+        contributions: &[(u32, u32, f64)],
+    ) -> Result<Self, ParamError> {
+        let m = system.interior.len();
+        let mut indices: Vec<Pair<usize, usize>> = Vec::with_capacity(contributions.len() + m);
+        for r in 0..m {
+            indices.push(Pair::new(r, r));
+        }
+        let mut slot = Vec::with_capacity(contributions.len());
+        for &(i, j, _) in contributions {
+            let r = system.row_of[i as usize];
+            let c = system.row_of[j as usize];
+            if r == usize::MAX || c == usize::MAX {
+                slot.push(usize::MAX);
+            } else {
+                slot.push(indices.len());
+                indices.push(Pair::new(r, c));
+            }
+        }
+        let (symbolic, argsort) = SymbolicSparseColMat::try_new_from_indices(m, m, &indices)
+            .map_err(|e| ParamError::SingularSystem {
+                detail: format!("could not assemble the {m}x{m} matrix: {e:?}"),
+            })?;
+        let lu_symbolic = factorize_symbolic_lu(symbolic.as_ref(), Default::default())
+            .map_err(|e| lu_failed(m, LuError::from(e)))?;
+        Ok(InteriorSolver {
+            symbolic,
+            argsort,
+            lu_symbolic,
+            numeric: NumericLu::new(),
+            slot,
+            values: vec![0.0; indices.len()],
+            row_sum: vec![0.0; system.uv_fixed.len()],
+        })
+    }
+
+    /// Solves the system for the weights of `contributions` (the same pairs, in the same order,
+    /// as given to [`InteriorSolver::new`]) and returns (s, t) per vertex, the boundary's as
+    /// fixed by `system`.
+    pub(crate) fn solve(
+        &mut self,
+        system: &InteriorSystem,
+        contributions: &[(u32, u32, f64)],
+    ) -> Result<Parameterization, ParamError> {
+        let m = system.interior.len();
+        debug_assert_eq!(contributions.len(), self.slot.len());
+        let mut uv = system.uv_fixed.clone();
+        self.row_sum.iter_mut().for_each(|s| *s = 0.0);
+        for &(i, _, w) in contributions {
+            self.row_sum[i as usize] += w;
+        }
+        let mut rhs = Mat::<f64>::zeros(m, 2);
+        self.values[..m].iter_mut().for_each(|v| *v = 1.0);
+        for (&(i, j, w), &slot) in contributions.iter().zip(&self.slot) {
+            let r = system.row_of[i as usize];
+            if r == usize::MAX {
+                continue;
+            }
+            let lambda = w / self.row_sum[i as usize];
+            if slot == usize::MAX {
+                let p = uv[j as usize];
+                rhs[(r, 0)] += lambda * p[0];
+                rhs[(r, 1)] += lambda * p[1];
+            } else {
+                self.values[slot] = -lambda;
+            }
+        }
+        let a = SparseColMat::<usize, f64>::new_from_argsort(
+            self.symbolic.clone(),
+            &self.argsort,
+            &self.values,
+        )
+        .map_err(|e| ParamError::SingularSystem {
+            detail: format!("could not assemble the {m}x{m} matrix: {e:?}"),
+        })?;
+        // Sequential on purpose: faer's rayon-parallel sparse LU left the rayon pool about 1.7x
+        // slower for every later job of the process (measured: the reference BTF after
+        // `mean_value`, BENCHMARKS.md), and this system takes milliseconds either way.
+        self.lu_solve(a.as_ref(), rhs.as_mut(), Par::Seq)
+            .map_err(|e| lu_failed(m, e))?;
+        for (r, &v) in system.interior.iter().enumerate() {
+            let p = [rhs[(r, 0)], rhs[(r, 1)]];
+            if !p[0].is_finite() || !p[1].is_finite() {
+                return Err(ParamError::NonFiniteResult { vertex: v, uv: p });
+            }
+            uv[v] = p;
+        }
+        Ok(Parameterization { uv })
+    }
+
+    /// Solves `a x = rhs` in place by faer's sparse LU (what `SparseColMat::sp_lu` and `solve`
+    /// do) with the stored symbolic factorization and the parallelism `par` given here instead
+    /// of faer's process-wide setting.
+    fn lu_solve(
+        &mut self,
+        a: SparseColMatRef<'_, usize, f64>,
+        rhs: MatMut<'_, f64>,
+        par: Par,
+    ) -> Result<(), LuError> {
+        let symbolic = &self.lu_symbolic;
+        let lu = symbolic.factorize_numeric_lu(
+            &mut self.numeric,
+            a,
+            par,
+            MemStack::new(&mut MemBuffer::try_new(
+                symbolic.factorize_numeric_lu_scratch::<f64>(par, Default::default()),
+            )?),
+            Default::default(),
+        )?;
+        let scratch = symbolic.solve_in_place_scratch::<f64>(rhs.ncols(), par);
+        lu.solve_in_place_with_conj(
+            Conj::No,
+            rhs,
+            par,
+            MemStack::new(&mut MemBuffer::new(scratch)),
+        );
+        Ok(())
+    }
+}
+
+fn lu_failed(m: usize, e: LuError) -> ParamError {
+    ParamError::SingularSystem {
+        detail: format!("sparse LU of the {m}x{m} matrix failed: {e}"),
+    }
 }

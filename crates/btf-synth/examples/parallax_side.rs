@@ -27,6 +27,7 @@ fn main() {
             samples_per_axis: 1,
         },
         flat_resolution: 256,
+        parameterization: btf_param::ParamMethod::Mvc,
     };
     println!("| model | mesh resolution | mode | side bytes | rebuild s (best of 3) |");
     println!("| --- | ---: | --- | ---: | ---: |");

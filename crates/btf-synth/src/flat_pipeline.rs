@@ -17,7 +17,7 @@
 //! [`FlatDecoder::undefined_views`] says which views those are.
 
 use btf_core::{Btf, BtfShape, Direction, FillError, Image, Mask, PushPull, Rgb};
-use btf_param::GeometryImage;
+use btf_param::{GeometryImage, ParamMethod};
 
 use crate::error::{Result, SynthError};
 use crate::fill_view::PushPullPlan;
@@ -478,6 +478,10 @@ pub struct ParallaxConfig {
     /// `sampled`: store the VDIM at these directions (any sampling; the decoder interpolates
     /// it at the experiment's views) instead of at the experiment's views (default `None`).
     pub sampled_views: Option<Vec<Direction>>,
+    /// How the tile's (s, t) were made (default mean value coordinates): a geometric mode's
+    /// decoder re-runs this method on the decoded tile. `None`: the tile's own (s, t) from its
+    /// file, which no geometry stream carries, so the geometric modes do not apply.
+    pub parameterization: Option<ParamMethod>,
 }
 
 impl Default for ParallaxConfig {
@@ -489,6 +493,7 @@ impl Default for ParallaxConfig {
             tolerance_p99: 1.0,
             identity_defined: 0.999,
             sampled_views: None,
+            parameterization: Some(ParamMethod::Mvc),
         }
     }
 }
@@ -540,11 +545,14 @@ pub fn prepare(
         .map(|&v| original.builder.visibility(v))
         .collect::<Result<_>>()?;
     let mut notes = Vec::new();
-    let rebuild = parallax::RebuildParams {
-        views: views.to_vec(),
-        vdim,
-        flat_resolution: m,
-    };
+    let rebuild = config
+        .parameterization
+        .map(|parameterization| parallax::RebuildParams {
+            views: views.to_vec(),
+            vdim,
+            flat_resolution: m,
+            parameterization,
+        });
     let sampled = || -> Result<SideInfo> {
         let mut mask = Mask::new(views.len(), m, m, false)?;
         for (v, d) in masks.iter().enumerate() {
@@ -575,9 +583,12 @@ pub fn prepare(
         resolution: vdim.resolution,
         flat_resolution: m,
     };
-    let geometry = |mode: ParallaxMode| {
-        parallax::encode_geometry(tile.mesh, mode, &rebuild)
-            .map(|bytes| SideInfo::Geometry { mode, bytes })
+    let geometry = |mode: ParallaxMode| match &rebuild {
+        None => Err(
+            "the tile's own (s, t) (parameterization \"file\") are in no geometry stream".into(),
+        ),
+        Some(rebuild) => parallax::encode_geometry(tile.mesh, mode, rebuild)
+            .map(|bytes| SideInfo::Geometry { mode, bytes }),
     };
     // Candidates in the order they are tried.
     let mut candidates: Vec<SideInfo> = Vec::new();
@@ -636,8 +647,13 @@ pub fn prepare(
         // The encode side sees the tile the decoder sees.
         let (fbtf, mut mask) = match &side {
             SideInfo::Geometry { bytes, .. } => {
-                let (mesh, _) = parallax::decode_geometry(bytes)?;
-                let decoded = parallax::DecodedTile::new(&mesh, m, Some(tile.material))?;
+                let (mesh, params) = parallax::decode_geometry(bytes)?;
+                let decoded = parallax::DecodedTile::new(
+                    &mesh,
+                    m,
+                    Some(tile.material),
+                    params.parameterization,
+                )?;
                 FlatPipeline::new(&decoded.scene, &decoded.gi, &decoded.uv, lights, vdim)?
                     .encode_flat(views, |_, _, _| Ok(()))?
             }

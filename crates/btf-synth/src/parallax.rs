@@ -35,7 +35,7 @@ use std::str::FromStr;
 use btf_core::Direction;
 use btf_meso::{Albedo, Brdf, Material, Mesh};
 use btf_param::geometry_image::geometry_image;
-use btf_param::mvc::mean_value;
+use btf_param::{ParamMethod, StretchParams};
 
 use crate::error::{Result, SynthError};
 use crate::flat::FlatBtfBuilder;
@@ -111,10 +111,14 @@ pub struct RebuildParams {
     pub vdim: VdimParams,
     /// M, the Flat-BTF resolution.
     pub flat_resolution: usize,
+    /// How the decoder parameterizes the decoded tile (the encoder's method, so that both
+    /// build the same Flat-BTF texels).
+    pub parameterization: ParamMethod,
 }
 
 const MAGIC: &[u8; 4] = b"FBPX";
-const VERSION: u8 = 1;
+/// Version 2 added the parameterization method after the header's counts.
+const VERSION: u8 = 2;
 const KIND_HEIGHT_MAP: u8 = 1;
 const KIND_MESH: u8 = 2;
 
@@ -221,6 +225,15 @@ pub fn encode_geometry(
     ] {
         out.extend_from_slice(&(x as u32).to_le_bytes());
     }
+    match params.parameterization {
+        ParamMethod::Mvc => out.push(0),
+        ParamMethod::Stretch(sp) => {
+            out.push(1);
+            out.extend_from_slice(&(sp.iterations as u32).to_le_bytes());
+            out.extend_from_slice(&sp.exponent.to_le_bytes());
+            out.extend_from_slice(&sp.min_improvement.to_le_bytes());
+        }
+    }
     for v in &params.views {
         out.extend_from_slice(&v.theta.to_le_bytes());
         out.extend_from_slice(&v.phi.to_le_bytes());
@@ -311,6 +324,21 @@ pub fn decode_geometry(bytes: &[u8]) -> Result<(Mesh, RebuildParams)> {
     let flat_resolution = int("Flat-BTF resolution", 1..=8192)?;
     let samples_per_axis = int("VDIM subsamples", 1..=16)?;
     let view_count = int("views", 1..=100_000)?;
+    let parameterization = match r.take(1, "parameterization")?[0] {
+        0 => ParamMethod::Mvc,
+        1 => {
+            let iterations = r.u32("stretch iterations")? as usize;
+            let sp = StretchParams {
+                iterations,
+                exponent: r.f64("stretch exponent")?,
+                min_improvement: r.f64("stretch improvement")?,
+            };
+            sp.validate()
+                .map_err(|e| corrupt("stretch parameters", e, "valid StretchParams"))?;
+            ParamMethod::Stretch(sp)
+        }
+        m => return Err(corrupt("parameterization", m, "0 (mvc) or 1 (stretch)")),
+    };
     let mut views = Vec::with_capacity(view_count.min(bytes.len() / 16));
     for _ in 0..view_count {
         let (theta, phi) = (r.f64("view theta")?, r.f64("view phi")?);
@@ -373,6 +401,7 @@ pub fn decode_geometry(bytes: &[u8]) -> Result<(Mesh, RebuildParams)> {
                 samples_per_axis,
             },
             flat_resolution,
+            parameterization,
         },
     ))
 }
@@ -387,7 +416,7 @@ pub fn rebuild(mesh: &Mesh, params: &RebuildParams) -> Result<(Vec<VdimView>, Ve
         found: e.to_string(),
         expected: "a valid tile".into(),
     })?;
-    let geometry = DecodedTile::new(mesh, params.flat_resolution, None)?;
+    let geometry = DecodedTile::new(mesh, params.flat_resolution, None, params.parameterization)?;
     geometry.maps(&params.views, params.vdim)
 }
 
@@ -403,18 +432,24 @@ pub struct DecodedTile {
 }
 
 impl DecodedTile {
-    /// Parameterizes `mesh` and builds its geometry image at `m` and its scene, with
-    /// `material` (the decoder, which needs no appearance, passes `None`: a grey Lambertian).
-    pub fn new(mesh: &Mesh, m: usize, material: Option<&Material>) -> Result<Self> {
+    /// Parameterizes `mesh` by `method` and builds its geometry image at `m` and its scene,
+    /// with `material` (the decoder, which needs no appearance, passes `None`: a grey
+    /// Lambertian).
+    pub fn new(
+        mesh: &Mesh,
+        m: usize,
+        material: Option<&Material>,
+        method: ParamMethod,
+    ) -> Result<Self> {
         let grey = Material {
             albedo: Albedo::Constant([0.5; 3]),
             brdf: Brdf::Lambert,
         };
         let material = material.unwrap_or(&grey);
-        let param = mean_value(mesh).map_err(|e| SynthError::Corrupt {
+        let param = method.parameterize(mesh).map_err(|e| SynthError::Corrupt {
             what: "decoded tile",
             found: e.to_string(),
-            expected: "a tile mean value coordinates can parameterize".into(),
+            expected: format!("a tile the {method} parameterization can parameterize"),
         })?;
         let gi = geometry_image(mesh, &param, &material.albedo, m, 2).map_err(|e| {
             SynthError::Corrupt {

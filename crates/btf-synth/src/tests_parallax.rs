@@ -11,7 +11,6 @@ use crate::vdim::VdimParams;
 use btf_core::{Direction, Sampling};
 use btf_meso::models::{Model, ModelParams, build};
 use btf_param::geometry_image::geometry_image;
-use btf_param::mvc::mean_value;
 
 const N: usize = 16;
 
@@ -50,7 +49,8 @@ fn prepared_with(
         },
     )
     .unwrap();
-    let param = mean_value(&tile.mesh).unwrap();
+    let method = config.parameterization.unwrap_or_default();
+    let param = method.parameterize(&tile.mesh).unwrap();
     let gi = geometry_image(&tile.mesh, &param, &tile.material.albedo, N, 2).unwrap();
     let scene = Scene::new(&tile.mesh, tile.material.clone()).unwrap();
     let input = TileInput {
@@ -108,14 +108,25 @@ fn auto_codes_height_fields_as_heights_and_sheets_as_meshes() {
 
 #[test]
 fn encoder_and_decoder_maps_are_bit_identical() {
-    for model in [Model::Pulli, Model::Button] {
-        let (p, _) = prepared(model, ParallaxMode::Auto);
+    let stretch = btf_param::ParamMethod::Stretch(btf_param::StretchParams::default());
+    for (model, method) in [
+        (Model::Pulli, btf_param::ParamMethod::Mvc),
+        (Model::Button, btf_param::ParamMethod::Mvc),
+        (Model::Pulli, stretch),
+        (Model::Button, stretch),
+    ] {
+        let config = ParallaxConfig {
+            parameterization: Some(method),
+            ..ParallaxConfig::default()
+        };
+        let (p, _) = prepared_with(model, &config);
         let SideInfo::Geometry { bytes, .. } = &p.side else {
             panic!("{model}: {:?}", p.side.mode());
         };
         // The encoder's own maps: its pipeline on the decoded tile, as `prepare` builds it.
         let (mesh, params) = decode_geometry(bytes).unwrap();
-        let tile = parallax::DecodedTile::new(&mesh, N, None).unwrap();
+        assert_eq!(params.parameterization, method);
+        let tile = parallax::DecodedTile::new(&mesh, N, None, method).unwrap();
         let lights = [Direction::from_degrees(30.0, 40.0)];
         let pipeline = FlatPipeline::new(&tile.scene, &tile.gi, &tile.uv, &lights, vdim()).unwrap();
         // The decoder's: from the bytes alone.
@@ -127,7 +138,7 @@ fn encoder_and_decoder_maps_are_bit_identical() {
                 enc.coords.iter().zip(decoder.coords(v)).all(|(a, b)| {
                     a[0].to_bits() == b[0].to_bits() && a[1].to_bits() == b[1].to_bits()
                 });
-            assert!(same, "{model} view {v}: VDIMs differ");
+            assert!(same, "{model} ({method}) view {v}: VDIMs differ");
             assert_eq!(
                 pipeline.builder().visibility(d).unwrap(),
                 decoder.defined(v)
@@ -207,6 +218,7 @@ fn damaged_geometry_streams_are_errors_never_panics() {
         views: views(),
         vdim: vdim(),
         flat_resolution: N,
+        parameterization: btf_param::ParamMethod::Mvc,
     };
     assert!(encode_geometry(&plane, ParallaxMode::Mesh, &params).is_err());
 }

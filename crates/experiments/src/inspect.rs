@@ -12,6 +12,7 @@ use btf_meso::models::SHIPPED_RESOLUTIONS;
 use btf_param::distortion::distortion;
 use btf_param::geometry_image::{geometry_image, normal_map_rgb};
 use btf_param::mvc::mean_value;
+use btf_param::{ParamMethod, StretchParams};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -32,6 +33,10 @@ pub struct InspectArgs {
     /// Supersampling of the parameter-space maps (S x S samples per texel).
     #[arg(long, default_value_t = 2)]
     supersample: usize,
+    /// The parameterization the maps use: `mvc` or `stretch` (the distortion of both is
+    /// printed either way).
+    #[arg(long, default_value = "mvc")]
+    parameterization: String,
 }
 
 /// Runs `experiments inspect`.
@@ -59,17 +64,38 @@ pub fn run(args: &InspectArgs) -> Result<()> {
         .with_context(|| format!("mesh of {} is not a valid tile", tile.name))?;
     stages.push(("validate", clock.elapsed().as_secs_f64()));
 
+    let chosen: ParamMethod = args.parameterization.parse().map_err(|_| {
+        anyhow::anyhow!(
+            "invalid --parameterization {:?} (expected mvc or stretch)",
+            args.parameterization
+        )
+    })?;
     let clock = Instant::now();
-    let param =
+    let mvc =
         mean_value(&tile.mesh).with_context(|| format!("cannot parameterize {}", tile.name))?;
     stages.push((
         "parameterize (mean value coordinates)",
         clock.elapsed().as_secs_f64(),
     ));
+    let clock = Instant::now();
+    let stretch = ParamMethod::Stretch(StretchParams::default())
+        .parameterize(&tile.mesh)
+        .with_context(|| format!("cannot parameterize {} (stretch)", tile.name))?;
+    stages.push((
+        "parameterize (stretch-minimizing)",
+        clock.elapsed().as_secs_f64(),
+    ));
 
     let clock = Instant::now();
-    let distortion = distortion(&tile.mesh, &param);
-    stages.push(("distortion report", clock.elapsed().as_secs_f64()));
+    let distortions = [
+        ("mvc", distortion(&tile.mesh, &mvc)),
+        ("stretch", distortion(&tile.mesh, &stretch)),
+    ];
+    stages.push(("distortion reports", clock.elapsed().as_secs_f64()));
+    let param = match chosen {
+        ParamMethod::Mvc => mvc,
+        ParamMethod::Stretch(_) => stretch,
+    };
 
     let clock = Instant::now();
     let gi = geometry_image(
@@ -129,7 +155,14 @@ pub fn run(args: &InspectArgs) -> Result<()> {
         report.z_min,
         report.z_max
     );
-    println!("distortion: {distortion}");
+    for (name, d) in &distortions {
+        let used = if *name == chosen.name() {
+            ", used for the maps"
+        } else {
+            ""
+        };
+        println!("distortion ({name}{used}): {d}");
+    }
     println!(
         "geometry images {n}x{n}, supersample {}: coverage {:.4}",
         args.supersample,

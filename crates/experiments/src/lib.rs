@@ -52,6 +52,12 @@ enum Command {
     Run(runner::RunArgs),
     /// Rewrites the Markdown report and the figures of a finished run from its CSV (no recomputation).
     Report(runner::ReportArgs),
+    /// Prints the jobs of an experiment file as JSON lines (id, model, codec, setting, cost).
+    Plan(runner::PlanArgs),
+    /// Writes the outputs of a sharded run once every shard is done (`run --shard I/N`).
+    Merge(runner::MergeArgs),
+    /// Lists the done, running and pending jobs of a (sharded) run's job store.
+    Status(runner::StatusArgs),
 }
 
 /// The `experiments` command line with the codecs of `registry`, reading the process's
@@ -79,6 +85,9 @@ pub fn main_with_args(args: impl IntoIterator<Item = OsString>, registry: Regist
         Command::Export(args) => export::run(&args),
         Command::Run(args) => runner::run(&args, &registry),
         Command::Report(args) => runner::report(&args, &registry),
+        Command::Plan(args) => runner::plan(&args, &registry),
+        Command::Merge(args) => runner::merge(&args, &registry),
+        Command::Status(args) => runner::status(&args, &registry),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -11,9 +11,12 @@ pub mod gpu;
 pub mod jobs;
 pub mod model_spec;
 pub mod rd;
+mod rd_inputs;
 pub mod rows;
 pub mod schema;
 mod setup;
+pub mod shard;
+mod sweep;
 pub mod table1;
 pub mod table2;
 pub mod table3;
@@ -21,11 +24,14 @@ pub mod table3;
 use anyhow::{Context, Result};
 use btf_codec::Registry;
 use indicatif::{ProgressBar, ProgressStyle};
-use jobs::JobStore;
+use jobs::{JobStore, StoreMode};
 use rows::{Row, Setting, markdown_table, to_csv, write_atomic};
 use schema::{Plan, Scale};
+use shard::Shard;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+
+pub use sweep::{MergeArgs, PlanArgs, StatusArgs, merge, plan, status};
 
 /// Arguments of `experiments run`.
 #[derive(clap::Args)]
@@ -41,6 +47,13 @@ pub struct RunArgs {
     /// `paper` (the file's values) or `quick` (its `[quick]` overrides; small, for tests).
     #[arg(long, value_enum, default_value = "paper")]
     scale: Scale,
+    /// Run only shard I of N (0-based) into OUT's job store, which shards share and never
+    /// clear; `experiments merge` then writes the outputs.
+    #[arg(long, value_name = "I/N")]
+    shard: Option<Shard>,
+    /// Worker threads (default: one per core).
+    #[arg(long, value_name = "N")]
+    threads: Option<usize>,
 }
 
 /// How a run is carried out (what `experiments run` takes besides the file).
@@ -54,6 +67,8 @@ pub struct RunOptions {
     pub scale: Scale,
     /// Print the Markdown report and the written paths on stdout when done.
     pub print_report: bool,
+    /// Run only this shard's jobs into the shared job store (no outputs; see `merge`).
+    pub shard: Option<Shard>,
 }
 
 impl RunOptions {
@@ -64,16 +79,35 @@ impl RunOptions {
             resume: false,
             scale: Scale::Paper,
             print_report: true,
+            shard: None,
         }
     }
 }
 
-/// One unit of work: a model of an experiment. Its rows are saved when it finishes.
+/// One unit of work: a model of an experiment, or one codec point of a model (`rd`). Its rows
+/// are saved when it finishes.
 pub struct Job {
-    /// Unique id within the plan, e.g. `table3/button`.
+    /// Unique id within the plan, e.g. `table3/button` or `rd/button/pca-global/k=8/btf`.
     pub id: String,
     /// The model it computes.
     pub model: model_spec::ModelSpec,
+    /// Estimated cost from the plan alone (arbitrary units, about texel-values times work per
+    /// value), for balancing shards and for the ETA.
+    pub cost: f64,
+    /// The codec point of the job, if it is one (`rd`): indices into the experiment's codec
+    /// list and that codec's sweep, and the representation.
+    pub point: Option<JobPoint>,
+}
+
+/// A codec point of a job (see [`Job::point`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct JobPoint {
+    /// Index into the experiment's codecs.
+    pub codec: usize,
+    /// Index into that codec's settings.
+    pub setting: usize,
+    /// The input.
+    pub representation: schema::Representation,
 }
 
 /// What a running job may use besides its plan.
@@ -84,6 +118,9 @@ pub struct JobContext<'a> {
     pub bar: &'a ProgressBar,
     /// The codecs `[[codecs]]` entries name.
     pub registry: &'a Registry,
+    /// Where a job may cache its model's inputs for the other jobs of the same model
+    /// (`OUT/.NAME.jobs/inputs/`, removed once all of that model's jobs are finished).
+    pub inputs: &'a Path,
 }
 
 /// What an experiment kind provides. Each kind's validated configuration
@@ -96,6 +133,8 @@ pub trait Experiment {
             .map(|m| Job {
                 id: format!("{}/{m}", plan.name),
                 model: m.clone(),
+                cost: base_cost(plan),
+                point: None,
             })
             .collect()
     }
@@ -129,8 +168,25 @@ pub fn run(args: &RunArgs, registry: &Registry) -> Result<()> {
         resume: args.resume,
         scale: args.scale,
         print_report: true,
+        shard: args.shard,
     };
+    if let Some(n) = args.threads {
+        if n == 0 {
+            anyhow::bail!("--threads 0: expected at least 1 worker thread");
+        }
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+            .with_context(|| format!("--threads {n}: cannot start the worker threads"))?;
+    }
     run_file(&args.file, &options, registry).map(|_| ())
+}
+
+/// The default cost estimate of a per-model job: the reference's texel-values times its
+/// samples per texel.
+pub fn base_cost(plan: &Plan) -> f64 {
+    let values = plan.views.len() * plan.lights.len() * plan.resolution * plan.resolution * 3;
+    values as f64 * (plan.spp * plan.spp) as f64
 }
 
 /// Validates the experiment file, runs every job that is not finished yet, writes
@@ -145,22 +201,44 @@ pub fn run_file(
     Ok((plan, rows))
 }
 
-/// Runs a validated plan (see [`run_file`]).
+/// Runs a validated plan (see [`run_file`]). With a shard in `options`, runs only that
+/// shard's jobs into the shared job store and returns their rows, writing no outputs.
 pub fn run_plan(plan: &Plan, options: &RunOptions, registry: &Registry) -> Result<Vec<Row>> {
     let exp = plan.experiment.experiment();
     let jobs = exp.jobs(plan);
+    let mode = match (options.shard, options.resume) {
+        (Some(_), _) => StoreMode::Shared,
+        (None, true) => StoreMode::Resume,
+        (None, false) => StoreMode::Fresh,
+    };
     let (store, resumed) = JobStore::open(
         &options.out,
         &plan.name,
         &plan.fingerprint(),
         &plan.canonical(),
-        options.resume,
+        mode,
     )?;
+    let mine: Vec<&Job> = match options.shard {
+        None => jobs.iter().collect(),
+        Some(sh) => {
+            let costs: Vec<f64> = jobs.iter().map(|j| j.cost).collect();
+            let of = shard::assign(&costs, sh.count);
+            jobs.iter()
+                .zip(of)
+                .filter(|&(_, s)| s == sh.index)
+                .map(|(j, _)| j)
+                .collect()
+        }
+    };
     let figures = options.out.join(&plan.name);
     std::fs::create_dir_all(&figures)
         .with_context(|| format!("cannot create {}", figures.display()))?;
+    let shard_text = options
+        .shard
+        .map(|s| format!(" (shard {s}: {} of them)", mine.len()))
+        .unwrap_or_default();
     eprintln!(
-        "{}: {} job(s), {} x {} texels, {} views x {} lights{}",
+        "{}: {} job(s){shard_text}, {} x {} texels, {} views x {} lights{}",
         plan.file.display(),
         jobs.len(),
         plan.resolution,
@@ -169,13 +247,20 @@ pub fn run_plan(plan: &Plan, options: &RunOptions, registry: &Registry) -> Resul
         plan.lights.len(),
         if resumed { " (resuming)" } else { "" }
     );
+    let inputs = store.inputs_dir();
+    let run_clock = Instant::now();
+    let total_cost: f64 = mine.iter().map(|j| j.cost).sum();
+    let (mut left_cost, mut computed_cost) = (total_cost, 0.0f64);
     let mut all = Vec::new();
-    for job in &jobs {
+    for (i, job) in mine.iter().enumerate() {
+        let count = format!("[{}/{}]", i + 1, mine.len());
         if let Some(rows) = store.finished(&job.id)? {
-            eprintln!("  {} already finished, skipped", job.id);
+            eprintln!("  {count} {} already finished, skipped", job.id);
+            left_cost -= job.cost;
             all.extend(rows);
             continue;
         }
+        store.start(&job.id)?;
         let bar = ProgressBar::new(0).with_style(
             ProgressStyle::with_template("  {prefix:<16} [{bar:30}] {pos}/{len} {msg} ETA {eta}")
                 .map_err(|e| anyhow::anyhow!("{e}"))?
@@ -187,41 +272,78 @@ pub fn run_plan(plan: &Plan, options: &RunOptions, registry: &Registry) -> Resul
             figures: &figures,
             bar: &bar,
             registry,
+            inputs: &inputs,
         };
         let mut rows = exp
             .run(plan, job, &cx)
             .with_context(|| format!("job {} failed", job.id))?;
         bar.finish_and_clear();
+        // A point job's time is told apart by its id (a model's jobs share the model column).
+        let mut setting = Setting::of("stage", "job");
+        if job.point.is_some() {
+            setting = setting.with("job", &job.id);
+        }
         rows.push(Row {
             table: plan.kind().to_string(),
             model: job.model.to_string(),
             representation: String::new(),
             codec: String::new(),
-            setting: Setting::of("stage", "job"),
+            setting,
             metric: "seconds".into(),
             value: clock.elapsed().as_secs_f64(),
         });
         store.save(&job.id, &rows)?;
+        sweep::drop_finished_inputs(&store, &jobs, &job.model)?;
+        left_cost -= job.cost;
+        computed_cost += job.cost;
+        let eta = if left_cost > 0.0 && computed_cost > 0.0 {
+            let secs = run_clock.elapsed().as_secs_f64() / computed_cost * left_cost;
+            format!(", ETA {}", sweep::duration_text(secs))
+        } else {
+            String::new()
+        };
         eprintln!(
-            "  {} done in {:.1} s",
+            "  {count} {} done in {:.1} s{eta}",
             job.id,
             clock.elapsed().as_secs_f64()
         );
         job_delay();
         all.extend(rows);
     }
-    exp.figures(plan, &all, &figures)?;
+    if let Some(sh) = options.shard {
+        eprintln!(
+            "shard {sh} finished its {} job(s) in {}; once every shard has, `experiments merge {} \
+             --out {}` writes {}.csv",
+            mine.len(),
+            options.out.join(format!(".{}.jobs", plan.name)).display(),
+            plan.file.display(),
+            options.out.display(),
+            plan.name
+        );
+        return Ok(all);
+    }
+    write_outputs(plan, &all, options)?;
+    store.close()?;
+    Ok(all)
+}
+
+/// Writes `OUT/NAME.csv`, `OUT/NAME.md` and the figures of all the rows of a run.
+fn write_outputs(plan: &Plan, all: &[Row], options: &RunOptions) -> Result<()> {
+    let exp = plan.experiment.experiment();
+    let figures = options.out.join(&plan.name);
+    std::fs::create_dir_all(&figures)
+        .with_context(|| format!("cannot create {}", figures.display()))?;
+    exp.figures(plan, all, &figures)?;
     let csv_path = options.out.join(format!("{}.csv", plan.name));
-    write_atomic(&csv_path, to_csv(&all)?.as_bytes())?;
-    let md = exp.report(plan, &all);
+    write_atomic(&csv_path, to_csv(all)?.as_bytes())?;
+    let md = exp.report(plan, all);
     let md_path = options.out.join(format!("{}.md", plan.name));
     write_atomic(&md_path, md.as_bytes())?;
-    store.close()?;
     if options.print_report {
         println!("{md}");
         println!("wrote {} and {}", csv_path.display(), md_path.display());
     }
-    Ok(all)
+    Ok(())
 }
 
 /// Arguments of `experiments report`.
@@ -302,6 +424,7 @@ pub(crate) fn run_quick(file: &str) -> (PathBuf, Vec<Row>) {
         resume: false,
         scale: Scale::Quick,
         print_report: false,
+        shard: None,
     };
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../experiments")

@@ -66,6 +66,11 @@ impl ModelSpec {
         })
     }
 
+    /// Whether the tile comes with its own texture coordinates (an OBJ with `vt`).
+    pub fn has_uvs(&self) -> bool {
+        matches!(self, ModelSpec::Mesh { mesh, .. } if mesh.uvs.is_some())
+    }
+
     /// The name in the CSV's model column.
     pub fn name(&self) -> &str {
         match self {

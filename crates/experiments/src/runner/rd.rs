@@ -20,14 +20,15 @@
 //!
 
 use super::figures::Canvas;
+use super::rd_inputs::{self, Data};
 use super::rows::{Row, Setting};
 use super::schema::{CodecSpec, Plan, Representation};
 use super::setup::setup;
-use super::{Experiment, Job, JobContext};
+use super::{Experiment, Job, JobContext, JobPoint, base_cost};
 use anyhow::{Context, Result};
 use btf_codec::{DynCodec, EncodeInput, view_len};
-use btf_core::{Btf, BtfShape, Direction, Image, Rgb};
-use btf_synth::flat_pipeline::{ParallaxConfig, Prepared, TileInput, prepare};
+use btf_core::{Btf, BtfShape, Image, Rgb};
+use btf_synth::flat_pipeline::{ParallaxConfig, TileInput, prepare};
 use btf_synth::parallax::ParallaxMode;
 use btf_synth::pipeline::{ViewError, compare_view};
 use btf_synth::reference::{ReferenceParams, Visibility, reference_view};
@@ -73,16 +74,6 @@ fn storage_fields<S: serde::Serializer>(
     (reference, v.delta_bits).serialize(s)
 }
 
-/// What every codec is evaluated against, for one model.
-struct Data {
-    views: Vec<Direction>,
-    lights: Vec<Direction>,
-    btf: Btf,
-    /// The encode side with its parallax side information and the decoder of it.
-    prepared: Prepared,
-    n: usize,
-}
-
 /// One evaluated point.
 struct Point {
     codec_bytes: usize,
@@ -111,7 +102,9 @@ fn set_view(b: &mut Btf, v: usize, values: &[Rgb], size: usize) -> Result<()> {
     Ok(())
 }
 
-fn build(cfg: &Rd, plan: &Plan, job: &Job, rows: &mut Vec<Row>, bar: &ProgressBar) -> Result<Data> {
+fn build(cfg: &Rd, plan: &Plan, job: &Job, bar: &ProgressBar) -> Result<Data> {
+    let mut build_rows = Vec::new();
+    let rows = &mut build_rows;
     let s = setup(plan, &job.model, rows)?;
     let n = plan.resolution;
     let views = plan.views.directions();
@@ -156,12 +149,10 @@ fn build(cfg: &Rd, plan: &Plan, job: &Job, rows: &mut Vec<Row>, bar: &ProgressBa
         mode: cfg.parallax,
         storage: cfg.vdim,
         sampled_views: cfg.vdim_views.as_ref().map(|s| s.directions()),
+        parameterization: plan.parameterization.method(),
         ..ParallaxConfig::default()
     };
     let prepared = prepare(tile, &views, &lights, vparams, &config)?;
-    for note in &prepared.notes {
-        eprintln!("  {}: parallax {note}", job.id);
-    }
     rows.push(row(
         plan,
         job,
@@ -177,6 +168,7 @@ fn build(cfg: &Rd, plan: &Plan, job: &Job, rows: &mut Vec<Row>, bar: &ProgressBa
         btf,
         prepared,
         n,
+        build_rows,
     })
 }
 
@@ -270,11 +262,27 @@ fn psnr(mse: f64) -> f64 {
     }
 }
 
-impl Experiment for Rd {
-    fn run(&self, plan: &Plan, job: &Job, cx: &JobContext<'_>) -> Result<Vec<Row>> {
-        let (figures, bar) = (cx.figures, cx.bar);
-        let mut rows = Vec::new();
-        let d = build(self, plan, job, &mut rows, bar)?;
+/// The estimated cost of one codec point relative to the reference of a model (per value
+/// and sample): a PCA's work grows with its rank, a per-texel fit with its lobes.
+fn point_cost(spec: &CodecSpec, setting: &toml::Table) -> f64 {
+    let int = |key: &str, default: i64| {
+        setting
+            .get(key)
+            .and_then(toml::Value::as_integer)
+            .unwrap_or(default) as f64
+    };
+    match spec.name.as_str() {
+        "pca-global" => 0.5 + int("components", 8) / 8.0,
+        "pca-view" => 0.5 + int("components", 8) / 16.0,
+        "lafortune" => 4.0 * int("lobes", 1),
+        _ => 0.5,
+    }
+}
+
+impl Rd {
+    /// The first job of a model: its inputs' rows, the side information and the floor.
+    fn model_rows(&self, plan: &Plan, job: &Job, d: &Data) -> Result<Vec<Row>> {
+        let mut rows = d.build_rows.clone();
         let raw8 = (d.views.len() * d.lights.len() * d.n * d.n * 3) as f64;
         rows.push(row(
             plan,
@@ -298,7 +306,7 @@ impl Experiment for Rd {
         }
         // The preconditioning alone: the uncompressed (f16) Flat-BTF through the stored VDIM.
         let fb = &d.prepared.fbtf;
-        let (_, floor, mse) = measure(&d, Representation::FbtfVdim, |v, out| {
+        let (_, floor, mse) = measure(d, Representation::FbtfVdim, |v, out| {
             let vals = view_rgb(fb, v);
             for (o, x) in out.chunks_exact_mut(3).zip(vals) {
                 o.copy_from_slice(&x);
@@ -321,56 +329,110 @@ impl Experiment for Rd {
                 value,
             ));
         }
-        let registry = cx.registry;
-        let total: usize = self
-            .codecs
-            .iter()
-            .map(|c| c.settings.len() * c.representations.len())
-            .sum();
-        bar.set_length(total as u64);
-        bar.set_position(0);
-        for spec in &self.codecs {
-            for setting in &spec.settings {
-                let codec = registry
-                    .create(&spec.name, setting.clone())
-                    .with_context(|| format!("codec {}", spec.name))?;
-                let key = Setting::of_params(&codec.params_toml());
-                for &rep in &spec.representations {
-                    bar.set_message(format!("{} {} {key}", spec.name, rep.name()));
-                    let p = evaluate(&d, codec.as_ref(), rep, plan.seed).with_context(|| {
-                        format!("codec {} ({key}) on {}", spec.name, rep.name())
-                    })?;
-                    let vdim = if rep == Representation::FbtfVdim {
-                        d.prepared.side.bytes()
-                    } else {
-                        0
-                    };
-                    for (metric, value) in [
-                        ("bytes", (p.codec_bytes + vdim) as f64),
-                        ("codec_bytes", p.codec_bytes as f64),
-                        ("encode_seconds", p.encode_s),
-                        ("decode_seconds", p.decode_s),
-                        ("de_mean", p.error.de_mean),
-                        ("de_max", p.error.de_max),
-                        ("de_var", p.error.de_var),
-                        ("psnr", psnr(p.mse)),
-                    ] {
-                        rows.push(row(
-                            plan,
-                            job,
-                            rep.name(),
-                            &spec.name,
-                            key.clone(),
-                            metric,
-                            value,
-                        ));
+        Ok(rows)
+    }
+
+    /// One codec point of a model.
+    fn point_rows(
+        &self,
+        plan: &Plan,
+        job: &Job,
+        point: JobPoint,
+        d: &Data,
+        cx: &JobContext<'_>,
+    ) -> Result<Vec<Row>> {
+        let spec = &self.codecs[point.codec];
+        let codec = cx
+            .registry
+            .create(&spec.name, spec.settings[point.setting].clone())
+            .with_context(|| format!("codec {}", spec.name))?;
+        let key = Setting::of_params(&codec.params_toml());
+        let rep = point.representation;
+        cx.bar
+            .set_message(format!("{} {} {key}", spec.name, rep.name()));
+        let p = evaluate(d, codec.as_ref(), rep, plan.seed)
+            .with_context(|| format!("codec {} ({key}) on {}", spec.name, rep.name()))?;
+        let side = if rep == Representation::FbtfVdim {
+            d.prepared.side.bytes()
+        } else {
+            0
+        };
+        let mut rows = Vec::new();
+        for (metric, value) in [
+            ("bytes", (p.codec_bytes + side) as f64),
+            ("codec_bytes", p.codec_bytes as f64),
+            ("encode_seconds", p.encode_s),
+            ("decode_seconds", p.decode_s),
+            ("de_mean", p.error.de_mean),
+            ("de_max", p.error.de_max),
+            ("de_var", p.error.de_var),
+            ("psnr", psnr(p.mse)),
+        ] {
+            rows.push(row(
+                plan,
+                job,
+                rep.name(),
+                &spec.name,
+                key.clone(),
+                metric,
+                value,
+            ));
+        }
+        Ok(rows)
+    }
+}
+
+impl Experiment for Rd {
+    /// Per model: one job for its inputs (reference, Flat-BTF, side information, floor), then
+    /// one job per codec setting and representation, all sharing the model's cached inputs.
+    fn jobs(&self, plan: &Plan) -> Vec<Job> {
+        let values =
+            (plan.views.len() * plan.lights.len() * plan.resolution * plan.resolution) as f64 * 3.0;
+        let mut jobs = Vec::new();
+        for m in &plan.models {
+            jobs.push(Job {
+                id: format!("{}/{m}", plan.name),
+                model: m.clone(),
+                cost: base_cost(plan) + values * (self.vdim_spp * self.vdim_spp) as f64,
+                point: None,
+            });
+            for (ci, spec) in self.codecs.iter().enumerate() {
+                for (si, setting) in spec.settings.iter().enumerate() {
+                    for &rep in &spec.representations {
+                        let key = Setting::of_params(setting);
+                        jobs.push(Job {
+                            id: format!("{}/{m}/{}/{key}/{}", plan.name, spec.name, rep.name()),
+                            model: m.clone(),
+                            cost: values * point_cost(spec, setting),
+                            point: Some(JobPoint {
+                                codec: ci,
+                                setting: si,
+                                representation: rep,
+                            }),
+                        });
                     }
-                    bar.inc(1);
                 }
             }
         }
-        let _ = figures;
-        Ok(rows)
+        jobs
+    }
+
+    fn run(&self, plan: &Plan, job: &Job, cx: &JobContext<'_>) -> Result<Vec<Row>> {
+        let d = rd_inputs::get(
+            cx.inputs,
+            &plan.fingerprint(),
+            &job.model.to_string(),
+            &plan.views.directions(),
+            &plan.lights.directions(),
+            || build(self, plan, job, cx.bar),
+        )?;
+        for note in &d.prepared.notes {
+            eprintln!("  {}: parallax {note}", job.id);
+        }
+        match job.point {
+            None => self.model_rows(plan, job, &d),
+            Some(point) => self.point_rows(plan, job, point, &d, cx),
+        }
     }
 
     fn figures(&self, _plan: &Plan, rows: &[Row], dir: &Path) -> Result<()> {

@@ -66,6 +66,7 @@ struct RawExperiment {
     lights: Option<Spanned<String>>,
     spp: Option<Spanned<i64>>,
     flat_resolution: Option<Spanned<i64>>,
+    parameterization: Option<Spanned<String>>,
     texel1: Option<Spanned<[f64; 2]>>,
     texel2: Option<Spanned<[f64; 2]>>,
     vdim_spp: Option<Spanned<i64>>,
@@ -167,6 +168,14 @@ impl ExperimentConfig {
             ExperimentConfig::Gpu(e) => e,
         }
     }
+
+    /// The codecs of a kind that sweeps them (`rd`), if this is one.
+    pub fn codecs(&self) -> Option<&[CodecSpec]> {
+        match self {
+            ExperimentConfig::Rd(e) => Some(&e.codecs),
+            _ => None,
+        }
+    }
 }
 
 /// The experiment kinds the runner knows.
@@ -216,6 +225,8 @@ pub struct Plan {
     pub lights: Sampling,
     /// Samples per texel (S × S) of the reference.
     pub spp: usize,
+    /// How each tile is parameterized (`parameterization`, default `mvc`).
+    pub parameterization: Parameterization,
     /// The scale this plan was built for.
     #[serde(skip)]
     pub scale: Scale,
@@ -225,7 +236,7 @@ pub struct Plan {
 
 /// Version of the fingerprint's canonical form; bump it when a change to the runner changes
 /// rows without changing any plan value, so that `--resume` never mixes old and new rows.
-const FINGERPRINT_VERSION: u32 = 1;
+const FINGERPRINT_VERSION: u32 = 2;
 
 impl Plan {
     /// The experiment kind's name (`table3`, `rd`, …): the CSV's `table` column.
@@ -568,6 +579,38 @@ pub fn parse(
         32,
     )?;
     let spp = ctx.int_or((&q.spp, &raw.spp), "spp", 1..=16, 1, 1)?;
+    let parameterization = match &raw.parameterization {
+        None => Parameterization::Mvc,
+        Some(v) => {
+            let p = match v.get_ref().as_str() {
+                "mvc" => Parameterization::Mvc,
+                "stretch" => Parameterization::Stretch,
+                "file" => Parameterization::File,
+                other => {
+                    return Err(ctx.err(
+                        &v.span(),
+                        format!(
+                            "key 'parameterization': unknown parameterization {other:?} (expected \
+                             \"mvc\", \"stretch\" or \"file\")"
+                        ),
+                    ));
+                }
+            };
+            if p == Parameterization::File
+                && let Some(m) = models.iter().find(|m| !m.has_uvs())
+            {
+                return Err(ctx.err(
+                    &v.span(),
+                    format!(
+                        "key 'parameterization': \"file\" takes each tile's own texture \
+                         coordinates (OBJ vt), and model '{m}' has none (expected mesh: models \
+                         with vt, or \"mvc\" / \"stretch\")"
+                    ),
+                ));
+            }
+            p
+        }
+    };
     let small = grid(3, 6, 60.0);
     let direction_sampling =
         |over: &Key<String>, base: &Key<String>, key: &str| match ctx.pick(over, base) {
@@ -629,9 +672,44 @@ pub fn parse(
         views,
         lights,
         spp,
+        parameterization,
         scale,
         experiment,
     })
+}
+
+/// How each tile of a plan is parameterized onto the unit square.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Parameterization {
+    /// Mean value coordinates (Floater 2003), the default.
+    Mvc,
+    /// Sander's L2 stretch minimized from MVC (Yoshizawa et al. 2004), default parameters.
+    Stretch,
+    /// The tile's own texture coordinates (OBJ `vt`; mesh: models only).
+    File,
+}
+
+impl Parameterization {
+    /// The name written in files and the CSV.
+    pub fn name(self) -> &'static str {
+        match self {
+            Parameterization::Mvc => "mvc",
+            Parameterization::Stretch => "stretch",
+            Parameterization::File => "file",
+        }
+    }
+
+    /// The library method that computes it; `None` for `file` (nothing to compute).
+    pub fn method(self) -> Option<btf_param::ParamMethod> {
+        match self {
+            Parameterization::Mvc => Some(btf_param::ParamMethod::Mvc),
+            Parameterization::Stretch => Some(btf_param::ParamMethod::Stretch(
+                btf_param::StretchParams::default(),
+            )),
+            Parameterization::File => None,
+        }
+    }
 }
 
 fn table3_config(ctx: &Ctx<'_>, raw: &RawExperiment) -> Result<Table3, PlanError> {

@@ -2,14 +2,14 @@
 
 use super::model_spec::ModelSpec;
 use super::rows::{Row, Setting};
+use super::schema::Parameterization;
 use super::schema::Plan;
 use anyhow::{Context, Result};
 use btf_core::Direction;
 use btf_meso::models::{MesoTile, ModelParams};
 use btf_param::GeometryImage;
-use btf_param::Parameterization;
+use btf_param::Parameterization as Uv;
 use btf_param::geometry_image::geometry_image;
-use btf_param::mvc::mean_value;
 use btf_synth::Scene;
 use btf_synth::reference::{ReferenceParams, Visibility};
 use std::time::Instant;
@@ -22,8 +22,8 @@ pub struct ModelSetup {
     /// The tile.
     #[allow(dead_code)] // kept for experiments that report the tile's own facts
     pub tile: MesoTile,
-    /// Its mean value parameterization.
-    pub param: Parameterization,
+    /// Its parameterization (the plan's `parameterization`).
+    pub param: Uv,
     /// Geometry images at the plan's Flat-BTF resolution.
     pub gi: GeometryImage,
     /// The ray-tracing scene.
@@ -50,7 +50,12 @@ pub fn setup(plan: &Plan, model: &ModelSpec, rows: &mut Vec<Row>) -> Result<Mode
     let tile = model.tile(&ModelParams::new(plan.mesh_resolution, plan.seed))?;
     stage("mesh", clock);
     let clock = Instant::now();
-    let param = mean_value(&tile.mesh).with_context(|| format!("cannot parameterize {model}"))?;
+    let param = parameterize(plan.parameterization, &tile.mesh).with_context(|| {
+        format!(
+            "cannot parameterize {model} ({})",
+            plan.parameterization.name()
+        )
+    })?;
     stage("parameterize", clock);
     let clock = Instant::now();
     let (albedo, m) = (&tile.material.albedo, plan.flat_resolution);
@@ -65,6 +70,32 @@ pub fn setup(plan: &Plan, model: &ModelSpec, rows: &mut Vec<Row>) -> Result<Mode
         gi,
         scene,
     })
+}
+
+/// The (s, t) of `mesh` by `how`; `file` checks the tile's own coordinates: inside the unit
+/// square and no triangle flipped.
+pub fn parameterize(how: Parameterization, mesh: &btf_meso::Mesh) -> Result<Uv> {
+    let Some(method) = how.method() else {
+        let param = Uv::from_mesh_uvs(mesh).context("the tile has no texture coordinates (vt)")?;
+        if let Some((v, uv)) = param
+            .uv
+            .iter()
+            .enumerate()
+            .find(|(_, p)| !p.iter().all(|c| (0.0..=1.0).contains(c)))
+        {
+            anyhow::bail!("vertex {v} has (s, t) = {uv:?}, expected both in [0, 1]");
+        }
+        let report = btf_param::distortion(mesh, &param);
+        if report.flipped > 0 {
+            anyhow::bail!(
+                "{} of its {} triangles are flipped or degenerate in (s, t) (expected none)",
+                report.flipped,
+                report.triangles
+            );
+        }
+        return Ok(param);
+    };
+    Ok(method.parameterize(mesh)?)
 }
 
 /// The setup's stage rows, the setup, and the plan's view and light directions.
