@@ -33,7 +33,7 @@ const GOOD: &str = "experiment = \"table3\"\nmodels = [\"isba\"]\n";
 #[test]
 fn bad_experiment_files_give_one_line_exit_2_and_no_results() {
     let dir = scratch("bad");
-    let cases: [(&str, &[&str]); 6] = [
+    let cases: [(&str, &[&str]); 8] = [
         ("colour = 3\n", &["bad.toml:3", "colour", "expected one of"]),
         (
             "resolution = \"big\"\n",
@@ -60,6 +60,14 @@ fn bad_experiment_files_give_one_line_exit_2_and_no_results() {
             ],
         ),
         ("lights = \"grid:0x4\"\n", &["bad.toml:3", "lights"]),
+        (
+            "parameterization = \"lscm\"\n",
+            &["bad.toml:3", "key 'parameterization'", "\"lscm\"", "\"stretch\""],
+        ),
+        (
+            "parameterization = \"file\"\n",
+            &["bad.toml:3", "'isba' has none", "vt"],
+        ),
     ];
     for (extra, expect) in cases {
         let (output, out) = run_file(&dir, &format!("{GOOD}{extra}"));
