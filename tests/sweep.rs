@@ -5,15 +5,19 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_experiments"))
+/// `experiments SUBCOMMAND FILE --out OUT EXTRA…`, ready to run.
+fn exp(sub: &str, file: &Path, out: &Path, extra: &[&str]) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_experiments"));
+    c.arg(sub).arg(file).arg("--out").arg(out).args(extra);
+    c
 }
 
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("flatbtf-sweep-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+/// A fresh folder for one test.
+fn fresh_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("flatbtf-sweep-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
 }
 
 /// A small rd sweep: two models, three codec settings, both inputs: 2 + 2 · 6 = 14 jobs.
@@ -47,13 +51,7 @@ fn without_timings(csv: &str) -> Vec<String> {
 }
 
 fn unsharded(file: &Path, out: &Path) -> Vec<String> {
-    ok(&bin()
-        .arg("run")
-        .arg(file)
-        .arg("--out")
-        .arg(out)
-        .output()
-        .unwrap());
+    ok(&exp("run", file, out, &[]).output().unwrap());
     let csv = std::fs::read_to_string(out.join("sw.csv")).unwrap();
     assert!(!out.join(".sw.jobs").exists());
     without_timings(&csv)
@@ -61,9 +59,9 @@ fn unsharded(file: &Path, out: &Path) -> Vec<String> {
 
 #[test]
 fn plan_lists_every_job_with_a_balanced_split() {
-    let dir = scratch("plan");
+    let dir = fresh_dir("plan");
     let file = write_plan(&dir);
-    let o = bin()
+    let o = Command::new(env!("CARGO_BIN_EXE_experiments"))
         .arg("plan")
         .arg(&file)
         .args(["--shards", "3"])
@@ -97,7 +95,7 @@ fn plan_lists_every_job_with_a_balanced_split() {
 
 #[test]
 fn three_shards_merged_equal_the_unsharded_run() {
-    let dir = scratch("shards");
+    let dir = fresh_dir("shards");
     let file = write_plan(&dir);
     let expected = unsharded(&file, &dir.join("whole"));
     assert!(expected.len() > 40, "{expected:?}");
@@ -105,15 +103,15 @@ fn three_shards_merged_equal_the_unsharded_run() {
     // The three shards at once into one folder, as on a cluster's shared file system.
     let children: Vec<_> = (0..3)
         .map(|i| {
-            bin()
-                .arg("run")
-                .arg(&file)
-                .arg("--out")
-                .arg(&out)
-                .args(["--shard", &format!("{i}/3"), "--threads", "1"])
-                .stderr(std::process::Stdio::piped())
-                .spawn()
-                .unwrap()
+            exp(
+                "run",
+                &file,
+                &out,
+                &["--shard", &format!("{i}/3"), "--threads", "1"],
+            )
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap()
         })
         .collect();
     for child in children {
@@ -126,26 +124,14 @@ fn three_shards_merged_equal_the_unsharded_run() {
         );
     }
     assert!(!out.join("sw.csv").exists(), "a shard writes no outputs");
-    let o = bin()
-        .arg("status")
-        .arg(&file)
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
+    let o = exp("status", &file, &out, &[]).output().unwrap();
     ok(&o);
     let status = String::from_utf8_lossy(&o.stdout);
     assert!(
         status.contains("14 job(s): 14 done, 0 running, 0 pending"),
         "{status}"
     );
-    ok(&bin()
-        .arg("merge")
-        .arg(&file)
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap());
+    ok(&exp("merge", &file, &out, &[]).output().unwrap());
     let merged = std::fs::read_to_string(out.join("sw.csv")).unwrap();
     assert_eq!(without_timings(&merged), expected);
     assert!(out.join("sw.md").exists());
@@ -154,15 +140,11 @@ fn three_shards_merged_equal_the_unsharded_run() {
 
 #[test]
 fn bad_shards_and_incomplete_or_foreign_stores_are_refused() {
-    let dir = scratch("bad");
+    let dir = fresh_dir("bad");
     let file = write_plan(&dir);
     let out = dir.join("r");
     for bad in ["0/0", "3/3", "x/2", "-1/2"] {
-        let o = bin()
-            .arg("run")
-            .arg(&file)
-            .arg("--out")
-            .arg(&out)
+        let o = exp("run", &file, &out, &[])
             .arg(format!("--shard={bad}"))
             .output()
             .unwrap();
@@ -172,21 +154,10 @@ fn bad_shards_and_incomplete_or_foreign_stores_are_refused() {
         assert!(!out.exists(), "{bad}: nothing may be written");
     }
     // One shard of two: merge names what is missing and writes nothing.
-    ok(&bin()
-        .arg("run")
-        .arg(&file)
-        .arg("--out")
-        .arg(&out)
-        .args(["--shard", "0/2"])
+    ok(&exp("run", &file, &out, &["--shard", "0/2"])
         .output()
         .unwrap());
-    let o = bin()
-        .arg("merge")
-        .arg(&file)
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
+    let o = exp("merge", &file, &out, &[]).output().unwrap();
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{stderr}");
     assert_eq!(stderr.lines().count(), 1, "{stderr}");
@@ -195,35 +166,18 @@ fn bad_shards_and_incomplete_or_foreign_stores_are_refused() {
         "{stderr}"
     );
     assert!(!out.join("sw.csv").exists());
-    let o = bin()
-        .arg("status")
-        .arg(&file)
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
+    let o = exp("status", &file, &out, &[]).output().unwrap();
     let status = String::from_utf8_lossy(&o.stdout);
     assert!(status.contains("pending  sw/"), "{status}");
     // Another plan: the same file with another seed.
     std::fs::write(&file, format!("seed = 2\n{RD}")).unwrap();
     for cmd in ["merge", "status"] {
-        let o = bin()
-            .arg(cmd)
-            .arg(&file)
-            .arg("--out")
-            .arg(&out)
-            .output()
-            .unwrap();
+        let o = exp(cmd, &file, &out, &[]).output().unwrap();
         let stderr = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{cmd}: {stderr}");
         assert!(stderr.contains("another plan"), "{cmd}: {stderr}");
     }
-    let o = bin()
-        .arg("run")
-        .arg(&file)
-        .arg("--out")
-        .arg(&out)
-        .args(["--shard", "1/2"])
+    let o = exp("run", &file, &out, &["--shard", "1/2"])
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
@@ -250,7 +204,7 @@ fn a_slurm_array_of_three_shards_merges_to_the_unsharded_run() {
         eprintln!("note: {msg}");
         return;
     }
-    let dir = scratch("slurm");
+    let dir = fresh_dir("slurm");
     let file = write_plan(&dir);
     let expected = unsharded(&file, &dir.join("whole"));
     let out = dir.join("array");
@@ -298,13 +252,7 @@ fn a_slurm_array_of_three_shards_merges_to_the_unsharded_run() {
         3,
         "three tasks: {log_text}"
     );
-    let o = bin()
-        .arg("merge")
-        .arg(&file)
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
+    let o = exp("merge", &file, &out, &[]).output().unwrap();
     assert!(
         o.status.success(),
         "{}\n{log_text}",
