@@ -30,7 +30,7 @@ use btf_codec::{DynCodec, EncodeInput, view_len};
 use btf_core::{Btf, BtfShape, Image, Rgb};
 use btf_synth::flat_pipeline::{ParallaxConfig, TileInput, prepare};
 use btf_synth::parallax::ParallaxMode;
-use btf_synth::pipeline::{ViewError, compare_view};
+use btf_synth::pipeline::{ViewError, compare_lab};
 use btf_synth::reference::{ReferenceParams, Visibility, reference_view};
 use btf_synth::vdim::VdimParams;
 use btf_synth::vdim_store;
@@ -169,6 +169,7 @@ fn build(cfg: &Rd, plan: &Plan, job: &Job, bar: &ProgressBar) -> Result<Data> {
         prepared,
         n,
         build_rows,
+        lab: Vec::new(),
     })
 }
 
@@ -218,7 +219,8 @@ fn measure(
             Representation::FbtfVdim => d.prepared.decoder.reconstruct(v, &decoded)?,
         };
         let reference = view_rgb(&d.btf, v);
-        total.merge(&compare_view(&reference, &recon)?);
+        let lab: Vec<[f64; 3]> = d.view_lab(v).iter().map(|c| c.map(f64::from)).collect();
+        total.merge(&compare_lab(&lab, &recon, None)?);
         for (a, b) in reference.iter().zip(&recon) {
             for k in 0..3 {
                 let e = f64::from(a[k] - b[k]);

@@ -37,6 +37,34 @@ pub struct Data {
     pub n: usize,
     /// The rows measured while building (stage timings), reported by the model's first job.
     pub build_rows: Vec<Row>,
+    /// The reference's CIELAB values in f32, converted once for every point's ΔE (not
+    /// cached on disk: computed when the inputs are built or read).
+    pub lab: Vec<[f32; 3]>,
+}
+
+impl Data {
+    /// The CIELAB values of view `v` of the reference.
+    pub fn view_lab(&self, v: usize) -> &[[f32; 3]] {
+        let per_view = self.lab.len() / self.views.len().max(1);
+        &self.lab[v * per_view..(v + 1) * per_view]
+    }
+
+    /// Fills [`Data::lab`] from the reference.
+    fn with_lab(mut self) -> Self {
+        use rayon::prelude::*;
+        let per_view = self.btf.shape().values() / self.views.len().max(1);
+        let mut lab = vec![[0.0f32; 3]; per_view / 3 * self.views.len()];
+        for (v, out) in lab.chunks_mut(per_view / 3).enumerate() {
+            let rgb = self.btf.view_f32(v);
+            out.par_iter_mut()
+                .zip(rgb.par_chunks_exact(3))
+                .for_each(|(o, c)| {
+                    *o = btf_core::color::rgb_to_lab([c[0], c[1], c[2]]).map(|x| x as f32)
+                });
+        }
+        self.lab = lab;
+        self
+    }
 }
 
 const MAGIC: &[u8; 8] = b"FBTFRDIN";
@@ -84,7 +112,7 @@ pub fn get(
             d
         }
     };
-    let data = Arc::new(data);
+    let data = Arc::new(data.with_lab());
     *last = Some((key, data.clone()));
     Ok(data)
 }
@@ -337,6 +365,7 @@ fn load(
         },
         n,
         build_rows,
+        lab: Vec::new(),
     }))
 }
 

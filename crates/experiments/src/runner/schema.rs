@@ -234,6 +234,11 @@ pub struct Plan {
     pub experiment: ExperimentConfig,
 }
 
+/// Samples per texel axis of rd's and Table 1's reference by default: the smallest S whose
+/// S × S reference is within mean ΔE76 0.5 of an 8 × 8 one on every model at paper scale
+/// (`cargo run --release -p btf-synth --example antialias`; BENCHMARKS.md).
+pub const REFERENCE_SPP: usize = 3;
+
 /// Version of the fingerprint's canonical form; bump it when a change to the runner changes
 /// rows without changing any plan value, so that `--resume` never mixes old and new rows.
 const FINGERPRINT_VERSION: u32 = 2;
@@ -578,7 +583,15 @@ pub fn parse(
         256,
         32,
     )?;
-    let spp = ctx.int_or((&q.spp, &raw.spp), "spp", 1..=16, 1, 1)?;
+    // rd and Table 1 compare against the reference, so theirs is antialiased by default
+    // (REFERENCE_SPP, measured: BENCHMARKS.md "Antialiased references"); the other kinds keep
+    // the report's one sample per texel. Quick runs take 1.
+    let spp_default = if matches!(kind.as_str(), "rd" | "table1") {
+        REFERENCE_SPP
+    } else {
+        1
+    };
+    let spp = ctx.int_or((&q.spp, &raw.spp), "spp", 1..=16, spp_default, 1)?;
     let parameterization = match &raw.parameterization {
         None => Parameterization::Mvc,
         Some(v) => {
