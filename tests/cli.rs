@@ -62,7 +62,12 @@ fn bad_experiment_files_give_one_line_exit_2_and_no_results() {
         ("lights = \"grid:0x4\"\n", &["bad.toml:3", "lights"]),
         (
             "parameterization = \"lscm\"\n",
-            &["bad.toml:3", "key 'parameterization'", "\"lscm\"", "\"stretch\""],
+            &[
+                "bad.toml:3",
+                "key 'parameterization'",
+                "\"lscm\"",
+                "\"stretch\"",
+            ],
         ),
         (
             "parameterization = \"file\"\n",

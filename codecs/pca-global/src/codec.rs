@@ -2,7 +2,8 @@
 
 use crate::fit::{FitSettings, GlobalModel, fit};
 use crate::params::{
-    MAX_COMPONENTS, MAX_EM_ITERATIONS, MAX_OVERSAMPLING, MAX_POWER_ITERATIONS, PcaGlobalParams,
+    MAX_COMPONENTS, MAX_EM_ITERATIONS, MAX_EM_TOLERANCE, MAX_OVERSAMPLING, MAX_POWER_ITERATIONS,
+    PcaGlobalParams,
 };
 use btf_codec::stream::{ByteReader, ByteWriter};
 use btf_codec::{Codec, CodecError, Decoded, EncodeInput, Result};
@@ -47,6 +48,14 @@ impl Codec for PcaGlobal {
             MAX_POWER_ITERATIONS,
         )?;
         check("em_iterations", p.em_iterations, 0, MAX_EM_ITERATIONS)?;
+        if !(0.0..=MAX_EM_TOLERANCE).contains(&p.em_tolerance) {
+            return Err(CodecError::parameter(
+                Self::NAME,
+                "em_tolerance",
+                p.em_tolerance,
+                format!("0..={MAX_EM_TOLERANCE}"),
+            ));
+        }
         Ok(PcaGlobal(p))
     }
 
@@ -77,6 +86,7 @@ impl Codec for PcaGlobal {
                 power_iterations: self.0.power_iterations,
                 mask: self.0.mask,
                 em_iterations: self.0.em_iterations,
+                em_tolerance: self.0.em_tolerance,
                 seed: input.seed,
             },
         )

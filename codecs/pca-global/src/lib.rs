@@ -3,8 +3,8 @@
 //! The matrix is `X` = `texels × (views · lights · 3)` (one row per texel: its whole ABRDF,
 //! column `(v · lights + l) · 3 + ch`), mean row removed. At paper scale it is 65536 × 19683
 //! (5.2 GB as f32), so it is never formed: a randomized SVD (Halko, Martinsson and Tropp 2011)
-//! streams over view blocks `X_v` (see [`fit`](mod@fit)), with a Gaussian test matrix drawn from
-//! [`btf_codec::EncodeInput::seed`] (SplitMix64), so encoding is deterministic. The basis is
+//! streams over view blocks `X_v`, [`fit::CHUNK`] texels at a time (see [`fit`](mod@fit)),
+//! with a Gaussian test matrix drawn from [`btf_codec::EncodeInput::seed`] (SplitMix64), so encoding is deterministic. The basis is
 //! the `k` leading right singular vectors of `B = Qᵀ X`; the weights are the projections
 //! `(X − mean) basisᵀ`, recomputed in a last pass. Decoding view v is
 //! `mean_v + weights · basis_v`, a `texels × k × lights·3` product.
@@ -22,7 +22,8 @@
 //! | `power_iterations` | integer | 2 | 0..=16 | power iterations q (each costs two passes over the data) |
 //! | `precision` | `"f16"` \| `"f32"` | `"f16"` | — | number format of stored mean, basis and weights (f16: one f32 scale per vector) |
 //! | `mask` | `"weighted"` \| `"fill"` | `"weighted"` | — | weighted: the mean of each column over the texels defined in that view; undefined entries are imputed by the mean (zero after centering) for the SVD, and a texel with undefined views gets least-squares weights over its defined views only, `(Σ_v B_v B_vᵀ + 1e-6 I) w = Σ_v B_v x_v`; its undefined views decode to `mean + w · basis`. fill: every value enters as given |
-//! | `em_iterations` | integer | 2 | 0..=32 | EM-PCA rounds (Roweis 1998) in weighted mode with a mask: undefined entries re-imputed by the current reconstruction, mean and PCA refitted; each round costs `4 + 2 q` more passes; no effect without a mask |
+//! | `em_iterations` | integer | 8 | 0..=32 | most EM-PCA rounds (Roweis 1998) in weighted mode with a mask: undefined entries re-imputed by the current reconstruction, mean, components and weights refitted, warm started from the previous round's range; each round costs 2 more passes; no effect without a mask |
+//! | `em_tolerance` | number | 0.001 | 0..=1 | EM stops after a round that lowered the squared residual over the defined entries by less than this fraction of its previous value (0: always `em_iterations` rounds). Measured (81 × 81 × 64², 20 % of the texel-views undefined): 2, 4, 7, 7 rounds at k = 1, 8, 16, 32, rmse within 0.2 % of 32 rounds; 0.01 stops after 1, 3, 6, 5 rounds at ≤ 0.3 % more rmse |
 //!
 //! # Payload (format 1, little endian)
 //!
@@ -32,10 +33,12 @@
 //!
 //! # Invariants
 //!
-//! - Architecture invariant: no pass holds more than [`fit::BATCH`] view blocks; the memory of an
-//!   encode is `O(BATCH · texels · lights · 3 + texels · (k + p) + views · lights · 3 · (k + p))`.
+//! - Architecture invariant: no pass holds a view block, only [`fit::BATCH`] per-view products
+//!   and chunks; the memory of an encode is
+//!   `O(BATCH · (texels · (k + p) + CHUNK · lights · 3) + texels · (k + p) + views · lights · 3 · (k + p))`,
+//!   plus one flag per texel and view and the undefined texels' indices with a weighted mask.
 //! - Architecture invariant: for one seed the stream is byte-identical on any thread count
-//!   (views are summed in view order).
+//!   (views are summed in view order; tested with 1 and 3 threads, masked and not).
 //! - Architecture invariant: the basis rows are orthonormal and finite (a non-finite sketch or a
 //!   failed SVD is an encode error); the decoder checks the payload length before allocating.
 //!

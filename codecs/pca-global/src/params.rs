@@ -18,9 +18,13 @@ pub struct PcaGlobalParams {
     pub precision: Precision,
     /// Treatment of undefined texels (default weighted).
     pub mask: MaskMode,
-    /// EM-PCA rounds (Roweis 1998) for weighted masks, `0..=32` (default 2): each re-imputes
-    /// the undefined entries by the current reconstruction and refits. No cost without a mask.
+    /// Most EM-PCA rounds (Roweis 1998) for weighted masks, `0..=32` (default 8): each
+    /// re-imputes the undefined entries by the current reconstruction and refits (2 passes over
+    /// the data). No cost without a mask.
     pub em_iterations: usize,
+    /// EM stops after a round that lowered the squared residual over the defined entries by
+    /// less than this fraction, `0..=1` (default 0.001; 0 runs all `em_iterations` rounds).
+    pub em_tolerance: f64,
 }
 
 impl Default for PcaGlobalParams {
@@ -31,7 +35,8 @@ impl Default for PcaGlobalParams {
             power_iterations: 2,
             precision: Precision::F16,
             mask: MaskMode::Weighted,
-            em_iterations: 2,
+            em_iterations: 8,
+            em_tolerance: 1e-3,
         }
     }
 }
@@ -44,3 +49,5 @@ pub const MAX_OVERSAMPLING: usize = 256;
 pub const MAX_POWER_ITERATIONS: usize = 16;
 /// Largest `em_iterations`.
 pub const MAX_EM_ITERATIONS: usize = 32;
+/// Largest `em_tolerance`.
+pub const MAX_EM_TOLERANCE: f64 = 1.0;

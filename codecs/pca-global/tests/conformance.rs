@@ -10,6 +10,8 @@ const BAD: &[(&str, &str)] = &[
     ("oversampling = 1000", "oversampling"),
     ("power_iterations = 99", "power_iterations"),
     ("em_iterations = 33", "em_iterations"),
+    ("em_tolerance = 1.5", "em_tolerance"),
+    ("em_tolerance = -0.1", "em_tolerance"),
     ("precision = \"bf16\"", "bf16"),
 ];
 

@@ -4,6 +4,7 @@
 use btf_codec::{Codec, EncodeInput, compare, fixtures};
 use btf_core::rng::SplitMix64;
 use btf_core::{Btf, BtfShape};
+use codec_pca_global::fit::{FitSettings, fit_profiled};
 use codec_pca_global::{PcaGlobal, PcaGlobalParams};
 use codec_pca_view::{MaskMode, Precision};
 use faer::Mat;
@@ -16,6 +17,7 @@ fn params(k: usize, p: usize, q: usize) -> PcaGlobalParams {
         precision: Precision::F32,
         mask: MaskMode::Weighted,
         em_iterations: 2,
+        em_tolerance: 0.0,
     }
 }
 
@@ -149,4 +151,91 @@ fn input_that_overflows_the_f32_products_is_an_error() {
     let c = PcaGlobal::new(params(2, 4, 1)).unwrap();
     let e = c.encode(&f.input().unwrap()).unwrap_err().to_string();
     assert!(e.contains("pca-global") && e.contains("non-finite"), "{e}");
+}
+
+#[test]
+fn stream_is_identical_on_any_thread_count() {
+    // 130 texels (a short chunk), 6 views (two batches), masked and not.
+    let shape = BtfShape::new(6, 3, 10, 13).unwrap();
+    let mut f = noisy(shape, 0.02);
+    let plain = f.clone();
+    f.mask_out(|v, r, c| (r + 2 * c + 3 * v) % 5 == 0, 7.0);
+    for fixture in [&plain, &f] {
+        let input = fixture.input().unwrap();
+        let c = PcaGlobal::new(PcaGlobalParams {
+            components: 5,
+            ..Default::default()
+        })
+        .unwrap();
+        let streams: Vec<Vec<u8>> = [1, 3]
+            .iter()
+            .map(|&threads| {
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap()
+                    .install(|| c.encode(&input).unwrap())
+            })
+            .collect();
+        assert_eq!(streams[0], streams[1], "mask {}", fixture.mask.is_some());
+    }
+}
+
+#[test]
+fn em_stops_on_the_tolerance_near_the_converged_error() {
+    // About 20 % of the texel-views undefined, garbage there.
+    let shape = BtfShape::new(8, 6, 12, 12).unwrap();
+    let mut f = noisy(shape, 0.01);
+    f.mask_out(|v, r, c| (r * 5 + c * 3 + v * 7) % 5 == 0, 50.0);
+    let (input, mask) = (f.input().unwrap(), f.mask.as_ref());
+    let settings = |em_iterations, em_tolerance| FitSettings {
+        components: 6,
+        oversampling: 8,
+        power_iterations: 2,
+        mask: MaskMode::Weighted,
+        em_iterations,
+        em_tolerance,
+        seed: 0,
+    };
+    let (_, converged) = fit_profiled(&input, settings(32, 0.0)).unwrap();
+    let (_, stopped) = fit_profiled(&input, settings(32, 1e-3)).unwrap();
+    println!("converged {converged:?}\nstopped {stopped:?}");
+    assert_eq!(converged.em_residuals.len(), converged.em_rounds + 1);
+    assert!(stopped.em_rounds < converged.em_rounds, "{stopped:?}");
+    // Every EM round lowers the residual over the defined entries.
+    let r = &converged.em_residuals;
+    assert!(r.windows(2).all(|w| w[1] <= w[0] * (1.0 + 1e-9)), "{r:?}");
+    let last = |p: &codec_pca_global::fit::FitProfile| *p.em_residuals.last().unwrap();
+    // This fixture converges slowly (regular holes, k at the noise level): stopping at a gain
+    // under 0.1 % takes 22 rounds and leaves 0.3 % of the residual (measured).
+    assert!(last(&stopped) <= 1.01 * last(&converged), "{stopped:?}");
+    // Through the codec, the default (at most 8 rounds: here all 8) stops near the converged
+    // error (measured 1.0 %) and below the error of 2 rounds.
+    let error = |em_iterations, em_tolerance| {
+        let c = PcaGlobal::new(PcaGlobalParams {
+            components: 6,
+            em_iterations,
+            em_tolerance,
+            ..params(6, 8, 2)
+        })
+        .unwrap();
+        compare(
+            &f.values,
+            &PcaGlobal::decode(&c.encode(&input).unwrap()).unwrap(),
+            mask,
+        )
+        .rmse
+    };
+    let defaults = PcaGlobalParams::default();
+    let (e_default, e_two, e_converged) = (
+        error(defaults.em_iterations, defaults.em_tolerance),
+        error(2, 0.0),
+        error(32, 0.0),
+    );
+    println!("rmse: default EM {e_default:.5e}, 2 rounds {e_two:.5e}, 32 rounds {e_converged:.5e}");
+    assert!(e_default <= e_two, "{e_default} vs {e_two}");
+    assert!(
+        e_default <= 1.03 * e_converged,
+        "{e_default} vs {e_converged}"
+    );
 }

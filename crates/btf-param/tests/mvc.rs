@@ -3,7 +3,9 @@
 mod common;
 
 use btf_meso::Mesh;
-use btf_param::{ParamError, boundary_loop, distortion, mean_value};
+use btf_param::{
+    ParamError, StretchParams, boundary_loop, distortion, mean_value, stretch_minimizing_report,
+};
 use common::*;
 
 fn max_identity_error(mesh: &Mesh, uv: &[[f64; 2]]) -> f64 {
@@ -149,6 +151,13 @@ fn tilted_plane_has_closed_form_distortion() {
     assert!((d.angle_distortion_max - expect).abs() < 1e-9);
     assert!((d.area_stretch_mean - 1.0).abs() < 1e-9);
     assert!(d.to_string().contains("0 flipped"));
+    // Sander's L2 stretch: J has singular values sqrt(1 + c^2) and 1, A3 / A2 = sqrt(1 + c^2);
+    // the stretch-minimizing map cannot improve on a uniform stretch and keeps MVC's map.
+    let l2 = ((2.0 + c * c) / 2.0).sqrt() / (1.0f64 + c * c).powf(0.25);
+    assert!((d.l2_stretch - l2).abs() < 1e-9, "{d}");
+    let r = stretch_minimizing_report(&mesh, &StretchParams::default()).unwrap();
+    assert!(max_identity_error(&mesh, &r.param.uv) < 1e-9);
+    assert!((r.report.l2_stretch - l2).abs() < 1e-9);
 }
 
 #[test]

@@ -96,34 +96,6 @@ fn l2_stretch_is_one_for_an_isometry_and_ignores_the_uv_scale() {
 }
 
 #[test]
-fn tilted_plane_has_closed_form_l2_and_is_a_fixed_point() {
-    // z = c x: J = [(1, 0, c), (0, 1, 0)], singular values sqrt(1 + c^2) and 1; A3 / A2 =
-    // sqrt(1 + c^2).
-    let c = 0.75f64;
-    let n = 10;
-    let mesh = grid_tile(
-        n,
-        jittered(n, 0.2, 4),
-        |a, b| [a, b, c * a],
-        random_diagonals(n, 8),
-    );
-    let mvc = mean_value(&mesh).unwrap();
-    let expect = ((2.0 + c * c) / 2.0).sqrt() / (1.0 + c * c).powf(0.25);
-    let d = distortion(&mesh, &mvc);
-    assert!(close(d.l2_stretch, expect, 1e-9), "{d}");
-    let r = stretch_minimizing_report(&mesh, &StretchParams::default()).unwrap();
-    let moved = r
-        .param
-        .uv
-        .iter()
-        .zip(&mvc.uv)
-        .map(|(a, b)| (a[0] - b[0]).abs().max((a[1] - b[1]).abs()))
-        .fold(0.0, f64::max);
-    assert!(moved < 1e-12, "moved {moved}");
-    assert!(close(r.report.l2_stretch, expect, 1e-9));
-}
-
-#[test]
 fn flat_tiles_are_fixed_points() {
     // Two triangles: no interior vertex.
     let two = Mesh {
