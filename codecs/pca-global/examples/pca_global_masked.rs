@@ -17,7 +17,7 @@ mod common;
 
 use btf_codec::conformance::bench::Args;
 use btf_codec::{Codec, EncodeInput, compare};
-use codec_pca_global::fit::{FitSettings, fit_profiled};
+use codec_pca_global::fit::fit_profiled;
 use codec_pca_global::{PcaGlobal, PcaGlobalParams};
 use codec_pca_view::Precision;
 use std::time::Instant;
@@ -103,18 +103,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             );
             if args.flag("profile") {
                 let p = codec.params();
-                let (_, prof) = fit_profiled(
-                    &enc,
-                    FitSettings {
-                        components: k,
-                        oversampling: p.oversampling,
-                        power_iterations: p.power_iterations,
-                        mask: p.mask,
-                        em_iterations: p.em_iterations,
-                        em_tolerance: p.em_tolerance,
-                        seed: enc.seed,
-                    },
-                )?;
+                let (_, prof) = fit_profiled(&enc, p.fit_settings(k, enc.seed))?;
                 println!("           fit alone: {prof:?}");
             }
         }

@@ -16,7 +16,7 @@ mod common;
 use btf_codec::EncodeInput;
 use btf_codec::conformance::bench::Args;
 use codec_pca_global::PcaGlobalParams;
-use codec_pca_global::fit::{FitSettings, fit};
+use codec_pca_global::fit::fit;
 use std::io::Write;
 use std::path::Path;
 use std::time::Instant;
@@ -56,15 +56,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     assert!(input.mask.is_none(), "the anchor matrix has no holes");
     let enc = EncodeInput::new(&input.values, &input.views, &input.lights)?;
     let p = PcaGlobalParams::default();
-    let settings = FitSettings {
-        components: k,
-        oversampling: p.oversampling,
-        power_iterations: p.power_iterations,
-        mask: p.mask,
-        em_iterations: p.em_iterations,
-        em_tolerance: p.em_tolerance,
-        seed: 0,
-    };
+    let settings = p.fit_settings(k, 0);
     let mut runs = Vec::new();
     let mut model = None;
     for _ in 0..3 {

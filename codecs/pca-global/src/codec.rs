@@ -1,6 +1,6 @@
 //! The `pca-global` codec.
 
-use crate::fit::{FitSettings, GlobalModel, fit};
+use crate::fit::{GlobalModel, fit};
 use crate::params::{
     MAX_COMPONENTS, MAX_EM_ITERATIONS, MAX_EM_TOLERANCE, MAX_OVERSAMPLING, MAX_POWER_ITERATIONS,
     PcaGlobalParams,
@@ -78,19 +78,8 @@ impl Codec for PcaGlobal {
                 ),
             ));
         }
-        let model = fit(
-            input,
-            FitSettings {
-                components: k,
-                oversampling: self.0.oversampling,
-                power_iterations: self.0.power_iterations,
-                mask: self.0.mask,
-                em_iterations: self.0.em_iterations,
-                em_tolerance: self.0.em_tolerance,
-                seed: input.seed,
-            },
-        )
-        .map_err(|e| e.into_codec_error(Self::NAME))?;
+        let model = fit(input, self.0.fit_settings(k, input.seed))
+            .map_err(|e| e.into_codec_error(Self::NAME))?;
         write_model(out, &model, s, self.0.precision);
         Ok(())
     }

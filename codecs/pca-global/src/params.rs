@@ -51,3 +51,18 @@ pub const MAX_POWER_ITERATIONS: usize = 16;
 pub const MAX_EM_ITERATIONS: usize = 32;
 /// Largest `em_tolerance`.
 pub const MAX_EM_TOLERANCE: f64 = 1.0;
+
+impl PcaGlobalParams {
+    /// The fit's settings for these parameters at rank `components` and `seed`.
+    pub fn fit_settings(&self, components: usize, seed: u64) -> crate::fit::FitSettings {
+        crate::fit::FitSettings {
+            components,
+            oversampling: self.oversampling,
+            power_iterations: self.power_iterations,
+            mask: self.mask,
+            em_iterations: self.em_iterations,
+            em_tolerance: self.em_tolerance,
+            seed,
+        }
+    }
+}
