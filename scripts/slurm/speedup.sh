@@ -12,5 +12,5 @@ for n in 1 2 3; do
   mid=$(date +%s.%N)
   $EXPERIMENTS_BIN merge scripts/slurm/speedup.toml --out $out > /dev/null 2>&1 || echo "merge $n failed"
   end=$(date +%s.%N)
-  echo "shards=$n array_s=$(echo "$mid - $start" | bc) merge_s=$(echo "$end - $mid" | bc)"
+  echo "shards=$n array_s=$(awk "BEGIN {print $mid - $start}") merge_s=$(awk "BEGIN {print $end - $mid}")"
 done
