@@ -245,7 +245,11 @@ pub fn run_plan(plan: &Plan, options: &RunOptions, registry: &Registry) -> Resul
         plan.resolution,
         plan.views.len(),
         plan.lights.len(),
-        if resumed { " (resuming)" } else { "" }
+        match (options.shard, resumed) {
+            (Some(_), _) => " (shared job store)",
+            (None, true) => " (resuming)",
+            (None, false) => "",
+        }
     );
     let inputs = store.inputs_dir();
     let run_clock = Instant::now();

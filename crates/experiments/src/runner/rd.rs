@@ -428,11 +428,13 @@ impl Experiment for Rd {
             &plan.lights.directions(),
             || build(self, plan, job, cx.bar),
         )?;
-        for note in &d.prepared.notes {
-            eprintln!("  {}: parallax {note}", job.id);
-        }
         match job.point {
-            None => self.model_rows(plan, job, &d),
+            None => {
+                for note in &d.prepared.notes {
+                    eprintln!("  {}: parallax {note}", job.id);
+                }
+                self.model_rows(plan, job, &d)
+            }
             Some(point) => self.point_rows(plan, job, point, &d, cx),
         }
     }

@@ -94,19 +94,17 @@ pub fn get(
     // At most one model in memory: drop the previous one before building or reading.
     *last = None;
     let path = path_of(dir, model);
-    let data = match load(&path, fingerprint, model, views, lights) {
-        Ok(Some(d)) => d,
-        Ok(None) => {
-            let d = build()?;
-            save(&path, fingerprint, model, &d)?;
-            d
-        }
-        Err(e) => {
-            eprintln!(
-                "  {}: {} (rebuilding it)",
-                path.display(),
-                crate::one_line(&e)
-            );
+    let cached = load(&path, fingerprint, model, views, lights).unwrap_or_else(|e| {
+        eprintln!(
+            "  {}: {} (rebuilding it)",
+            path.display(),
+            crate::one_line(&e)
+        );
+        None
+    });
+    let data = match cached {
+        Some(d) => d,
+        None => {
             let d = build()?;
             save(&path, fingerprint, model, &d)?;
             d

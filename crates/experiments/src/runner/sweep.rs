@@ -94,7 +94,7 @@ fn describe<'a>(plan: &'a Plan, job: &Job) -> (&'a str, &'static str, String) {
 /// written when a job is missing or the store is another plan's.
 pub fn merge(args: &MergeArgs, registry: &Registry) -> Result<()> {
     let plan = schema::load(&args.file, args.scale, registry)?;
-    let rows = merge_plan(&plan, &args.out)?;
+    let (store, rows) = merge_plan(&plan, &args.out)?;
     let options = RunOptions {
         out: args.out.clone(),
         resume: false,
@@ -103,14 +103,13 @@ pub fn merge(args: &MergeArgs, registry: &Registry) -> Result<()> {
         shard: None,
     };
     write_outputs(&plan, &rows, &options)?;
-    let store = JobStore::existing(&args.out, &plan.name, &plan.fingerprint())?;
     let _ = std::fs::remove_dir_all(store.inputs_dir());
     Ok(())
 }
 
-/// The rows of every job of `plan` from the store under `out`, in plan order; an error naming
-/// the missing jobs when some are not finished.
-pub fn merge_plan(plan: &Plan, out: &Path) -> Result<Vec<Row>> {
+/// The store under `out` and the rows of every job of `plan` from it, in plan order; an error
+/// naming the missing jobs when some are not finished.
+pub fn merge_plan(plan: &Plan, out: &Path) -> Result<(JobStore, Vec<Row>)> {
     let store = JobStore::existing(out, &plan.name, &plan.fingerprint())?;
     let jobs = plan.experiment.experiment().jobs(plan);
     let missing: Vec<&str> = jobs
@@ -143,7 +142,7 @@ pub fn merge_plan(plan: &Plan, out: &Path) -> Result<Vec<Row>> {
                 .with_context(|| format!("job {} vanished from {}", job.id, out.display()))?,
         );
     }
-    Ok(rows)
+    Ok((store, rows))
 }
 
 /// Runs `experiments status`: counts and lists the jobs of the store under `--out`.
