@@ -14,23 +14,36 @@
 //! The GPU material has one Phong lobe per tile: the codec's per-texel k_s is averaged over
 //! the texels (recorded as `ks_mean`).
 
-use super::rows::{Row, Setting};
+use super::rows::Row;
+#[cfg(feature = "gpu")]
+use super::rows::Setting;
 use super::schema::Plan;
+#[cfg(feature = "gpu")]
 use super::setup::setup;
 use super::{Experiment, Job, JobContext};
-use anyhow::{Context, Result};
+#[cfg(feature = "gpu")]
+use anyhow::Context;
+use anyhow::Result;
+#[cfg(feature = "gpu")]
 use btf_codec::{Codec, EncodeInput};
 use btf_core::Sampling;
+#[cfg(feature = "gpu")]
 use btf_gpu::{
     Camera, FlatMaterial, Light, Mesh, Phong, RenderSettings, Renderer, VdimFormat, VdimTexture,
     render_cpu,
 };
+#[cfg(feature = "gpu")]
 use btf_synth::flat_pipeline::FlatPipeline;
+#[cfg(feature = "gpu")]
 use btf_synth::packed::PackedVdim;
+#[cfg(feature = "gpu")]
 use btf_synth::vdim::{VdimEncoding, VdimParams};
+#[cfg(feature = "gpu")]
 use codec_normal_diffuse::{NormalDiffuse, NormalDiffuseParams, Specular};
+#[cfg(feature = "gpu")]
 use indicatif::ProgressBar;
 use std::fmt::Write as _;
+#[cfg(feature = "gpu")]
 use std::time::Instant;
 
 /// The GPU experiment.
@@ -50,6 +63,7 @@ pub struct Gpu {
 /// The two lights of the figures (θ, φ in degrees, world frame).
 pub const LIGHTS: [(f32, f32); 2] = [(40.0, 30.0), (65.0, 330.0)];
 
+#[cfg(feature = "gpu")]
 fn row(plan: &Plan, job: &Job, codec: &str, setting: Setting, metric: &str, value: f64) -> Row {
     let model = job.model.to_string();
     Row::new(
@@ -64,6 +78,7 @@ fn row(plan: &Plan, job: &Job, codec: &str, setting: Setting, metric: &str, valu
 }
 
 /// The Flat-BTF material and packed VDIM of a model.
+#[cfg(feature = "gpu")]
 fn material(
     cfg: &Gpu,
     plan: &Plan,
@@ -166,6 +181,7 @@ fn material(
     Ok((mat, vdim))
 }
 
+#[cfg(feature = "gpu")]
 fn settings(cfg: &Gpu, light: (f32, f32), vdim: bool) -> RenderSettings {
     RenderSettings {
         width: cfg.image_size as u32,
@@ -178,6 +194,14 @@ fn settings(cfg: &Gpu, light: (f32, f32), vdim: bool) -> RenderSettings {
 }
 
 impl Experiment for Gpu {
+    #[cfg(not(feature = "gpu"))]
+    fn run(&self, _plan: &Plan, _job: &Job, _cx: &JobContext<'_>) -> Result<Vec<Row>> {
+        anyhow::bail!(
+            "experiment `gpu`: built without the gpu feature (rebuild experiments with it)"
+        )
+    }
+
+    #[cfg(feature = "gpu")]
     fn run(&self, plan: &Plan, job: &Job, cx: &JobContext<'_>) -> Result<Vec<Row>> {
         let (figures, bar) = (cx.figures, cx.bar);
         let mut rows = Vec::new();
@@ -320,7 +344,7 @@ impl Experiment for Gpu {
     }
 }
 
-#[cfg(test)]
+#[cfg(all(test, feature = "gpu"))]
 mod tests {
     #[test]
     fn quick_run_renders_matches_the_cpu_reference_and_measures_fps() {
