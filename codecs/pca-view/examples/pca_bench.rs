@@ -13,25 +13,7 @@ use btf_core::BtfShape;
 use btf_core::rng::SplitMix64;
 use codec_pca_view::linalg::{center_rows, gram, project, row_mean, to_f32, top_eigen, view_rows};
 use faer::Par;
-use std::io::Write;
 use std::time::Instant;
-
-fn write_npy(path: &std::path::Path, x: &[f32], rows: usize, cols: usize) -> std::io::Result<()> {
-    let dict = format!("{{'descr': '<f4', 'fortran_order': False, 'shape': ({rows}, {cols}), }}");
-    let mut header = dict.into_bytes();
-    while (10 + header.len() + 1) % 64 != 0 {
-        header.push(b' ');
-    }
-    header.push(b'\n');
-    let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
-    f.write_all(b"\x93NUMPY\x01\x00")?;
-    f.write_all(&(header.len() as u16).to_le_bytes())?;
-    f.write_all(&header)?;
-    for v in x {
-        f.write_all(&v.to_le_bytes())?;
-    }
-    f.flush()
-}
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -54,7 +36,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for v in &mut x {
         *v += 0.01 * rng.normal() as f32;
     }
-    write_npy(&out.join("X.npy"), &x, texels, d)?;
+    btf_core::write_npy_f32(out.join("X.npy"), &[texels, d], |i| x[i])?;
 
     let par = Par::rayon(0);
     let mut best = f64::INFINITY;

@@ -65,6 +65,7 @@ impl Codec for PcaView {
     const NAME: &'static str = "pca-view";
     const DESCRIPTION: &'static str =
         "per-view PCA of texels × (lights·3): mean, k components and weights per view";
+    const MONOTONE_KNOBS: &'static [&'static str] = &["components"];
 
     fn new(params: PcaViewParams) -> Result<Self> {
         let max = 3 * MAX_DIM as usize;

@@ -7,8 +7,9 @@
 //! (faer matmul in f32 over blocks of rows, summed in f64) and a symmetric eigendecomposition
 //! in f64; the weights are the projection `W_v = (X_v − mean_v) B_vᵀ`.
 //!
-//! The crate also exposes [`linalg`], the PCA numerics `pca-global` reuses (the one allowed
-//! codec-to-codec dependency).
+//! The crate also exposes [`linalg`] (the PCA numerics), [`store`] (the stored vectors and the
+//! payload header) and [`Precision`] / [`MaskMode`], which `pca-global`, `lpca` and `tucker`
+//! reuse (the one allowed codec-to-codec dependency).
 //!
 //! Examples: `examples/throughput.rs` (encode / decode seconds on the smooth fixture) and
 //! `examples/pca_bench.rs`, the Rust half of `scripts/pca_bench/run.sh`, which times the same

@@ -1,5 +1,6 @@
-//! PCA numerics shared by `pca-view` and `pca-global` (the only codec-to-codec dependency of the
-//! workspace): view matrices, a blocked f32 Gram accumulated in f64, top-k symmetric eigen,
+//! PCA numerics shared by `pca-view` with `pca-global`, `lpca` and `tucker` (the codecs that
+//! depend on `codec-pca-view`, the only codec-to-codec dependency of the workspace): view
+//! matrices, a blocked f32 Gram accumulated in f64, top-k symmetric eigen,
 //! orthonormalization, the projection and the scatter back into the DESIGN §3 view layout.
 //!
 //! Precision policy: the big products (Gram, projections, reconstruction) run in f32 through
@@ -263,7 +264,8 @@ impl LinalgError {
     }
 }
 
-fn all_finite(m: MatRef<'_, f64>) -> bool {
+/// Whether every entry of `m` is finite.
+pub fn all_finite(m: MatRef<'_, f64>) -> bool {
     (0..m.ncols()).all(|j| (0..m.nrows()).all(|i| m[(i, j)].is_finite()))
 }
 

@@ -1,5 +1,5 @@
 //! Parameters of `pca-view` and the [`Precision`] / [`MaskMode`] choices shared with
-//! `pca-global`.
+//! `pca-global`, `lpca` (both) and `tucker` (`Precision`).
 
 use serde::{Deserialize, Serialize};
 

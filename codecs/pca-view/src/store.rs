@@ -40,7 +40,8 @@ pub fn read_header(
 }
 
 /// Reads `n` values written by [`write_vector`] (lengths checked before allocating; the scale
-/// must be finite and non-negative).
+/// must be finite and non-negative). Every value returned is finite: the reader rejects
+/// non-finite f32 and f16 values, and a scale that overflows them is an error.
 pub fn read_vector(
     r: &mut ByteReader<'_>,
     n: usize,

@@ -1,0 +1,102 @@
+//! The shared conformance kit on the main settings of `tucker` (kit shape: 3 views × 4 lights
+//! × 6 × 5 texels, so full ranks are 30 × 3 × 4 × 3).
+
+use btf_codec::conformance::{Extreme, Kit, Promise, random_payloads};
+use codec_tucker::{Precision, Tucker, TuckerParams};
+
+const BAD: &[(&str, &str)] = &[
+    ("texels = 0", "texels"),
+    ("texels = 5000", "texels"),
+    ("views = 0", "views"),
+    ("lights = 2000", "lights"),
+    ("colours = 4", "colours"),
+    ("colours = 0", "colours"),
+    ("iterations = 17", "iterations"),
+    ("em_iterations = 33", "em_iterations"),
+    ("em_tolerance = 1.5", "em_tolerance"),
+    ("em_tolerance = -0.1", "em_tolerance"),
+    ("precision = \"bf16\"", "bf16"),
+];
+
+#[test]
+fn conformance_full_ranks_f32_is_lossless() {
+    // Ranks above the kit's mode sizes are clamped to them: complete bases, so every fixture,
+    // the 1e-6..1e4 range included (no mean mixes texels), is reproduced to f32 rounding.
+    let p = TuckerParams {
+        texels: 64,
+        views: 64,
+        lights: 64,
+        precision: Precision::F32,
+        ..Default::default()
+    };
+    let report = Kit::<Tucker>::new(p)
+        .promise(Promise::Bounded {
+            abs: 1e-5,
+            rel: 1e-5,
+        })
+        .bad_params(BAD)
+        .run();
+    println!("{report}");
+}
+
+#[test]
+fn conformance_default_f16() {
+    // Defaults clamp to full ranks on the kit shape; f16 factors, core and weights.
+    let report = Kit::<Tucker>::new(TuckerParams::default())
+        .promise(Promise::RelativeRmse(2e-3))
+        .bad_params(BAD)
+        .run();
+    println!("{report}");
+}
+
+#[test]
+fn conformance_truncated_hosvd() {
+    // Truncated ranks 6 × 2 × 2 × 3 without HOOI: a lossy point. Measured relative rmse:
+    // smooth 0.078, 1e-6..1e4 0.077, rank-k 0.177.
+    let p = TuckerParams {
+        texels: 6,
+        views: 2,
+        lights: 2,
+        colours: 3,
+        iterations: 0,
+        ..Default::default()
+    };
+    let report = Kit::<Tucker>::new(p)
+        .promise(Promise::RelativeRmse(0.09))
+        .extreme(Extreme::Range, Promise::RelativeRmse(0.09))
+        // mean + rank 2 in the texel × ABRDF sense is not of multilinear rank (·, 2, 2, ·).
+        .extreme(Extreme::RankK, Promise::RelativeRmse(0.2))
+        .run();
+    println!("{report}");
+}
+
+#[test]
+fn conformance_truncated_hooi_f32() {
+    // Ranks 8 × 2 × 3 × 3, 3 HOOI sweeps, f32. Measured: smooth 0.075, 1e-6..1e4 0.075,
+    // rank-k 0.140.
+    let p = TuckerParams {
+        texels: 8,
+        views: 2,
+        lights: 3,
+        colours: 3,
+        iterations: 3,
+        precision: Precision::F32,
+        ..Default::default()
+    };
+    let report = Kit::<Tucker>::new(p)
+        .promise(Promise::RelativeRmse(0.09))
+        .extreme(Extreme::Range, Promise::RelativeRmse(0.09))
+        .extreme(Extreme::RankK, Promise::RelativeRmse(0.16))
+        .run();
+    println!("{report}");
+}
+
+#[test]
+fn fuzzed_payloads_never_panic() {
+    // Odd tries: random lengths; even tries: the exact length of a 1×1×1×1 f32 stream with all
+    // ranks 1 (1 shape byte + 18 header bytes + 7 values · 4), random values after the header.
+    let header = [0, 1, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0];
+    let parsed = random_payloads::<Tucker>(13, 400, 47, &header);
+    println!("{parsed} of 400 random payloads parsed");
+    assert!(parsed >= 150, "{parsed}");
+}
