@@ -81,9 +81,26 @@ fn plan_lists_every_job_with_a_balanced_split() {
     let mut ids: Vec<&str> = lines.iter().map(|l| l["id"].as_str().unwrap()).collect();
     ids.dedup();
     assert_eq!(ids.len(), 14, "ids are unique");
+    // What each shard computes: its jobs, plus the inputs of every model whose points it runs
+    // without that model's own job (it builds them again).
     let mut load = [0.0f64; 3];
+    let shard = |l: &serde_json::Value| l["shard"].as_u64().unwrap() as usize;
+    let model_job = |m: &serde_json::Value| {
+        lines
+            .iter()
+            .find(|l| l["model"] == *m && l["codec"] == "")
+            .unwrap()
+    };
+    let mut rebuilt = std::collections::BTreeSet::new();
     for l in &lines {
-        load[l["shard"].as_u64().unwrap() as usize] += l["cost"].as_f64().unwrap();
+        load[shard(l)] += l["cost"].as_f64().unwrap();
+        let home = model_job(&l["model"]);
+        if l["codec"] != ""
+            && shard(home) != shard(l)
+            && rebuilt.insert((shard(l), home["id"].to_string()))
+        {
+            load[shard(l)] += home["cost"].as_f64().unwrap();
+        }
     }
     let (max, min) = (
         load.iter().cloned().fold(0.0, f64::max),

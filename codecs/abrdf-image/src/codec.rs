@@ -146,6 +146,8 @@ impl Codec for AbrdfImage {
     type Params = AbrdfImageParams;
     const NAME: &'static str = NAME;
     const DESCRIPTION: &'static str = "each texel's ABRDF (views × lights) as an 8/16-bit PNG or JPEG image, k × k texels per file";
+    /// JPEG's quality (PNG ignores it, so the search ends at once there).
+    const MONOTONE_KNOBS: &'static [&'static str] = &["quality"];
 
     fn new(params: AbrdfImageParams) -> Result<Self> {
         params.validate()?;

@@ -25,6 +25,17 @@ fn truth(m: &TexelModel, g: &PairGeometry) -> [f32; 3] {
     out.map(|x| (x * g.lz) as f32)
 }
 
+/// A texel model from its diffuse albedo and lobes as (ρ, C_xy, C_z, n).
+fn model(diffuse: [f32; 3], lobes: &[([f32; 3], f32, f32, f32)]) -> TexelModel {
+    TexelModel {
+        diffuse,
+        lobes: lobes
+            .iter()
+            .map(|&(rho, cxy, cz, n)| Lobe { rho, cxy, cz, n })
+            .collect(),
+    }
+}
+
 fn samples(m: &TexelModel) -> (Vec<PairGeometry>, Vec<[f32; 3]>) {
     let d = ubo81();
     let g: Vec<PairGeometry> = d
@@ -77,33 +88,9 @@ fn recovers_one_lobe_on_ubo81() {
         exponent_max: 500.0,
     };
     for want in [
-        TexelModel {
-            diffuse: [0.2, 0.35, 0.1],
-            lobes: vec![Lobe {
-                rho: [0.6, 0.5, 0.4],
-                cxy: -0.9,
-                cz: 1.0,
-                n: 25.0,
-            }],
-        },
-        TexelModel {
-            diffuse: [0.5, 0.05, 0.3],
-            lobes: vec![Lobe {
-                rho: [0.3, 0.9, 0.2],
-                cxy: 1.0,
-                cz: 0.7,
-                n: 6.0,
-            }],
-        },
-        TexelModel {
-            diffuse: [0.0, 0.1, 0.2],
-            lobes: vec![Lobe {
-                rho: [1.5, 1.2, 1.0],
-                cxy: -1.0,
-                cz: 0.85,
-                n: 80.0,
-            }],
-        },
+        model([0.2, 0.35, 0.1], &[([0.6, 0.5, 0.4], -0.9, 1.0, 25.0)]),
+        model([0.5, 0.05, 0.3], &[([0.3, 0.9, 0.2], 1.0, 0.7, 6.0)]),
+        model([0.0, 0.1, 0.2], &[([1.5, 1.2, 1.0], -1.0, 0.85, 80.0)]),
     ] {
         let (g, x) = samples(&want);
         let found = fit_texel(&g, &x, &settings);
@@ -122,23 +109,13 @@ fn recovers_two_separated_lobes_on_ubo81() {
         iterations: 30,
         exponent_max: 500.0,
     };
-    let want = TexelModel {
-        diffuse: [0.15, 0.2, 0.25],
-        lobes: vec![
-            Lobe {
-                rho: [0.8, 0.7, 0.6],
-                cxy: -1.0,
-                cz: 0.9,
-                n: 40.0,
-            },
-            Lobe {
-                rho: [0.2, 0.3, 0.1],
-                cxy: 0.8,
-                cz: 1.0,
-                n: 4.0,
-            },
+    let want = model(
+        [0.15, 0.2, 0.25],
+        &[
+            ([0.8, 0.7, 0.6], -1.0, 0.9, 40.0),
+            ([0.2, 0.3, 0.1], 0.8, 1.0, 4.0),
         ],
-    };
+    );
     let (g, x) = samples(&want);
     let mut found = fit_texel(&g, &x, &settings);
     // Lobe order is the order the fit found them in; compare as a set.

@@ -17,33 +17,17 @@ use btf_codec::EncodeInput;
 use btf_codec::conformance::bench::Args;
 use codec_pca_global::PcaGlobalParams;
 use codec_pca_global::fit::fit;
-use std::io::Write;
 use std::path::Path;
 use std::time::Instant;
 
-/// Writes a row-major f32 matrix as `.npy` (format 1.0).
+/// Writes a row-major f32 matrix as `.npy`: `value(row, column)`.
 fn write_npy(
     path: &Path,
     rows: usize,
     cols: usize,
     value: impl Fn(usize, usize) -> f32,
-) -> std::io::Result<()> {
-    let dict = format!("{{'descr': '<f4', 'fortran_order': False, 'shape': ({rows}, {cols}), }}");
-    let mut header = dict.into_bytes();
-    while (10 + header.len() + 1) % 64 != 0 {
-        header.push(b' ');
-    }
-    header.push(b'\n');
-    let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
-    f.write_all(b"\x93NUMPY\x01\x00")?;
-    f.write_all(&(header.len() as u16).to_le_bytes())?;
-    f.write_all(&header)?;
-    for i in 0..rows {
-        for j in 0..cols {
-            f.write_all(&value(i, j).to_le_bytes())?;
-        }
-    }
-    f.flush()
+) -> Result<(), btf_core::IoError> {
+    btf_core::write_npy_f32(path, &[rows, cols], |i| value(i / cols, i % cols))
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

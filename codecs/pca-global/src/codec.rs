@@ -25,6 +25,7 @@ impl Codec for PcaGlobal {
     const NAME: &'static str = "pca-global";
     const DESCRIPTION: &'static str =
         "one PCA of texels × (views·lights·3) by a randomized SVD streamed over views";
+    const MONOTONE_KNOBS: &'static [&'static str] = &["components"];
 
     fn new(p: PcaGlobalParams) -> Result<Self> {
         let check = |name: &'static str, x: usize, lo: usize, hi: usize| {

@@ -48,6 +48,11 @@ pub trait Codec: Sized + Send + Sync + 'static {
     /// One line for `--help` style listings.
     const DESCRIPTION: &'static str;
 
+    /// The integer parameters that rate control may search by bisection: raising one never
+    /// raises the error nor lowers the stream size on the data the codec is made for (e.g. the
+    /// number of PCA components). Empty by default: a search on any other knob is refused.
+    const MONOTONE_KNOBS: &'static [&'static str] = &[];
+
     /// A codec with checked parameters ([`CodecError::Parameter`] names the bad one).
     fn new(params: Self::Params) -> Result<Self>;
 

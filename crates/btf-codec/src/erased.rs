@@ -67,6 +67,7 @@ type Open = fn(BtfShape, &[u8]) -> Result<Box<dyn Decoded>>;
 #[derive(Clone, Copy)]
 struct Entry {
     description: &'static str,
+    monotone: &'static [&'static str],
     make: Make,
     open: Open,
 }
@@ -99,6 +100,7 @@ impl Registry {
             C::NAME,
             Entry {
                 description: C::DESCRIPTION,
+                monotone: C::MONOTONE_KNOBS,
                 make: make::<C>,
                 open: C::decode_payload,
             },
@@ -114,6 +116,11 @@ impl Registry {
     /// The one-line description of a codec.
     pub fn description(&self, name: &str) -> Option<&'static str> {
         self.entries.get(name).map(|e| e.description)
+    }
+
+    /// The knobs a codec declares monotone ([`Codec::MONOTONE_KNOBS`]).
+    pub fn monotone_knobs(&self, name: &str) -> Option<&'static [&'static str]> {
+        self.entries.get(name).map(|e| e.monotone)
     }
 
     fn entry(&self, name: &str) -> Result<&Entry> {

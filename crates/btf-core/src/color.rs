@@ -137,6 +137,54 @@ pub fn cbrtf_fast(x: f32) -> f32 {
     (halley2(a, f64::from_bits(a.to_bits() / 3 + 0x2A9F_7893_782D_A1CE)) as f32).copysign(x)
 }
 
+/// [`rgb_to_lab`] of a block of colours in f32, for metrics over 10⁸–10⁹ values (rd at paper
+/// scale): branch-free and on structure-of-arrays lanes so it vectorizes. The same matrix,
+/// white, clamping (negative and NaN ratios → 0) and formula; the ratios are also clamped
+/// above at 10³⁷ so nothing overflows in f32. The cube root is the bit-trick guess of
+/// `x^(-1/3)` and three Newton steps (relative error ~1e-7), so every output is within
+/// 2·10⁻⁴ of [`rgb_to_lab`] up to white and within 5·10⁻⁶ · L* above it (tested up to
+/// 10⁶), far below a ΔE anyone reports.
+/// `out` must have `rgb`'s length (panics otherwise: a caller's bug, not input).
+pub fn rgb_to_lab_f32(rgb: &[[f32; 3]], out: &mut [[f32; 3]]) {
+    assert_eq!(rgb.len(), out.len(), "rgb_to_lab_f32: lengths differ");
+    const LANES: usize = 64;
+    // The matrix rows divided by the white: ratios X/Xn, Y/Yn, Z/Zn straight from RGB.
+    let m: [[f32; 3]; 3] =
+        std::array::from_fn(|i| RGB_TO_XYZ[i].map(|x| (x / WHITE_XYZ[i]) as f32));
+    const D3: f32 = (6.0 * 6.0 * 6.0) / (29.0 * 29.0 * 29.0);
+    const SLOPE: f32 = (29.0 * 29.0) / (3.0 * 6.0 * 6.0);
+    const OFFSET: f32 = 4.0 / 29.0;
+    // Not `clamp`: `clamp` keeps NaN, `max` replaces it by the other operand (0).
+    #[allow(clippy::manual_clamp)]
+    let f = |t: f32| {
+        let t = t.max(0.0).min(1e37);
+        let a = t.max(D3); // the cube root's input stays normal; the linear part is chosen below
+        let mut y = f32::from_bits(0x54A2_FA8C_u32.wrapping_sub(a.to_bits() / 3));
+        for _ in 0..3 {
+            y *= (4.0 - a * y * y * y) * (1.0 / 3.0);
+        }
+        let cube = a * y * y;
+        if t > D3 { cube } else { t * SLOPE + OFFSET }
+    };
+    for (src, dst) in rgb.chunks(LANES).zip(out.chunks_mut(LANES)) {
+        let mut fx = [0.0f32; LANES];
+        let mut fy = [0.0f32; LANES];
+        let mut fz = [0.0f32; LANES];
+        for (k, c) in src.iter().enumerate() {
+            fx[k] = f(m[0][0] * c[0] + m[0][1] * c[1] + m[0][2] * c[2]);
+            fy[k] = f(m[1][0] * c[0] + m[1][1] * c[1] + m[1][2] * c[2]);
+            fz[k] = f(m[2][0] * c[0] + m[2][1] * c[1] + m[2][2] * c[2]);
+        }
+        for (k, o) in dst.iter_mut().enumerate() {
+            *o = [
+                116.0 * fy[k] - 16.0,
+                500.0 * (fx[k] - fy[k]),
+                200.0 * (fy[k] - fz[k]),
+            ];
+        }
+    }
+}
+
 /// CIE76 colour difference: Euclidean distance in CIELAB.
 pub fn delta_e76(a: [f64; 3], b: [f64; 3]) -> f64 {
     let d = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
@@ -216,6 +264,45 @@ pub fn delta_e2000(lab1: [f64; 3], lab2: [f64; 3]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn lab_f32_agrees_with_lab_from_black_to_blinding() {
+        let mut rgb: Vec<[f32; 3]> = Vec::new();
+        let mut s = crate::rng::SplitMix64::new(5);
+        for e in -12..=6 {
+            for _ in 0..200 {
+                let u = |s: &mut crate::rng::SplitMix64| (s.uniform() as f32) * 10f32.powi(e);
+                rgb.push([u(&mut s), u(&mut s), u(&mut s)]);
+            }
+        }
+        rgb.extend([
+            [0.0; 3],
+            [1.0; 3],
+            [-1.0, 0.5, 2.0],
+            [f32::NAN, 0.2, 0.3],
+            [0.008, 0.0089, 0.009],
+        ]);
+        let mut out = vec![[0.0f32; 3]; rgb.len()];
+        rgb_to_lab_f32(&rgb, &mut out);
+        for (c, o) in rgb.iter().zip(&out) {
+            let want = rgb_to_lab(*c);
+            for k in 0..3 {
+                let tol = (5e-6 * want[0].abs()).max(2e-4);
+                assert!(
+                    (f64::from(o[k]) - want[k]).abs() <= tol,
+                    "{c:?}: {o:?} vs {want:?}"
+                );
+            }
+        }
+        // Overflow-free at the extremes: finite, and white is (100, 0, 0).
+        let mut ext = [[0.0f32; 3]; 3];
+        rgb_to_lab_f32(&[[f32::MAX; 3], [f32::INFINITY; 3], [1.0; 3]], &mut ext);
+        assert!(ext.iter().flatten().all(|x| x.is_finite()), "{ext:?}");
+        assert!(
+            (ext[2][0] - 100.0).abs() < 1e-4 && ext[2][1].abs() < 1e-4,
+            "{ext:?}"
+        );
+    }
 
     /// Table 1 of Sharma, Wu and Dalal (2005): L1 a1 b1 L2 a2 b2 ΔE00.
     const SHARMA: [[f64; 7]; 34] = [

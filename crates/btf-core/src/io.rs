@@ -19,7 +19,7 @@ pub enum IoError {
     Write {
         /// The file.
         path: PathBuf,
-        /// "EXR" or "PNG".
+        /// "EXR", "PNG" or "NPY".
         kind: &'static str,
         /// The cause.
         source: BoxError,
@@ -29,7 +29,7 @@ pub enum IoError {
     Read {
         /// The file.
         path: PathBuf,
-        /// "EXR" or "PNG".
+        /// "EXR", "PNG" or "NPY".
         kind: &'static str,
         /// The cause.
         source: BoxError,
@@ -98,6 +98,51 @@ fn png_dims(path: &Path, w: usize, h: usize, len: usize) -> Result<(u32, u32), I
             u32::MAX
         ))),
     }
+}
+
+/// Writes a C-order little-endian f32 array of `shape` as a NumPy `.npy` file (format 1.0),
+/// atomically: `value(i)` is element `i` in row-major order. For handing matrices to the
+/// Python anchors in `scripts/` (`numpy.load` reads it as is).
+pub fn write_npy_f32(
+    path: impl AsRef<Path>,
+    shape: &[usize],
+    value: impl Fn(usize) -> f32,
+) -> Result<(), IoError> {
+    use std::io::Write;
+    let path = path.as_ref();
+    let dims: Vec<String> = shape.iter().map(|d| d.to_string()).collect();
+    let tuple = match dims.len() {
+        1 => format!("{},", dims[0]),
+        _ => dims.join(", "),
+    };
+    let dict = format!("{{'descr': '<f4', 'fortran_order': False, 'shape': ({tuple}), }}");
+    let mut header = dict.into_bytes();
+    // Magic (6) + version (2) + length (2) + header + newline, padded to 64 bytes.
+    while (10 + header.len() + 1) % 64 != 0 {
+        header.push(b' ');
+    }
+    header.push(b'\n');
+    let Ok(header_len) = u16::try_from(header.len()) else {
+        return Err(IoError::InvalidData {
+            path: path.to_path_buf(),
+            reason: format!(
+                "{} dimensions give a header too long for .npy 1.0",
+                shape.len()
+            ),
+        });
+    };
+    let count: usize = shape.iter().product();
+    atomic_write(path, "NPY", |tmp| {
+        let mut f = std::io::BufWriter::new(std::fs::File::create(tmp)?);
+        f.write_all(b"\x93NUMPY\x01\x00")?;
+        f.write_all(&header_len.to_le_bytes())?;
+        f.write_all(&header)?;
+        for i in 0..count {
+            f.write_all(&value(i).to_le_bytes())?;
+        }
+        f.flush()?;
+        Ok(())
+    })
 }
 
 /// Writes a linear RGB image as a 32-bit float EXR (lossless), row 0 first.
@@ -243,6 +288,30 @@ mod tests {
             })
             .collect();
         Image::from_data(w, h, data).unwrap()
+    }
+
+    #[test]
+    fn npy_header_is_aligned_and_values_follow_in_order() {
+        let dir = temp_dir("npy");
+        let p = dir.join("x.npy");
+        write_npy_f32(&p, &[2, 3], |i| i as f32 * 0.5).unwrap();
+        let bytes = std::fs::read(&p).unwrap();
+        assert_eq!(&bytes[..8], b"\x93NUMPY\x01\x00");
+        let len = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
+        assert_eq!((10 + len) % 64, 0);
+        let header = std::str::from_utf8(&bytes[10..10 + len]).unwrap();
+        assert!(header.contains("'shape': (2, 3)"), "{header}");
+        assert!(header.ends_with('\n'));
+        let data: Vec<f32> = bytes[10 + len..]
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+            .collect();
+        assert_eq!(data, vec![0.0, 0.5, 1.0, 1.5, 2.0, 2.5]);
+        // A 1-d shape is the tuple "(n,)".
+        write_npy_f32(&p, &[4], |_| 1.0).unwrap();
+        let bytes = std::fs::read(&p).unwrap();
+        assert!(String::from_utf8_lossy(&bytes).contains("'shape': (4,)"));
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

@@ -72,13 +72,13 @@ pub mod stats;
 pub mod tensor;
 
 pub use color::{
-    cbrt_fast, cbrtf_fast, delta_e76, delta_e2000, linear_rgb_to_xyz, rgb_to_lab, srgb_decode,
-    srgb_encode, xyz_to_lab,
+    cbrt_fast, cbrtf_fast, delta_e76, delta_e2000, linear_rgb_to_xyz, rgb_to_lab, rgb_to_lab_f32,
+    srgb_decode, srgb_encode, xyz_to_lab,
 };
 pub use fill::{FillError, Filler, PushPull, fill_flat_btf};
 pub use io::{
-    IoError, read_exr_rgb, read_png_srgb, write_exr_rgb, write_png_gray, write_png_rgb8,
-    write_png_srgb,
+    IoError, read_exr_rgb, read_png_srgb, write_exr_rgb, write_npy_f32, write_png_gray,
+    write_png_rgb8, write_png_srgb,
 };
 pub use sampling::{Direction, Interpolation, Ring, Sampling, SamplingError};
 pub use stats::RunningStats;

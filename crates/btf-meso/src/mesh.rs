@@ -20,6 +20,38 @@ pub struct Mesh {
 }
 
 impl Mesh {
+    /// The unit square [0, 1]² at z = 0 as two counter-clockwise triangles with +z normals and
+    /// no texture coordinates: the smallest open tile, a fixture for tests and examples.
+    pub fn unit_square() -> Mesh {
+        Mesh {
+            positions: vec![
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [1.0, 1.0, 0.0],
+                [0.0, 1.0, 0.0],
+            ],
+            normals: vec![[0.0, 0.0, 1.0]; 4],
+            uvs: None,
+            triangles: vec![[0, 1, 2], [0, 2, 3]],
+        }
+    }
+
+    /// A closed tetrahedron (outward faces, no boundary): a fixture for the errors of
+    /// parameterizations that need an open disc.
+    pub fn tetrahedron() -> Mesh {
+        Mesh {
+            positions: vec![
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [0.0, 1.0, 0.0],
+                [0.0, 0.0, 1.0],
+            ],
+            normals: vec![[0.0, 0.0, 1.0]; 4],
+            uvs: None,
+            triangles: vec![[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]],
+        }
+    }
+
     /// Twice the area times the unit normal of triangle `face` (the cross product of its
     /// edges); its direction is the geometric normal implied by the vertex order.
     ///
@@ -59,17 +91,7 @@ mod tests {
 
     #[test]
     fn area_and_normals_of_a_unit_square() {
-        let mesh = Mesh {
-            positions: vec![
-                [0.0, 0.0, 0.0],
-                [1.0, 0.0, 0.0],
-                [1.0, 1.0, 0.0],
-                [0.0, 1.0, 0.0],
-            ],
-            normals: vec![[0.0, 0.0, 1.0]; 4],
-            uvs: None,
-            triangles: vec![[0, 1, 2], [0, 2, 3]],
-        };
+        let mesh = Mesh::unit_square();
         assert!((mesh.face_area(0) + mesh.face_area(1) - 1.0).abs() < 1e-15);
         for n in mesh.area_weighted_normals() {
             assert_eq!(n, [0.0, 0.0, 1.0]);

@@ -196,17 +196,7 @@ fn boundary_loop_walks_the_whole_border() {
 #[test]
 fn errors_name_the_problem() {
     // Closed tetrahedron: no boundary.
-    let tet = Mesh {
-        positions: vec![
-            [0.0, 0.0, 0.0],
-            [1.0, 0.0, 0.0],
-            [0.0, 1.0, 0.0],
-            [0.0, 0.0, 1.0],
-        ],
-        normals: vec![[0.0, 0.0, 1.0]; 4],
-        uvs: None,
-        triangles: vec![[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]],
-    };
+    let tet = Mesh::tetrahedron();
     assert_eq!(mean_value(&tet), Err(ParamError::NoBoundary));
     // A tile shifted off the box: no corners.
     let n = 3;

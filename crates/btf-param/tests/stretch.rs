@@ -98,17 +98,7 @@ fn l2_stretch_is_one_for_an_isometry_and_ignores_the_uv_scale() {
 #[test]
 fn flat_tiles_are_fixed_points() {
     // Two triangles: no interior vertex.
-    let two = Mesh {
-        positions: vec![
-            [0.0, 0.0, 0.0],
-            [1.0, 0.0, 0.0],
-            [1.0, 1.0, 0.0],
-            [0.0, 1.0, 0.0],
-        ],
-        normals: vec![[0.0, 0.0, 1.0]; 4],
-        uvs: None,
-        triangles: vec![[0, 1, 2], [0, 2, 3]],
-    };
+    let two = Mesh::unit_square();
     let r = stretch_minimizing_report(&two, &StretchParams::default()).unwrap();
     assert_eq!(r.param, mean_value(&two).unwrap());
     assert_eq!(r.stop, StretchStop::NotIterated);
@@ -231,17 +221,7 @@ fn degenerate_geometry_is_an_error_not_a_panic() {
     assert!(matches!(e, ParamError::DegenerateTriangle { .. }), "{e}");
     assert_eq!(Err(e), mean_value(&deg));
     // No boundary.
-    let tet = Mesh {
-        positions: vec![
-            [0.0, 0.0, 0.0],
-            [1.0, 0.0, 0.0],
-            [0.0, 1.0, 0.0],
-            [0.0, 0.0, 1.0],
-        ],
-        normals: vec![[0.0, 0.0, 1.0]; 4],
-        uvs: None,
-        triangles: vec![[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]],
-    };
+    let tet = Mesh::tetrahedron();
     assert_eq!(
         stretch_minimizing(&tet, &StretchParams::default()),
         Err(ParamError::NoBoundary)

@@ -120,6 +120,19 @@ fn kernels(c: &mut Criterion) {
     g.bench_function("compare_view dE76 of 65536 values", |b| {
         b.iter(|| black_box(btf_synth::pipeline::compare_view(&image, &other).unwrap()))
     });
+    g.bench_function("rgb_to_lab (f64, one colour a call) of 65536 values", |b| {
+        b.iter(|| {
+            let lab: Vec<[f64; 3]> = other.iter().map(|&c| btf_core::rgb_to_lab(c)).collect();
+            black_box(lab)
+        })
+    });
+    g.bench_function("rgb_to_lab_f32 (vectorized block) of 65536 values", |b| {
+        let mut lab = vec![[0.0f32; 3]; other.len()];
+        b.iter(|| {
+            btf_core::rgb_to_lab_f32(&other, &mut lab);
+            black_box(lab[7])
+        })
+    });
     let lab = btf_synth::pipeline::lab_view(&image);
     g.bench_function(
         "compare_lab dE76 of 65536 values (cached reference Lab)",

@@ -75,9 +75,14 @@ pub fn compare_masked(
 }
 
 /// The CIELAB values of a view (e.g. a reference view compared with several reconstructions:
-/// convert it once, then call [`compare_lab`] per reconstruction), rayon-parallel.
-pub fn lab_view(values: &[Rgb]) -> Vec<[f64; 3]> {
-    values.par_iter().map(|&c| rgb_to_lab(c)).collect()
+/// convert it once, then call [`compare_lab`] per reconstruction), rayon-parallel, as f32:
+/// half the memory of f64 for a paper-scale reference, and L*, a*, b* ≤ ~100 keep 6·10⁻⁶ of
+/// absolute precision, far below any ΔE a codec is judged by.
+pub fn lab_view(values: &[Rgb]) -> Vec<[f32; 3]> {
+    values
+        .par_iter()
+        .map(|&c| rgb_to_lab(c).map(|x| x as f32))
+        .collect()
 }
 
 /// [`compare_masked`] against a reference given by its CIELAB values ([`lab_view`]): the same
@@ -85,7 +90,7 @@ pub fn lab_view(values: &[Rgb]) -> Vec<[f64; 3]> {
 ///
 /// Errors: different lengths.
 pub fn compare_lab(
-    reference_lab: &[[f64; 3]],
+    reference_lab: &[[f32; 3]],
     recon: &[Rgb],
     defined: Option<&[bool]>,
 ) -> Result<ViewError> {
@@ -118,11 +123,13 @@ fn check_lengths(len: usize, recon: &[Rgb], defined: Option<&[bool]>) -> Result<
 #[derive(Clone, Copy)]
 enum Reference<'a> {
     Rgb(&'a [Rgb]),
-    Lab(&'a [[f64; 3]]),
+    Lab(&'a [[f32; 3]]),
 }
 
 /// ΔE76 statistics in chunks: the chunk's ΔE values in a stack buffer, then two-pass
-/// statistics per chunk, merged (no division per value).
+/// statistics per chunk, merged (no division per value). Against a cached f32 Lab reference
+/// the reconstruction is converted with the vectorized f32 [`btf_core::rgb_to_lab_f32`]
+/// (within 2·10⁻⁴ of the f64 path up to white): the hot path of rd's metrics.
 fn compare_inner(
     reference: Reference<'_>,
     recon: &[Rgb],
@@ -136,16 +143,25 @@ fn compare_inner(
             let base = c * CHUNK;
             let mut de = [0.0f64; CHUNK];
             let mut k = 0;
-            for (i, y) in b.iter().enumerate() {
-                if defined.is_some_and(|d| !d[base + i]) {
-                    continue;
+            let keep = |i: usize| defined.is_none_or(|d| d[base + i]);
+            match reference {
+                Reference::Rgb(r) => {
+                    for (i, y) in b.iter().enumerate().filter(|&(i, _)| keep(i)) {
+                        de[k] = delta_e76(rgb_to_lab(r[base + i]), rgb_to_lab(*y));
+                        k += 1;
+                    }
                 }
-                let x = match reference {
-                    Reference::Rgb(r) => rgb_to_lab(r[base + i]),
-                    Reference::Lab(l) => l[base + i],
-                };
-                de[k] = delta_e76(x, rgb_to_lab(*y));
-                k += 1;
+                Reference::Lab(l) => {
+                    let mut lab = [[0.0f32; 3]; CHUNK];
+                    btf_core::rgb_to_lab_f32(b, &mut lab[..b.len()]);
+                    for (i, y) in lab[..b.len()].iter().enumerate().filter(|&(i, _)| keep(i)) {
+                        let x = &l[base + i];
+                        let d2 =
+                            (x[0] - y[0]).powi(2) + (x[1] - y[1]).powi(2) + (x[2] - y[2]).powi(2);
+                        de[k] = f64::from(d2.sqrt());
+                        k += 1;
+                    }
+                }
             }
             RunningStats::from_values(&de[..k])
         })

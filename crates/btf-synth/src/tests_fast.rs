@@ -106,8 +106,9 @@ fn cached_lab_comparison_equals_the_direct_one() {
         let x = compare_masked(&a, &b, d).unwrap();
         let y = compare_lab(&lab, &b, d).unwrap();
         assert_eq!(x.count, y.count);
-        assert_eq!(x.de_mean, y.de_mean);
-        assert_eq!(x.de_max, y.de_max);
+        // The cached Lab is f32: equal to the f64 path within its rounding.
+        assert!((x.de_mean - y.de_mean).abs() < 1e-5, "{x:?} vs {y:?}");
+        assert!((x.de_max - y.de_max).abs() < 1e-4, "{x:?} vs {y:?}");
         // Two-pass chunk statistics equal Welford's pushes up to rounding.
         let welford: btf_core::RunningStats = a
             .iter()

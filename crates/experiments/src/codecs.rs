@@ -10,7 +10,9 @@ pub fn registry() -> Registry {
         .register::<codec_pca_global::PcaGlobal>()
         .register::<codec_lafortune::Lafortune>()
         .register::<codec_abrdf_image::AbrdfImage>()
-        .register::<codec_normal_diffuse::NormalDiffuse>();
+        .register::<codec_normal_diffuse::NormalDiffuse>()
+        .register::<codec_lpca::Lpca>()
+        .register::<codec_tucker::Tucker>();
     r
 }
 
@@ -24,10 +26,12 @@ mod tests {
             [
                 "abrdf-image",
                 "lafortune",
+                "lpca",
                 "normal-diffuse",
                 "pca-global",
                 "pca-view",
-                "raw"
+                "raw",
+                "tucker"
             ]
         );
         let e = r
@@ -36,7 +40,7 @@ mod tests {
             .unwrap()
             .to_string();
         assert!(
-            e.contains("unknown codec `zip`") && e.contains("pca-view, raw"),
+            e.contains("unknown codec `zip`") && e.contains("pca-view, raw, tucker"),
             "{e}"
         );
         for name in r.names() {

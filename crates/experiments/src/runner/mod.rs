@@ -221,8 +221,7 @@ pub fn run_plan(plan: &Plan, options: &RunOptions, registry: &Registry) -> Resul
     let mine: Vec<&Job> = match options.shard {
         None => jobs.iter().collect(),
         Some(sh) => {
-            let costs: Vec<f64> = jobs.iter().map(|j| j.cost).collect();
-            let of = shard::assign(&costs, sh.count);
+            let of = shard::assign_jobs(&jobs, sh.count);
             jobs.iter()
                 .zip(of)
                 .filter(|&(_, s)| s == sh.index)

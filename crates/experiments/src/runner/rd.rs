@@ -22,7 +22,7 @@
 use super::figures::Canvas;
 use super::rd_inputs::{self, Data};
 use super::rows::{Row, Setting};
-use super::schema::{CodecSpec, Plan, Representation};
+use super::schema::{CodecSpec, Plan, Representation, Target};
 use super::setup::setup;
 use super::{Experiment, Job, JobContext, JobPoint, base_cost};
 use anyhow::{Context, Result};
@@ -209,7 +209,7 @@ fn measure(
     for v in 0..d.views.len() {
         let clock = Instant::now();
         decode(v, &mut buf)?;
-        let mut decoded: Vec<Rgb> = buf.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+        let mut decoded: Vec<Rgb> = buf.as_chunks::<3>().0.to_vec();
         if rep == Representation::FbtfVdim {
             d.prepared.decoder.refill(v, &mut decoded)?;
         }
@@ -218,18 +218,25 @@ fn measure(
             Representation::Btf => decoded,
             Representation::FbtfVdim => d.prepared.decoder.reconstruct(v, &decoded)?,
         };
-        let reference = view_rgb(&d.btf, v);
-        let lab: Vec<[f64; 3]> = d.view_lab(v).iter().map(|c| c.map(f64::from)).collect();
-        total.merge(&compare_lab(&lab, &recon, None)?);
-        for (a, b) in reference.iter().zip(&recon) {
-            for k in 0..3 {
-                let e = f64::from(a[k] - b[k]);
-                se += e * e;
-            }
-        }
-        count += 3 * reference.len();
+        total.merge(&compare_lab(d.view_lab(v), &recon, None)?);
+        se += squared_error(&d.btf.view_f32(v), recon.as_flattened());
+        count += 3 * recon.len();
     }
     Ok((decode_s, total, se / count.max(1) as f64))
+}
+
+/// Σ (a − b)² over two equally long value slices, rayon-parallel, in f64.
+fn squared_error(a: &[f32], b: &[f32]) -> f64 {
+    use rayon::prelude::*;
+    a.par_chunks(1 << 14)
+        .zip(b.par_chunks(1 << 14))
+        .map(|(x, y)| {
+            x.iter()
+                .zip(y)
+                .map(|(p, q)| f64::from(p - q).powi(2))
+                .sum::<f64>()
+        })
+        .sum()
 }
 
 fn evaluate(d: &Data, codec: &dyn DynCodec, rep: Representation, seed: u64) -> Result<Point> {
@@ -264,6 +271,14 @@ fn psnr(mse: f64) -> f64 {
     }
 }
 
+/// The encodes a job of `spec` runs: one, or a bisection's over the target's range.
+fn evaluations(spec: &CodecSpec) -> f64 {
+    match &spec.target {
+        None => 1.0,
+        Some(t) => 1.0 + ((t.hi - t.lo + 1) as f64).log2().ceil(),
+    }
+}
+
 /// The estimated cost of one codec point relative to the reference of a model (per value
 /// and sample): a PCA's work grows with its rank, a per-texel fit with its lobes.
 fn point_cost(spec: &CodecSpec, setting: &toml::Table) -> f64 {
@@ -277,6 +292,8 @@ fn point_cost(spec: &CodecSpec, setting: &toml::Table) -> f64 {
         "pca-global" => 0.5 + int("components", 8) / 8.0,
         "pca-view" => 0.5 + int("components", 8) / 16.0,
         "lafortune" => 4.0 * int("lobes", 1),
+        "lpca" => 1.0 + int("components", 8) / 8.0,
+        "tucker" => 1.0,
         _ => 0.5,
     }
 }
@@ -334,7 +351,7 @@ impl Rd {
         Ok(rows)
     }
 
-    /// One codec point of a model.
+    /// One codec point of a model: its setting, or the setting a rate-control search chose.
     fn point_rows(
         &self,
         plan: &Plan,
@@ -344,23 +361,41 @@ impl Rd {
         cx: &JobContext<'_>,
     ) -> Result<Vec<Row>> {
         let spec = &self.codecs[point.codec];
-        let codec = cx
-            .registry
-            .create(&spec.name, spec.settings[point.setting].clone())
-            .with_context(|| format!("codec {}", spec.name))?;
-        let key = Setting::of_params(&codec.params_toml());
         let rep = point.representation;
-        cx.bar
-            .set_message(format!("{} {} {key}", spec.name, rep.name()));
-        let p = evaluate(d, codec.as_ref(), rep, plan.seed)
-            .with_context(|| format!("codec {} ({key}) on {}", spec.name, rep.name()))?;
+        let base = &spec.settings[point.setting];
+        let run = |params: toml::Table| -> Result<(Setting, Point)> {
+            let codec = cx
+                .registry
+                .create(&spec.name, params)
+                .with_context(|| format!("codec {}", spec.name))?;
+            let key = Setting::of_params(&codec.params_toml());
+            cx.bar
+                .set_message(format!("{} {} {key}", spec.name, rep.name()));
+            let p = evaluate(d, codec.as_ref(), rep, plan.seed)
+                .with_context(|| format!("codec {} ({key}) on {}", spec.name, rep.name()))?;
+            Ok((key, p))
+        };
+        let (key, p, search) = match &spec.target {
+            None => {
+                let (key, p) = run(base.clone())?;
+                (key, p, None)
+            }
+            Some(t) => {
+                let s = search(t, |k| {
+                    let mut params = base.clone();
+                    params.insert(t.knob.clone(), toml::Value::Integer(k));
+                    run(params)
+                })?;
+                let key = s.key.with("target_de_mean", t.de_mean);
+                (key, s.point, Some((s.met, s.evaluations)))
+            }
+        };
         let side = if rep == Representation::FbtfVdim {
             d.prepared.side.bytes()
         } else {
             0
         };
-        let mut rows = Vec::new();
-        for (metric, value) in [
+        let mut metrics = vec![
             ("bytes", (p.codec_bytes + side) as f64),
             ("codec_bytes", p.codec_bytes as f64),
             ("encode_seconds", p.encode_s),
@@ -369,19 +404,71 @@ impl Rd {
             ("de_max", p.error.de_max),
             ("de_var", p.error.de_var),
             ("psnr", psnr(p.mse)),
-        ] {
-            rows.push(row(
-                plan,
-                job,
-                rep.name(),
-                &spec.name,
-                key.clone(),
-                metric,
-                value,
-            ));
+        ];
+        if let Some((met, evaluations)) = search {
+            metrics.push(("target_met", if met { 1.0 } else { 0.0 }));
+            metrics.push(("evaluations", evaluations as f64));
         }
-        Ok(rows)
+        Ok(metrics
+            .into_iter()
+            .map(|(metric, value)| {
+                row(
+                    plan,
+                    job,
+                    rep.name(),
+                    &spec.name,
+                    key.clone(),
+                    metric,
+                    value,
+                )
+            })
+            .collect())
     }
+}
+
+/// What a rate-control search found.
+struct Search {
+    /// The setting of the point chosen: the smallest knob value that meets the target, or the
+    /// largest of the range (the best error found) when none does.
+    key: Setting,
+    point: Point,
+    met: bool,
+    /// Encodes the search ran.
+    evaluations: usize,
+}
+
+/// Bisection on a knob the codec declares monotone: the largest value first (if even it
+/// misses the target, no value does), then halving the interval between the largest value
+/// known to miss (or `lo - 1`) and the smallest known to meet.
+fn search(t: &Target, mut eval: impl FnMut(i64) -> Result<(Setting, Point)>) -> Result<Search> {
+    let meets = |p: &Point| p.error.de_mean <= t.de_mean;
+    let mut evaluations = 1;
+    let (key, point) = eval(t.hi)?;
+    if !meets(&point) {
+        return Ok(Search {
+            key,
+            point,
+            met: false,
+            evaluations,
+        });
+    }
+    let (mut miss, mut best) = (t.lo - 1, (t.hi, key, point));
+    while best.0 - miss > 1 {
+        let mid = miss + (best.0 - miss) / 2;
+        let (key, point) = eval(mid)?;
+        evaluations += 1;
+        if meets(&point) {
+            best = (mid, key, point);
+        } else {
+            miss = mid;
+        }
+    }
+    Ok(Search {
+        key: best.1,
+        point: best.2,
+        met: true,
+        evaluations,
+    })
 }
 
 impl Experiment for Rd {
@@ -401,11 +488,14 @@ impl Experiment for Rd {
             for (ci, spec) in self.codecs.iter().enumerate() {
                 for (si, setting) in spec.settings.iter().enumerate() {
                     for &rep in &spec.representations {
-                        let key = Setting::of_params(setting);
+                        let mut key = Setting::of_params(setting);
+                        if let Some(t) = &spec.target {
+                            key = key.with("target_de_mean", t.de_mean);
+                        }
                         jobs.push(Job {
                             id: format!("{}/{m}/{}/{key}/{}", plan.name, spec.name, rep.name()),
                             model: m.clone(),
-                            cost: values * point_cost(spec, setting),
+                            cost: values * point_cost(spec, setting) * evaluations(spec),
                             point: Some(JobPoint {
                                 codec: ci,
                                 setting: si,
@@ -509,17 +599,16 @@ fn at_bytes(curve: &[(f64, f64, String)], bytes: f64) -> Option<f64> {
     })
 }
 
-/// The palette of codecs in plots (by order of appearance).
-const COLORS: [[u8; 3]; 8] = [
-    [214, 39, 40],
-    [31, 119, 180],
-    [44, 160, 44],
-    [148, 103, 189],
-    [255, 127, 14],
-    [23, 190, 207],
-    [140, 86, 75],
-    [127, 127, 127],
+/// The palette of codecs in plots (by order of appearance), as 0xRRGGBB.
+const COLORS: [u32; 8] = [
+    0xd62728, 0x1f77b4, 0x2ca02c, 0x9467bd, 0xff7f0e, 0x17becf, 0x8c564b, 0x7f7f7f,
 ];
+
+/// Colour `i` of [`COLORS`] (wrapping) as RGB bytes.
+fn color(i: usize) -> [u8; 3] {
+    let [_, r, g, b] = COLORS[i % COLORS.len()].to_be_bytes();
+    [r, g, b]
+}
 
 /// de_mean against bytes (log axis), one colour per codec; Flat-BTF solid with filled dots,
 /// BTF dashed with hollow squares.
@@ -591,7 +680,7 @@ fn plot(path: &Path, curves: &Curves) -> Result<()> {
     codecs.dedup();
     let mut legend_y = TOP as i64;
     for ((_, codec, rep), pts) in curves {
-        let color = COLORS[codecs.iter().position(|c| *c == codec).unwrap_or(0) % COLORS.len()];
+        let color = color(codecs.iter().position(|c| *c == codec).unwrap_or(0));
         let flat = rep == "fbtf-vdim";
         let p: Vec<(f64, f64)> = pts.iter().map(|q| (px(q.0), py(q.1))).collect();
         for w in p.windows(2) {

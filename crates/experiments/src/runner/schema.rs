@@ -90,7 +90,17 @@ struct RawCodec {
     name: Spanned<String>,
     params: Option<Spanned<toml::Table>>,
     sweep: Option<Spanned<toml::Table>>,
+    target: Option<Spanned<RawTarget>>,
     representations: Option<Spanned<Vec<Spanned<String>>>>,
+}
+
+/// `target = { de_mean = 2.0, knob = "components", range = [1, 64] }`, as written.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawTarget {
+    de_mean: f64,
+    knob: String,
+    range: [i64; 2],
 }
 
 /// The input a codec is given in a rate–distortion experiment.
@@ -123,6 +133,24 @@ pub struct CodecSpec {
     pub settings: Vec<toml::Table>,
     /// The inputs to encode.
     pub representations: Vec<Representation>,
+    /// Rate control instead of a sweep: `settings` then holds the one base setting, and each
+    /// job searches the knob for the smallest stream that meets the target.
+    pub target: Option<Target>,
+}
+
+/// A rate-control target: the smallest value of a monotone integer knob in `lo..=hi` whose
+/// mean ΔE76 is at most `de_mean` (found by bisection; DESIGN's knobs raise bytes and lower
+/// error, so the smallest such value is the smallest stream that meets the target).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Target {
+    /// The mean ΔE76 to meet.
+    pub de_mean: f64,
+    /// The knob searched, one of the codec's [`btf_codec::Codec::MONOTONE_KNOBS`].
+    pub knob: String,
+    /// The smallest value tried.
+    pub lo: i64,
+    /// The largest value tried.
+    pub hi: i64,
 }
 
 /// The validated configuration of each experiment kind: the keys that kind reads, and no
@@ -241,7 +269,7 @@ pub const REFERENCE_SPP: usize = 3;
 
 /// Version of the fingerprint's canonical form; bump it when a change to the runner changes
 /// rows without changing any plan value, so that `--resume` never mixes old and new rows.
-const FINGERPRINT_VERSION: u32 = 2;
+const FINGERPRINT_VERSION: u32 = 3;
 
 impl Plan {
     /// The experiment kind's name (`table3`, `rd`, …): the CSV's `table` column.
@@ -856,9 +884,22 @@ fn codec_spec(ctx: &Ctx<'_>, c: &RawCodec, registry: &Registry) -> Result<CodecS
         .map(|p| p.get_ref().clone())
         .unwrap_or_default();
     let mut settings = Vec::new();
-    match &c.sweep {
-        None => settings.push(base.clone()),
-        Some(sw) => {
+    let mut target = None;
+    match (&c.sweep, &c.target) {
+        (Some(_), Some(t)) => {
+            return Err(ctx.err(
+                &t.span(),
+                format!("codec {name:?}: keys 'sweep' and 'target' exclude each other (expected one of them)"),
+            ));
+        }
+        (None, Some(t)) => {
+            let checked = check_target(t.get_ref(), &name, &base, registry)
+                .map_err(|e| ctx.err(&t.span(), format!("codec {name:?}: key 'target': {e}")))?;
+            settings.push(base.clone());
+            target = Some(checked);
+        }
+        (None, None) => settings.push(base.clone()),
+        (Some(sw), None) => {
             let t = sw.get_ref();
             let (key, values) = match (t.len(), t.iter().next()) {
                 (1, Some((k, toml::Value::Array(a)))) if !a.is_empty() => (k.clone(), a.clone()),
@@ -912,6 +953,60 @@ fn codec_spec(ctx: &Ctx<'_>, c: &RawCodec, registry: &Registry) -> Result<CodecS
         name,
         settings,
         representations,
+        target,
+    })
+}
+
+/// Checks a rate-control target: a positive finite ΔE, a knob the codec declares monotone and
+/// not fixed in `params`, and a range whose ends the codec accepts.
+fn check_target(
+    t: &RawTarget,
+    name: &str,
+    base: &toml::Table,
+    registry: &Registry,
+) -> Result<Target, String> {
+    if !(t.de_mean.is_finite() && t.de_mean > 0.0) {
+        return Err(format!(
+            "de_mean = {} (expected a positive number of ΔE76 units, e.g. 2.0)",
+            t.de_mean
+        ));
+    }
+    let knobs = registry.monotone_knobs(name).unwrap_or(&[]);
+    if !knobs.contains(&t.knob.as_str()) {
+        return Err(format!(
+            "knob {:?} is not declared monotone by {name} (expected {})",
+            t.knob,
+            if knobs.is_empty() {
+                format!("no target: {name} declares no monotone knob")
+            } else {
+                format!("one of {}", knobs.join(", "))
+            }
+        ));
+    }
+    if base.contains_key(&t.knob) {
+        return Err(format!(
+            "knob {:?} is also fixed in 'params' (expected it in one place)",
+            t.knob
+        ));
+    }
+    let [lo, hi] = t.range;
+    if lo > hi {
+        return Err(format!(
+            "range = [{lo}, {hi}] (expected [LOW, HIGH] with LOW <= HIGH)"
+        ));
+    }
+    for v in [lo, hi] {
+        let mut p = base.clone();
+        p.insert(t.knob.clone(), toml::Value::Integer(v));
+        registry
+            .create(name, p)
+            .map_err(|e| format!("range end {v}: {e}"))?;
+    }
+    Ok(Target {
+        de_mean: t.de_mean,
+        knob: t.knob.clone(),
+        lo,
+        hi,
     })
 }
 

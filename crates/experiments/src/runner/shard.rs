@@ -1,9 +1,16 @@
-//! `--shard I/N`: a deterministic split of a plan's jobs, balanced by their estimated cost.
+//! `--shard I/N`: a deterministic split of a plan's jobs, balanced by their estimated cost and
+//! kept together by model.
 //!
-//! Every shard computes the same split from the plan alone: jobs in decreasing estimated cost
-//! (ties by plan order) go one by one to the shard with the least estimated load so far (ties
-//! to the lowest index), the longest-processing-time-first rule, whose makespan is at most
-//! 4/3 of the optimum (Graham 1969).
+//! Every shard computes the same split from the plan alone. Jobs go one by one, in decreasing
+//! estimated cost (ties by plan order; a model's input jobs before every codec point), to the
+//! shard where they would finish first: the
+//! longest-processing-time-first rule (Graham 1969), with one addition for sweeps whose codec
+//! points share a model's inputs (`rd`). A point placed on a shard that holds none of its
+//! model's jobs yet is charged that model's input cost too, because that shard has to build
+//! (or at best read) the inputs itself. So a model's points stay with the shard that builds its
+//! inputs unless another shard is idle enough to pay for building them a second time. Without
+//! shared inputs (every other experiment) it is plain LPT, whose makespan is at most 4/3 of the
+//! optimum.
 
 use anyhow::{Result, bail};
 use std::fmt;
@@ -45,30 +52,95 @@ impl fmt::Display for Shard {
     }
 }
 
-/// The shard of each job (by position in `costs`) when split into `count` shards.
+/// One job as the split sees it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Load {
+    /// Estimated cost of the job itself.
+    pub cost: f64,
+    /// The group whose inputs it shares (the model), an index.
+    pub group: usize,
+    /// Whether it reads its group's shared inputs (a codec point); the group's own input job
+    /// and every job of the other experiments do not.
+    pub uses_inputs: bool,
+}
+
+/// The shard of each job (by position in `costs`) when split into `count` shards, for jobs
+/// that share nothing: plain LPT.
 pub fn assign(costs: &[f64], count: usize) -> Vec<usize> {
+    let loads: Vec<Load> = costs
+        .iter()
+        .enumerate()
+        .map(|(i, &cost)| Load {
+            cost,
+            group: i,
+            uses_inputs: false,
+        })
+        .collect();
+    assign_grouped(&loads, count)
+}
+
+/// The shard of each of a plan's jobs when split into `count` shards; a codec point's group is
+/// its model, and its model's input cost is the cost of that model's jobs that are no point.
+pub fn assign_jobs(jobs: &[super::Job], count: usize) -> Vec<usize> {
+    let mut names: Vec<String> = Vec::new();
+    let loads: Vec<Load> = jobs
+        .iter()
+        .map(|j| {
+            let name = j.model.to_string();
+            let group = match names.iter().position(|n| *n == name) {
+                Some(g) => g,
+                None => {
+                    names.push(name);
+                    names.len() - 1
+                }
+            };
+            Load {
+                cost: j.cost,
+                group,
+                uses_inputs: j.point.is_some(),
+            }
+        })
+        .collect();
+    assign_grouped(&loads, count)
+}
+
+/// The split itself (see the module docs). A NaN or negative estimate counts as 0.
+pub fn assign_grouped(jobs: &[Load], count: usize) -> Vec<usize> {
     let count = count.max(1);
-    let mut order: Vec<usize> = (0..costs.len()).collect();
-    // Decreasing cost; a NaN or negative estimate counts as 0. Stable: ties keep plan order.
-    let key = |i: usize| {
-        let c = costs[i];
-        if c.is_finite() && c > 0.0 { c } else { 0.0 }
-    };
-    order.sort_by(|&a, &b| key(b).total_cmp(&key(a)));
+    let key = |c: f64| if c.is_finite() && c > 0.0 { c } else { 0.0 };
+    let groups = jobs.iter().map(|j| j.group + 1).max().unwrap_or(0);
+    // What building a group's inputs costs: its jobs that are not points.
+    let mut setup = vec![0.0f64; groups];
+    for j in jobs.iter().filter(|j| !j.uses_inputs) {
+        setup[j.group] += key(j.cost);
+    }
+    let mut order: Vec<usize> = (0..jobs.len()).collect();
+    // Input jobs first, so that points find their model's shard; each kind in decreasing
+    // cost, stable: ties keep plan order.
+    order.sort_by(|&a, &b| {
+        let (ja, jb) = (jobs[a], jobs[b]);
+        ja.uses_inputs
+            .cmp(&jb.uses_inputs)
+            .then(key(jb.cost).total_cmp(&key(ja.cost)))
+    });
     let mut load = vec![0.0f64; count];
-    let mut shard_of = vec![0usize; costs.len()];
+    let mut holds = vec![false; count * groups];
+    let mut shard_of = vec![0usize; jobs.len()];
     for i in order {
-        let (best, _) = load
-            .iter()
-            .enumerate()
-            .fold(
-                (0, f64::INFINITY),
-                |(bi, bl), (s, &l)| {
-                    if l < bl { (s, l) } else { (bi, bl) }
-                },
-            );
+        let j = jobs[i];
+        let finish = |s: usize| {
+            let extra = if j.uses_inputs && !holds[s * groups + j.group] {
+                setup[j.group]
+            } else {
+                0.0
+            };
+            load[s] + key(j.cost) + extra
+        };
+        // The earliest finish; ties to the lowest index.
+        let best = (1..count).fold(0, |b, s| if finish(s) < finish(b) { s } else { b });
+        load[best] = finish(best);
+        holds[best * groups + j.group] = true;
         shard_of[i] = best;
-        load[best] += key(i);
     }
     shard_of
 }
@@ -107,5 +179,53 @@ mod tests {
         assert!(assign(&costs, 1).iter().all(|&x| x == 0));
         let wide = assign(&[1.0, 1.0], 4);
         assert_eq!(wide, vec![0, 1]);
+    }
+    #[test]
+    fn points_stay_with_the_shard_that_builds_their_inputs() {
+        // Two models, each an input job of cost 10 and four points of cost 2: 36 in all.
+        let mut jobs = Vec::new();
+        for group in 0..2 {
+            jobs.push(Load {
+                cost: 10.0,
+                group,
+                uses_inputs: false,
+            });
+            for _ in 0..4 {
+                jobs.push(Load {
+                    cost: 2.0,
+                    group,
+                    uses_inputs: true,
+                });
+            }
+        }
+        let s = assign_grouped(&jobs, 2);
+        // Each model's points on the shard of its input job: 18 / 18, no input built twice.
+        for g in 0..2 {
+            let home = s[g * 5];
+            assert!(s[g * 5..g * 5 + 5].iter().all(|&x| x == home), "{s:?}");
+        }
+        assert_ne!(s[0], s[5]);
+        // Plain LPT on the same costs ignores the models and splits a model's points.
+        let plain = assign(&jobs.iter().map(|j| j.cost).collect::<Vec<_>>(), 2);
+        let split = (0..2).any(|g| {
+            let home = plain[g * 5];
+            plain[g * 5..g * 5 + 5].iter().any(|&x| x != home)
+        });
+        assert!(split, "{plain:?}");
+        // One model and two shards: a point moves to the idle shard only when that shard can
+        // build the inputs and still finish first (input 1, points 4 x 3: 13 on one shard,
+        // or 7 + 1 + 6 = 7 and 7 split).
+        let mut one = vec![Load {
+            cost: 1.0,
+            group: 0,
+            uses_inputs: false,
+        }];
+        one.extend((0..4).map(|_| Load {
+            cost: 3.0,
+            group: 0,
+            uses_inputs: true,
+        }));
+        let s = assign_grouped(&one, 2);
+        assert!(s.contains(&0) && s.contains(&1), "{s:?}");
     }
 }

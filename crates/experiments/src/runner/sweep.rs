@@ -59,9 +59,7 @@ pub fn plan(args: &PlanArgs, registry: &Registry) -> Result<()> {
         bail!("--shards 0: expected at least 1 shard");
     }
     let jobs = plan.experiment.experiment().jobs(&plan);
-    let shards = args
-        .shards
-        .map(|n| shard::assign(&jobs.iter().map(|j| j.cost).collect::<Vec<_>>(), n));
+    let shards = args.shards.map(|n| shard::assign_jobs(&jobs, n));
     for (i, job) in jobs.iter().enumerate() {
         let (codec, representation, setting) = describe(&plan, job);
         let line = PlanLine {
