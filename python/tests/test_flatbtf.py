@@ -150,7 +150,14 @@ PROMISES = {
     "normal-diffuse": ("rmse", 0.3),
     # 6e-3 of each texel's white (its largest value over views, lights and channels)
     "abrdf-image": ("texel-white", 6e-3),
+    # lpca at the kit's 4 clusters x 4 components (its defaults ask for more clusters than
+    # the fixture's 30 texels hold), tucker at its defaults (full rank on this shape).
+    "lpca": ("rmse", 1e-3),
+    "tucker": ("rmse", 2e-3),
 }
+
+# Parameters of the round trip where a codec's promise is not stated at its defaults.
+PARAMS = {"lpca": {"clusters": 4, "components": 4}}
 
 
 def check_promise(name, x, y):
@@ -170,13 +177,14 @@ def check_promise(name, x, y):
 @pytest.mark.parametrize("name", sorted(flatbtf.codecs()))
 def test_round_trip_within_promise(name):
     x, vd, ld = smooth_fixture()
-    stream = flatbtf.encode(name, {}, x, views=vd, lights=ld, seed=3)
+    params = PARAMS.get(name, {})
+    stream = flatbtf.encode(name, params, x, views=vd, lights=ld, seed=3)
     assert isinstance(stream, bytes) and len(stream) > 0
     y = flatbtf.decode(stream)
     assert y.dtype == np.float32 and y.shape == x.shape
     assert np.all(np.isfinite(y))
     # Deterministic for a seed.
-    assert flatbtf.encode(name, {}, x, views=vd, lights=ld, seed=3) == stream
+    assert flatbtf.encode(name, params, x, views=vd, lights=ld, seed=3) == stream
     if name not in PROMISES:
         pytest.skip(f"codec {name}: no promise recorded in this test (finite, shape checked)")
     check_promise(name, x, y)

@@ -33,16 +33,7 @@ impl Codec for Lpca {
 
     fn new(p: LpcaParams) -> Result<Self> {
         let check = |name: &'static str, x: usize, lo: usize, hi: usize| {
-            if (lo..=hi).contains(&x) {
-                Ok(())
-            } else {
-                Err(CodecError::parameter(
-                    Self::NAME,
-                    name,
-                    x,
-                    format!("{lo}..={hi}"),
-                ))
-            }
+            CodecError::check_range(Self::NAME, name, x, lo, hi)
         };
         check("clusters", p.clusters, 1, MAX_CLUSTERS)?;
         check("components", p.components, 1, MAX_COMPONENTS)?;

@@ -29,16 +29,7 @@ impl Codec for PcaGlobal {
 
     fn new(p: PcaGlobalParams) -> Result<Self> {
         let check = |name: &'static str, x: usize, lo: usize, hi: usize| {
-            if (lo..=hi).contains(&x) {
-                Ok(())
-            } else {
-                Err(CodecError::parameter(
-                    Self::NAME,
-                    name,
-                    x,
-                    format!("{lo}..={hi}"),
-                ))
-            }
+            CodecError::check_range(Self::NAME, name, x, lo, hi)
         };
         check("components", p.components, 1, MAX_COMPONENTS)?;
         check("oversampling", p.oversampling, 0, MAX_OVERSAMPLING)?;

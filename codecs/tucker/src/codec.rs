@@ -65,16 +65,7 @@ impl Codec for Tucker {
 
     fn new(p: TuckerParams) -> Result<Self> {
         let check = |name: &'static str, x: usize, lo: usize, hi: usize| {
-            if (lo..=hi).contains(&x) {
-                Ok(())
-            } else {
-                Err(CodecError::parameter(
-                    Self::NAME,
-                    name,
-                    x,
-                    format!("{lo}..={hi}"),
-                ))
-            }
+            CodecError::check_range(Self::NAME, name, x, lo, hi)
         };
         check("texels", p.texels, 1, MAX_TEXEL_RANK)?;
         check("views", p.views, 1, MAX_MODE_RANK)?;

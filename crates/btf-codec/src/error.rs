@@ -135,6 +135,27 @@ impl CodecError {
         }
     }
 
+    /// `Ok` when `lo <= x <= hi`, else a [`CodecError::Parameter`] of `codec` naming `name`,
+    /// the value and the range `lo..=hi`: the check every integer parameter of `new` makes.
+    pub fn check_range(
+        codec: &str,
+        name: &'static str,
+        x: usize,
+        lo: usize,
+        hi: usize,
+    ) -> Result<(), CodecError> {
+        if (lo..=hi).contains(&x) {
+            Ok(())
+        } else {
+            Err(CodecError::parameter(
+                codec,
+                name,
+                x,
+                format!("{lo}..={hi}"),
+            ))
+        }
+    }
+
     /// A [`CodecError::Backend`] of `codec`, failing at `what` with the library error `source`.
     pub fn backend(
         codec: &str,
