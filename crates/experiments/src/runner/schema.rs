@@ -269,7 +269,7 @@ pub const REFERENCE_SPP: usize = 3;
 
 /// Version of the fingerprint's canonical form; bump it when a change to the runner changes
 /// rows without changing any plan value, so that `--resume` never mixes old and new rows.
-const FINGERPRINT_VERSION: u32 = 3;
+const FINGERPRINT_VERSION: u32 = 4;
 
 impl Plan {
     /// The experiment kind's name (`table3`, `rd`, …): the CSV's `table` column.
