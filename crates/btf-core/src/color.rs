@@ -145,6 +145,9 @@ pub fn cbrtf_fast(x: f32) -> f32 {
 /// 2·10⁻⁴ of [`rgb_to_lab`] up to white and within 5·10⁻⁶ · L* above it (tested up to
 /// 10⁶), far below a ΔE anyone reports.
 /// `out` must have `rgb`'s length (panics otherwise: a caller's bug, not input).
+///
+/// A deliberate lane copy of [`linear_rgb_to_xyz`] + [`xyz_to_lab`] (like btf-synth's lane
+/// kernels): change the formula there and here together; the test below holds them equal.
 pub fn rgb_to_lab_f32(rgb: &[[f32; 3]], out: &mut [[f32; 3]]) {
     assert_eq!(rgb.len(), out.len(), "rgb_to_lab_f32: lengths differ");
     const LANES: usize = 64;

@@ -155,6 +155,7 @@ fn compare_inner(
                     let mut lab = [[0.0f32; 3]; CHUNK];
                     btf_core::rgb_to_lab_f32(b, &mut lab[..b.len()]);
                     for (i, y) in lab[..b.len()].iter().enumerate().filter(|&(i, _)| keep(i)) {
+                        // delta_e76 in f32, on the vectorized Lab of the block.
                         let x = &l[base + i];
                         let d2 =
                             (x[0] - y[0]).powi(2) + (x[1] - y[1]).powi(2) + (x[2] - y[2]).powi(2);
