@@ -6,7 +6,7 @@ struct Frame {
     view_proj: mat4x4<f32>,
     eye: vec4<f32>,       // xyz
     light: vec4<f32>,     // xyz = unit vector towards the light, w = intensity
-    specular: vec4<f32>,  // rgb = ks, w = exponent
+    reserved: vec4<f32>,  // 0 (the Phong lobe is in specular_tex)
     tile: vec4<f32>,      // xy = repeat, zw = uv offset
     vdim_a: vec4<f32>,    // N, theta_max, alpha_u, beta_u
     vdim_b: vec4<f32>,    // alpha_v, beta_v, 0, 0
@@ -21,6 +21,7 @@ struct Frame {
 @group(1) @binding(3) var diffuse_tex: texture_2d<f32>;   // linear albedo (Rgba16Float)
 @group(1) @binding(4) var clamp_sampler: sampler;         // linear, clamp-to-edge
 @group(1) @binding(5) var repeat_sampler: sampler;        // linear, repeat
+@group(1) @binding(6) var specular_tex: texture_2d<f32>;  // Phong ks (rgb), exponent (a); 1x1 or MxM
 
 const TINY: f32 = 1e-20;
 const TAU: f32 = 6.283185307179586;
@@ -69,7 +70,7 @@ fn srgb_encode(x: f32) -> f32 {
 
 // value = intensity (kd + ks (e+2)/2 max(0, r.v)^e) min(n.l, 1); 0 if l.z <= 0 or n.l <= 0.
 // Mirrors btf_core::brdf::phong (the one CPU home of the formula) via shading.rs: shade.
-fn shade(n: vec3<f32>, l: vec3<f32>, v: vec3<f32>, kd: vec3<f32>) -> vec3<f32> {
+fn shade(n: vec3<f32>, l: vec3<f32>, v: vec3<f32>, kd: vec3<f32>, spec: vec4<f32>) -> vec3<f32> {
     let nl = dot(n, l);
     if (l.z <= 0.0 || nl <= 0.0) {
         return vec3<f32>(0.0);
@@ -78,9 +79,9 @@ fn shade(n: vec3<f32>, l: vec3<f32>, v: vec3<f32>, kd: vec3<f32>) -> vec3<f32> {
     if (frame.flags.y != 0u) {
         let rv = clamp(2.0 * nl * dot(n, v) - dot(l, v), 0.0, 1.0);
         if (rv > 0.0) {
-            let e = clamp(frame.specular.w, 0.0, MAX_EXPONENT);
+            let e = clamp(spec.w, 0.0, MAX_EXPONENT);
             let lobe = (e + 2.0) * 0.5 * pow(rv, e);
-            f = f + frame.specular.xyz * lobe;
+            f = f + spec.xyz * lobe;
         }
     }
     return frame.light.w * (f * min(nl, 1.0));
@@ -148,7 +149,8 @@ fn fs_main(i: VertexOut) -> @location(0) vec4<f32> {
     let nm = textureSampleLevel(normal_tex, repeat_sampler, st, 0.0).xyz;
     let nt = normalize_or(nm, vec3<f32>(0.0, 0.0, 1.0));
     let kd = textureSampleLevel(diffuse_tex, repeat_sampler, st, 0.0).xyz;
-    let value = clamp(shade(nt, l, v, kd), vec3<f32>(0.0), vec3<f32>(1.0));
+    let spec = textureSampleLevel(specular_tex, repeat_sampler, st, 0.0);
+    let value = clamp(shade(nt, l, v, kd, spec), vec3<f32>(0.0), vec3<f32>(1.0));
     if (frame.flags.w != 0u) {
         return vec4<f32>(srgb_encode(value.x), srgb_encode(value.y), srgb_encode(value.z), 1.0);
     }

@@ -236,3 +236,108 @@ fn interrupted_run_resumes_and_matches_an_uninterrupted_one() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `convert`: a synthetic model to a full-rank RGB DFMF and to a UTIA EXR folder, both read
+/// back by btf-measured: the same tensor within the DFMF's f16 factors; the DFMF converted
+/// again (measured input, cropped) keeps its values; bad input leaves nothing behind.
+#[test]
+fn convert_writes_files_the_measured_readers_read_back() {
+    let dir = scratch("convert");
+    let convert = |args: &[&str]| {
+        bin()
+            .current_dir(&dir)
+            .arg("convert")
+            .args(args)
+            .output()
+            .unwrap()
+    };
+    let grid = [
+        "--resolution",
+        "8",
+        "--views",
+        "grid:2x3@60",
+        "--lights",
+        "grid:2x3@60",
+    ];
+    let ok = |o: &Output| assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // 6 views × 6 lights = 36 rows: 36 components per channel are full rank.
+    let full = [
+        &grid[..],
+        &[
+            "--format",
+            "dfmf",
+            "--components",
+            "36",
+            "--color-model",
+            "0",
+        ],
+    ]
+    .concat();
+    ok(&convert(&[&["pulli", "p.btf"][..], &full].concat()));
+    ok(&convert(
+        &[
+            &["pulli", "p_exr"][..],
+            &grid[..],
+            &["--format", "utia-exr"],
+        ]
+        .concat(),
+    ));
+    let opts = btf_measured::LoadOptions::default();
+    let dfmf = btf_measured::load_path(dir.join("p.btf"), &opts)
+        .unwrap()
+        .btf;
+    let exr = btf_measured::load_path(dir.join("p_exr"), &opts)
+        .unwrap()
+        .btf;
+    assert_eq!(dfmf.shape(), exr.shape());
+    assert_eq!((dfmf.shape().views, dfmf.shape().rows), (6, 8));
+    let (a, b) = (dfmf.to_f32(), exr.to_f32());
+    let worst = (0..a.shape().values())
+        .map(|i| (a.value_f32(i) - b.value_f32(i)).abs() / (1.0 + b.value_f32(i).abs()))
+        .fold(0.0f32, f32::max);
+    assert!(worst < 2e-3, "DFMF against EXR: {worst}");
+    ok(&convert(&[
+        "ubo2014:p.btf",
+        "crop.btf",
+        "--format",
+        "dfmf",
+        "--crop",
+        "2,2,4,4",
+        "--components",
+        "36",
+        "--color-model",
+        "0",
+    ]));
+    let crop = btf_measured::load_path(dir.join("crop.btf"), &opts)
+        .unwrap()
+        .btf;
+    assert_eq!((crop.shape().rows, crop.shape().cols), (4, 4));
+    for (args, needle) in [
+        (
+            &["pulli", "x.btf", "--format", "webp"][..],
+            "dfmf, fmf, utia-exr",
+        ),
+        (
+            &["pulli", "x.btf", "--format", "dfmf", "--color-model", "3"],
+            "colour model",
+        ),
+        (
+            &["utia:p.btf", "x", "--format", "utia-exr"],
+            "holds ubo2014",
+        ),
+        (
+            &["p.btf", "x.btf", "--format", "dfmf", "--crop", "6,6,4,4"],
+            "p.btf",
+        ),
+        (&["pulli", "p.btf", "--format", "dfmf"], "output exists"),
+    ] {
+        let o = convert(args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains(needle) && err.lines().count() == 1,
+            "{args:?}: {err}"
+        );
+    }
+    assert!(!dir.join("x.btf").exists() && !dir.join("x").exists());
+}

@@ -154,6 +154,8 @@ PROMISES = {
     # the fixture's 30 texels hold), tucker at its defaults (full rank on this shape).
     "lpca": ("rmse", 1e-3),
     "tucker": ("rmse", 2e-3),
+    # colour model 11 clamps at 1 (Bonn's decoder), and the fixture reaches 1.2
+    "dfmf": ("rmse", 0.04),
 }
 
 # Parameters of the round trip where a codec's promise is not stated at its defaults.

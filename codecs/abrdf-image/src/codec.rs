@@ -1,12 +1,13 @@
 //! The [`AbrdfImage`] codec: encoder and decoder.
 
 use crate::mosaic::{self, Block, TexelLocation};
-use crate::params::{AbrdfImageParams, Format, MAX_TEXELS_PER_IMAGE, PngCompression, White};
+use crate::params::{
+    AbrdfImageParams, Chroma, Format, Huffman, MAX_TEXELS_PER_IMAGE, PngCompression, White,
+};
 use crate::tone::Tone;
 use btf_codec::stream::{ByteReader, ByteWriter};
 use btf_codec::{Codec, CodecError, Decoded, EncodeInput, Result};
 use btf_core::BtfShape;
-use image::codecs::jpeg::JpegEncoder;
 use image::codecs::png::{CompressionType, FilterType, PngEncoder};
 use image::{ColorType, ExtendedColorType, ImageEncoder, ImageFormat, ImageReader, Limits};
 use rayon::prelude::*;
@@ -133,13 +134,59 @@ impl AbrdfImage {
             }
             Format::Jpeg => {
                 let bytes: Vec<u8> = levels.iter().map(|&q| q as u8).collect();
-                JpegEncoder::new_with_quality(&mut out, self.params.quality as u8)
-                    .write_image(&bytes, w, h, ExtendedColorType::Rgb8)
-                    .map_err(backend)?;
+                let p = &self.params;
+                out = encode_jpeg(&bytes, w, h, p.quality as u8, p.chroma, p.huffman)?;
             }
         }
         Ok(out)
     }
+}
+
+/// The baseline JPEG (jpeg-encoder) of the 8-bit RGB `bytes` (`w × h`) at `quality` (1..=100)
+/// with `chroma` subsampling and `huffman` tables: the optimized tables are kept only where
+/// the `image` decoder reads the file back byte for byte as the standard-table file (see the
+/// crate docs). Errors: a side over [`JPEG_MAX_SIDE`], or the encoder's.
+pub fn encode_jpeg(
+    bytes: &[u8],
+    w: u32,
+    h: u32,
+    quality: u8,
+    chroma: Chroma,
+    huffman: Huffman,
+) -> Result<Vec<u8>> {
+    use jpeg_encoder::{ColorType as JpegColor, Encoder, SamplingFactor};
+    let (Ok(w16), Ok(h16)) = (u16::try_from(w), u16::try_from(h)) else {
+        return Err(CodecError::parameter(
+            NAME,
+            "JPEG image size",
+            format!("{w} × {h}"),
+            format!("sides ≤ {JPEG_MAX_SIDE}"),
+        ));
+    };
+    let encode = |optimized: bool| -> Result<Vec<u8>> {
+        let mut out = Vec::new();
+        let mut enc = Encoder::new(&mut out, quality);
+        enc.set_optimized_huffman_tables(optimized);
+        enc.set_sampling_factor(match chroma {
+            Chroma::Full => SamplingFactor::R_4_4_4,
+            Chroma::Half => SamplingFactor::R_4_2_2,
+            Chroma::Quarter => SamplingFactor::R_4_2_0,
+        });
+        enc.encode(bytes, w16, h16, JpegColor::Rgb)
+            .map_err(|e| CodecError::backend(NAME, format!("encoding a {w} × {h} JPEG"), e))?;
+        Ok(out)
+    };
+    let standard = encode(false)?;
+    if huffman == Huffman::Standard {
+        return Ok(standard);
+    }
+    let optimized = encode(true)?;
+    // Same coefficients, another code: kept where our decoder agrees.
+    let read = |f: &[u8]| image::load_from_memory_with_format(f, ImageFormat::Jpeg).ok();
+    Ok(match (read(&optimized), read(&standard)) {
+        (Some(a), Some(b)) if a.as_bytes() == b.as_bytes() => optimized,
+        _ => standard,
+    })
 }
 
 impl Codec for AbrdfImage {

@@ -12,6 +12,16 @@
 //! | `texels_per_image` | integer | 16 | 1..=256 (texels per mosaic side) | k: k × k texels per file |
 //! | `white` | string | `"texel"` | `"texel"`, `"stream"` | white of the tone mapping |
 //! | `png_compression` | string | `"default"` | `"fast"`, `"default"`, `"best"` | zlib effort of PNG |
+//! | `chroma` | string | `"444"` | `"444"`, `"422"`, `"420"` | JPEG chroma subsampling (unused for PNG) |
+//!
+//! | `huffman` | string | `"standard"` | `"standard"`, `"optimized"` | JPEG Huffman tables (unused for PNG) |
+//!
+//! JPEG goes through the `jpeg-encoder` crate (baseline). `huffman = "optimized"` builds each
+//! image's tables from its own symbol counts (a second pass) and keeps them only when the
+//! decoder (the `image` crate's) reads that file back byte for byte as the standard-table
+//! file, else it stores the standard one: measured, `image` 0.25 misreads some optimized
+//! tables of jpeg-encoder 0.7 (a constant white 16 × 12 image decodes to black rows; libjpeg
+//! reads the same file right). The check costs one more encode and two decodes per image.
 //!
 //! JPEG stores at most 65535 pixels a side: `min(k, cols) · lights` and `min(k, rows) ·
 //! views` must fit (at 81 × 81 directions, k ≤ 809); encode names the size otherwise.
@@ -75,5 +85,7 @@ pub mod mosaic;
 pub mod params;
 pub mod tone;
 
-pub use codec::{AbrdfImage, JPEG_MAX_SIDE, NAME, filled_abrdf, whites};
-pub use params::{AbrdfImageParams, Format, MAX_TEXELS_PER_IMAGE, PngCompression, White};
+pub use codec::{AbrdfImage, JPEG_MAX_SIDE, NAME, encode_jpeg, filled_abrdf, whites};
+pub use params::{
+    AbrdfImageParams, Chroma, Format, Huffman, MAX_TEXELS_PER_IMAGE, PngCompression, White,
+};

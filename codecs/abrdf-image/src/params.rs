@@ -67,6 +67,34 @@ pub enum PngCompression {
     Best,
 }
 
+/// JPEG chroma subsampling (ignored by PNG): how many luma samples share one Cb and Cr sample.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Chroma {
+    /// 4:4:4, no subsampling (the default: an ABRDF's colour changes from one light column to
+    /// the next as fast as its brightness does).
+    #[default]
+    #[serde(rename = "444")]
+    Full,
+    /// 4:2:2: chroma halved horizontally (along the lights).
+    #[serde(rename = "422")]
+    Half,
+    /// 4:2:0: chroma halved in both directions.
+    #[serde(rename = "420")]
+    Quarter,
+}
+
+/// JPEG Huffman tables (ignored by PNG).
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Huffman {
+    /// The typical tables of the JPEG standard (Annex K.3).
+    #[default]
+    Standard,
+    /// Tables built from each image's own symbol counts (a second pass), kept only where the
+    /// decoder reads the image back exactly as with the standard tables (see the crate docs).
+    Optimized,
+}
+
 /// Largest `texels_per_image` (k; a mosaic holds k × k texels).
 pub const MAX_TEXELS_PER_IMAGE: u32 = 256;
 
@@ -85,6 +113,10 @@ pub struct AbrdfImageParams {
     pub white: White,
     /// PNG zlib effort: `"fast"`, `"default"` (default) or `"best"`.
     pub png_compression: PngCompression,
+    /// JPEG chroma subsampling: `"444"` (default), `"422"` or `"420"`.
+    pub chroma: Chroma,
+    /// JPEG Huffman tables: `"standard"` (default) or `"optimized"`.
+    pub huffman: Huffman,
 }
 
 impl Default for AbrdfImageParams {
@@ -95,6 +127,8 @@ impl Default for AbrdfImageParams {
             texels_per_image: 16,
             white: White::Texel,
             png_compression: PngCompression::Default,
+            chroma: Chroma::Full,
+            huffman: Huffman::Standard,
         }
     }
 }

@@ -7,7 +7,7 @@ use btf_codec::{Codec, compare};
 use btf_core::BtfShape;
 use btf_core::color::{srgb_decode, srgb_encode};
 use btf_core::rng::SplitMix64;
-use codec_abrdf_image::{AbrdfImage, AbrdfImageParams, Format, White};
+use codec_abrdf_image::{AbrdfImage, AbrdfImageParams, Chroma, Format, Huffman, White};
 
 fn codec(format: Format, quality: u32, k: u32) -> AbrdfImage {
     AbrdfImage::new(AbrdfImageParams {
@@ -78,6 +78,92 @@ fn conformance_jpeg() {
     .extreme(Extreme::RankK, Promise::RelativeRmse(0.15))
     .run();
     println!("{r}");
+}
+
+#[test]
+fn conformance_jpeg_optimized_420() {
+    let r = Kit::<AbrdfImage>::new(AbrdfImageParams {
+        format: Format::Jpeg,
+        quality: 90,
+        texels_per_image: 4,
+        white: White::Stream,
+        chroma: Chroma::Quarter,
+        huffman: Huffman::Optimized,
+        ..Default::default()
+    })
+    // 4:2:0 halves the chroma along views and lights, where an ABRDF's colour changes as fast
+    // as its brightness: the rank-k fixture's error grows from 0.1 to 0.21 × rms (measured)
+    .promise(Promise::RelativeRmse(0.1))
+    .extreme(Extreme::Range, Promise::RelativeRmse(0.15))
+    .extreme(Extreme::RankK, Promise::RelativeRmse(0.25))
+    .bad_params(&[("chroma = \"411\"", "411"), ("huffman = \"best\"", "best")])
+    .run();
+    println!("{r}");
+}
+
+/// The kit's constant fixture at its white: every level 255, so 16 × 12 mosaics whose
+/// optimized Huffman tables the `image` decoder misreads (black rows). The codec must store
+/// the standard tables there and decode the constant exactly (up to JPEG's ±1 level).
+#[test]
+fn optimized_tables_fall_back_where_the_decoder_misreads_them() {
+    let shape = BtfShape::new(3, 4, 6, 5).unwrap();
+    let f = fixtures::constant(shape, 0.37);
+    let params = |huffman| AbrdfImageParams {
+        format: Format::Jpeg,
+        texels_per_image: 4,
+        white: White::Stream,
+        huffman,
+        ..Default::default()
+    };
+    let opt = AbrdfImage::new(params(Huffman::Optimized)).unwrap();
+    let std = AbrdfImage::new(params(Huffman::Standard)).unwrap();
+    let (a, b) = (encode(&opt, &f), encode(&std, &f));
+    let back = AbrdfImage::decode(&a).unwrap();
+    let e = compare(&f.values, &back, None);
+    assert!(e.max_abs <= 0.37 * 0.01, "max error {}", e.max_abs);
+    assert!(
+        a.len() <= b.len(),
+        "optimized {} > standard {}",
+        a.len(),
+        b.len()
+    );
+}
+
+/// On a smooth fixture the optimized tables are kept and make the stream smaller at the same
+/// error (the same coefficients), and 4:2:0 smaller still at a larger error.
+#[test]
+fn optimized_tables_and_subsampling_shrink_jpeg_streams() {
+    let shape = BtfShape::new(9, 9, 32, 32).unwrap();
+    let f = fixtures::smooth(shape);
+    let run = |huffman, chroma| {
+        let c = AbrdfImage::new(AbrdfImageParams {
+            format: Format::Jpeg,
+            huffman,
+            chroma,
+            ..Default::default()
+        })
+        .unwrap();
+        let s = encode(&c, &f);
+        let e = compare(&f.values, &AbrdfImage::decode(&s).unwrap(), None);
+        (s.len(), e.rmse / e.rms_reference)
+    };
+    let (standard, e_std) = run(Huffman::Standard, Chroma::Full);
+    let (optimized, e_opt) = run(Huffman::Optimized, Chroma::Full);
+    let (quarter, e_quarter) = run(Huffman::Optimized, Chroma::Quarter);
+    eprintln!(
+        "bytes {standard} {optimized} {quarter}, relative rmse {e_std:.4} {e_opt:.4} {e_quarter:.4}"
+    );
+    assert!(optimized < standard, "{optimized} !< {standard}");
+    assert_eq!(e_opt, e_std);
+    assert!(
+        e_std <= 0.07,
+        "4:4:4 relative rmse {e_std} (measured 0.060)"
+    );
+    assert!(quarter < optimized, "{quarter} !< {optimized}");
+    assert!(
+        e_quarter > e_std && e_quarter <= 0.1,
+        "4:2:0 relative rmse {e_quarter} (measured 0.086)"
+    );
 }
 
 /// |decoded − x| ≤ half a level of the tone mapping, computed per value.

@@ -238,9 +238,16 @@ fn objective(m: &Moments, rho: [f64; 3], k: f64) -> f64 {
     f
 }
 
-/// The non-negative least-squares ρ and k_s at fixed moments (exact: the cost is a convex
-/// piecewise quadratic in k once ρ is eliminated; every stationary point of its pieces and
-/// k = 0 are tried).
+/// Largest grey specular factor k_s: 4 × the normalized Phong lobe's energy-conserving bound
+/// of 1 (reflectance-factor units, white Lambertian = 1), so strong synthetic highlights (k_s
+/// 2 in `tests/recovery.rs`) are still recovered. Unbounded, texels whose samples barely see
+/// the lobe (grazing, mostly shadowed rims of Button and Isba) fitted k_s up to f16's 65504,
+/// bright speckles in the GPU renderer.
+pub const KS_MAX: f64 = 4.0;
+
+/// The least-squares ρ ≥ 0 and k_s ∈ [0, [`KS_MAX`]] at fixed moments (exact: the cost is a
+/// convex piecewise quadratic in k once ρ is eliminated; every stationary point of its pieces,
+/// clamped to the box, and the box's ends are tried).
 fn solve_linear(m: &Moments, specular: bool) -> ([f64; 3], f64) {
     if !positive(m.aa) {
         return ([0.0; 3], 0.0);
@@ -263,7 +270,7 @@ fn solve_linear(m: &Moments, specular: bool) -> ([f64; 3], f64) {
         let den = 3.0 * m.bb - cnt * m.ab * m.ab / m.aa;
         let num = sby - m.ab * say / m.aa;
         let k = if den > 0.0 { (num / den).max(0.0) } else { 0.0 };
-        let cand = [k, (sby / (3.0 * m.bb)).max(0.0)];
+        let cand = [k, (sby / (3.0 * m.bb)).max(0.0), KS_MAX].map(|k| k.min(KS_MAX));
         for k in cand {
             if !k.is_finite() {
                 continue;
@@ -606,6 +613,28 @@ mod tests {
                 2.0 * g[i]
             );
         }
+    }
+
+    #[test]
+    fn specular_factor_stays_within_energy_conservation() {
+        // Data made with k_s = 5 (beyond the bound): the fit stops at KS_MAX, and
+        // below the bound it is still exact (k_s = 0.2 in `linear_solve_is_exact…`).
+        let geo = Geometry::new(&Sampling::Ubo81.directions(), &Sampling::Ubo81.directions());
+        let n = normalize([0.1, 0.3, 1.0]).unwrap();
+        let samples = samples_of(&geo, n, [0.3, 0.2, 0.1], Some((5.0, 20.0)));
+        let (t0, t1) = basis(n);
+        let m = moments(&geo, &samples, n, [t0, t1], Some(20.0));
+        let (rho, k) = solve_linear(&m, true);
+        assert_eq!(k, KS_MAX);
+        assert!(rho.iter().all(|&r| r >= 0.0 && r.is_finite()));
+        // Unbounded, the same data fit k = 5: the bound is what changed it.
+        let set = FitSettings {
+            exponent: Some(20.0),
+            iterations: 10,
+            threshold: 0.02,
+        };
+        let fit = fit_texel(&geo, &samples, &set);
+        assert!((0.0..=KS_MAX).contains(&fit.ks), "k_s = {}", fit.ks);
     }
 
     #[test]

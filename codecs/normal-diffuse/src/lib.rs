@@ -15,7 +15,7 @@
 //! ```
 //!
 //! `n` the unit normal, `ρ` the RGB diffuse albedo, `k_s` a grey per-texel specular factor
-//! (only with `specular = "phong"`) and `e` the fixed exponent (a parameter, not fitted).
+//! in [0, 4] ([`fit::KS_MAX`]; only with `specular = "phong"`) and `e` the fixed exponent (a parameter, not fitted).
 //! It is `π f_r max(0, n·l)` for the normalized Phong BRDF `f_r = ρ/π + k_s (e + 2)/(2π) (r·v)^e`.
 //!
 //! # Fit (per texel, rows in parallel)

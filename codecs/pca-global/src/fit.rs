@@ -220,9 +220,14 @@ impl Data<'_> {
                 out,
                 deinterleave_f32,
             ),
+            // Converted per light in bulk (F16C), then the f32 de-interleave: the per-value
+            // `to_f32` was most of a pass over f16 input (perf, rd_paper at 128²).
             Storage::F16(data) => {
                 transpose_chunk(&data[base..base + n * d], n, t0, m, keep, out, |s, c, m| {
-                    deinterleave_scalar(s, c, m, |y| y.to_f32())
+                    let mut tmp = [0.0f32; 3 * CHUNK];
+                    let tmp = &mut tmp[..s.len()];
+                    btf_core::f16_to_f32(s, tmp);
+                    deinterleave_f32(tmp, c, m)
                 })
             }
         }

@@ -120,17 +120,24 @@ impl<'a> EncodeInput<'a> {
             }
             Ok(())
         };
-        // In chunks through one buffer: no copy of the tensor, f16 converted on the way.
-        let mut buf = [0.0f32; 4096];
+        // In parallel chunks, each through its own buffer (no copy of the tensor, f16 converted
+        // on the way); the error is the first bad value's, whatever the number of threads.
+        use rayon::prelude::*;
+        const PART: usize = 1 << 16;
         let total = s.values();
-        (0..total).step_by(buf.len()).try_for_each(|start| {
-            let chunk = &mut buf[..(total - start).min(4096)];
-            self.values.read_f32(start, chunk);
-            chunk
-                .iter()
-                .enumerate()
-                .try_for_each(|(k, &x)| check(start + k, x))
-        })
+        match (0..total.div_ceil(PART))
+            .into_par_iter()
+            .find_map_first(|c| {
+                let start = c * PART;
+                let mut buf = vec![0.0f32; (total - start).min(PART)];
+                self.values.read_f32(start, &mut buf);
+                buf.iter()
+                    .enumerate()
+                    .find_map(|(k, &x)| check(start + k, x).err())
+            }) {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
     }
 
     /// The values of view `v` as f32 (`lights · rows · cols · 3`), undefined texels replaced by

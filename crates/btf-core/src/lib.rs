@@ -82,4 +82,6 @@ pub use io::{
 };
 pub use sampling::{Direction, Interpolation, Ring, Sampling, SamplingError};
 pub use stats::RunningStats;
-pub use tensor::{Btf, BtfShape, FlatBtf, Image, ImageMask, Mask, Rgb, ShapeError, Storage};
+pub use tensor::{
+    Btf, BtfShape, FlatBtf, Image, ImageMask, Mask, Rgb, ShapeError, Storage, f16_to_f32,
+};

@@ -17,6 +17,24 @@ use std::borrow::Cow;
 use std::ops::Range;
 
 use half::f16;
+use half::slice::HalfFloatSliceExt;
+use rayon::prelude::*;
+
+/// Converts `src` to f32 into `out` (exact), 8 values at a time with the processor's F16C
+/// instructions where it has them, in parallel (rayon) over slices longer than 2¹⁷ values.
+/// The one f16 → f32 path of hot loops: `half`'s per-value `to_f32` dispatches on the CPU
+/// at every call. Panics when the lengths differ.
+pub fn f16_to_f32(src: &[f16], out: &mut [f32]) {
+    const PART: usize = 1 << 16;
+    assert_eq!(src.len(), out.len(), "f16_to_f32: lengths differ");
+    if src.len() <= 2 * PART {
+        src.convert_to_f32_slice(out);
+    } else {
+        out.par_chunks_mut(PART)
+            .zip(src.par_chunks(PART))
+            .for_each(|(o, s)| s.convert_to_f32_slice(o));
+    }
+}
 
 /// Linear RGB triple (sRGB primaries, D65 white): one texel of every image and tensor.
 pub type Rgb = [f32; 3];
@@ -626,7 +644,11 @@ impl Btf {
     pub fn values_f32(&self, range: Range<usize>) -> Cow<'_, [f32]> {
         match &self.storage {
             Storage::F32(d) => Cow::Borrowed(&d[range]),
-            Storage::F16(d) => Cow::Owned(d[range].iter().map(|x| x.to_f32()).collect()),
+            Storage::F16(d) => {
+                let mut out = vec![0.0f32; range.len()];
+                f16_to_f32(&d[range], &mut out);
+                Cow::Owned(out)
+            }
         }
     }
 
@@ -655,11 +677,7 @@ impl Btf {
         let range = start..start + out.len();
         match &self.storage {
             Storage::F32(d) => out.copy_from_slice(&d[range]),
-            Storage::F16(d) => {
-                for (o, x) in out.iter_mut().zip(&d[range]) {
-                    *o = x.to_f32();
-                }
-            }
+            Storage::F16(d) => f16_to_f32(&d[range], out),
         }
     }
 
@@ -762,7 +780,11 @@ impl Btf {
     pub fn to_f32(&self) -> Btf {
         let storage = match &self.storage {
             Storage::F32(d) => Storage::F32(d.clone()),
-            Storage::F16(d) => Storage::F32(d.iter().map(|x| x.to_f32()).collect()),
+            Storage::F16(d) => {
+                let mut out = vec![0.0f32; d.len()];
+                f16_to_f32(d, &mut out);
+                Storage::F32(out)
+            }
         };
         Btf {
             shape: self.shape,
@@ -901,6 +923,26 @@ mod tests {
         assert_eq!(h.get(0, 1, 1, 1), [5.0, 10.0, -5.0]);
         assert!(h.slice_f32_mut(0, 0).is_none());
         assert_eq!(b.slice_f32_mut(1, 0).unwrap()[3..6], [1.0, 2.0, -1.0]);
+    }
+
+    #[test]
+    fn bulk_f16_conversion_is_the_scalar_one_for_every_bit_pattern() {
+        // All 2¹⁶ patterns (NaNs compared by bits), repeated past the parallel threshold and
+        // cut at an odd length so the SIMD tail and the parallel split are both exercised.
+        let src: Vec<f16> = (0..5 * 65536 + 7)
+            .map(|i| f16::from_bits((i % 65536) as u16))
+            .collect();
+        let mut out = vec![0.0f32; src.len()];
+        f16_to_f32(&src, &mut out);
+        let mismatch = src
+            .iter()
+            .zip(&out)
+            .position(|(h, &x)| h.to_f32().to_bits() != x.to_bits());
+        assert_eq!(mismatch, None);
+        let short = &src[1000..1013];
+        let mut out = [0.0f32; 13];
+        f16_to_f32(short, &mut out);
+        assert!(short.iter().zip(out).all(|(h, x)| h.to_f32() == x));
     }
 
     #[test]

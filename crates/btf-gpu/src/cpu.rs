@@ -10,7 +10,7 @@ use rayon::prelude::*;
 
 use crate::error::Result;
 use crate::image::RgbaImage;
-use crate::material::FlatMaterial;
+use crate::material::{FlatMaterial, Phong};
 use crate::mesh::Mesh;
 use crate::settings::{FrameUniform, MaterialParams, RenderSettings};
 use crate::shading::{
@@ -19,15 +19,16 @@ use crate::shading::{
 };
 use crate::vdim_texture::VdimTexture;
 
-/// A periodic M × M map with texel values as the GPU stores them (f16-rounded).
+/// A periodic M × M map of C channels with texel values as the GPU stores them
+/// (f16-rounded).
 #[derive(Debug, Clone)]
-struct PeriodicMap {
+struct PeriodicMap<const C: usize = 3> {
     m: usize,
-    data: Vec<[f32; 3]>,
+    data: Vec<[f32; C]>,
 }
 
-impl PeriodicMap {
-    fn new(m: usize, data: &[[f32; 3]]) -> Self {
+impl<const C: usize> PeriodicMap<C> {
+    fn new(m: usize, data: &[[f32; C]]) -> Self {
         Self {
             m,
             data: data
@@ -38,7 +39,7 @@ impl PeriodicMap {
     }
 
     /// Bilinear, repeat addressing, texel k centred at (k + 0.5) / M.
-    fn sample(&self, st: [f32; 2]) -> [f32; 3] {
+    fn sample(&self, st: [f32; 2]) -> [f32; C] {
         let m = self.m as f32;
         let x = fract(st[0]) * m - 0.5;
         let y = fract(st[1]) * m - 0.5;
@@ -46,7 +47,7 @@ impl PeriodicMap {
         let (fx, fy) = (x - x0, y - y0);
         let wrap = |k: f32| (k as i64).rem_euclid(self.m as i64) as usize;
         let (xa, xb, ya, yb) = (wrap(x0), wrap(x0 + 1.0), wrap(y0), wrap(y0 + 1.0));
-        let mut out = [0.0f32; 3];
+        let mut out = [0.0f32; C];
         for (xi, yi, w) in [
             (xa, ya, (1.0 - fx) * (1.0 - fy)),
             (xb, ya, fx * (1.0 - fy)),
@@ -54,7 +55,7 @@ impl PeriodicMap {
             (xb, yb, fx * fy),
         ] {
             let t = self.data[yi * self.m + xi];
-            for c in 0..3 {
+            for c in 0..C {
                 out[c] += w * t[c];
             }
         }
@@ -120,6 +121,8 @@ pub fn render_cpu(
     }
     let cpu_normals = PeriodicMap::new(material.resolution, &material.normals);
     let cpu_diffuse = PeriodicMap::new(material.resolution, &material.diffuse);
+    let (side, lobes) = material.specular.texels(material.resolution);
+    let cpu_specular = PeriodicMap::new(side, &lobes);
     let bg = settings.background.map(srgb8);
     let light = [u.light[0], u.light[1], u.light[2]];
     let mut pixels = vec![[bg[0], bg[1], bg[2], 0u8]; w * h];
@@ -176,7 +179,8 @@ pub fn render_cpu(
             }
             for (col, (_, f)) in best.into_iter().enumerate() {
                 if let Some(f) = f {
-                    let rgb = fragment(&u, vdim, &cpu_normals, &cpu_diffuse, material, &f);
+                    let maps = [&cpu_normals, &cpu_diffuse];
+                    let rgb = fragment(&u, vdim, maps, &cpu_specular, &f);
                     prow[col] = [srgb8(rgb[0]), srgb8(rgb[1]), srgb8(rgb[2]), 255];
                     grow[col] = dot3(normalize_or(f.normal, [0.0, 0.0, 1.0]), light).max(0.0);
                 }
@@ -226,9 +230,8 @@ impl Frag {
 fn fragment(
     u: &FrameUniform,
     vdim: &VdimTexture,
-    normals: &PeriodicMap,
-    diffuse: &PeriodicMap,
-    material: &FlatMaterial,
+    [normals, diffuse]: [&PeriodicMap; 2],
+    specular: &PeriodicMap<4>,
     f: &Frag,
 ) -> [f32; 3] {
     let frame = tile_frame(f.normal, f.tangent);
@@ -266,11 +269,13 @@ fn fragment(
     }
     let nt = normalize_or(normals.sample(st), [0.0, 0.0, 1.0]);
     let kd = diffuse.sample(st);
-    let spec = if u.flags[1] != 0 {
-        material.specular
-    } else {
-        None
-    };
+    let spec = (u.flags[1] != 0).then(|| {
+        let p = specular.sample(st);
+        Phong {
+            ks: [p[0], p[1], p[2]],
+            exponent: p[3],
+        }
+    });
     shade(nt, l, v, kd, spec, u.light[3]).map(|c| c.clamp(0.0, 1.0))
 }
 

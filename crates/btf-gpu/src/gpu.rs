@@ -178,6 +178,7 @@ impl Renderer {
                 tex(3, true),
                 smp(4),
                 smp(5),
+                tex(6, true),
             ],
         });
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -341,8 +342,8 @@ impl Renderer {
         ))
     }
 
-    /// Uploads a material and its VDIM (normal and diffuse maps as `Rgba16Float`, the
-    /// packed VDIM in its [`VdimFormat`], R as `Rg32Float`).
+    /// Uploads a material and its VDIM (normal, diffuse and specular maps as `Rgba16Float`,
+    /// the packed VDIM in its [`VdimFormat`], R as `Rg32Float`).
     pub fn upload_material(
         &self,
         material: &FlatMaterial,
@@ -395,17 +396,30 @@ impl Renderer {
         };
         let normals = map("normal map", &material.normals)?;
         let diffuse = map("diffuse map", &material.diffuse)?;
-        let views: Vec<wgpu::TextureView> = [&vdim_tex, &reference, &normals, &diffuse]
+        let (side, lobes) = material.specular.texels(m);
+        let lobes: Vec<u16> = lobes
+            .iter()
+            .flat_map(|c| c.map(|x| f16::from_f32(x).to_bits()))
+            .collect();
+        let specular = self.texture(
+            "specular map",
+            (side, side),
+            wgpu::TextureFormat::Rgba16Float,
+            bytemuck::cast_slice(&lobes),
+        )?;
+        let views: Vec<wgpu::TextureView> = [&vdim_tex, &reference, &normals, &diffuse, &specular]
             .iter()
             .map(|t| t.create_view(&Default::default()))
             .collect();
-        // Bindings 0..=3: the textures in the order above; 4: clamp sampler; 5: repeat sampler.
-        let entries: Vec<wgpu::BindGroupEntry> = views
+        // Bindings 0..=3: the first four textures above; 4: clamp sampler; 5: repeat sampler;
+        // 6: the specular map.
+        let entries: Vec<wgpu::BindGroupEntry> = views[..4]
             .iter()
             .map(wgpu::BindingResource::TextureView)
             .chain([
                 wgpu::BindingResource::Sampler(&self.clamp_sampler),
                 wgpu::BindingResource::Sampler(&self.repeat_sampler),
+                wgpu::BindingResource::TextureView(&views[4]),
             ])
             .enumerate()
             .map(|(binding, resource)| wgpu::BindGroupEntry {
@@ -421,7 +435,7 @@ impl Renderer {
         Ok(GpuMaterial {
             params: MaterialParams::of(material, vdim),
             bind_group,
-            _textures: vec![vdim_tex, reference, normals, diffuse],
+            _textures: vec![vdim_tex, reference, normals, diffuse, specular],
         })
     }
 
@@ -530,6 +544,30 @@ impl Renderer {
         let target = self.offscreen(w, h)?;
         let view = target.create_view(&Default::default());
         let depth = self.depth_target(w, h);
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
+        self.encode_frame(&mut encoder, &view, &depth, mesh, material, settings);
+        self.queue.submit([encoder.finish()]);
+        self.read_texture(&target)
+    }
+
+    /// Reads a 2D RGBA8 or BGRA8 texture (unorm or sRGB: the stored codes) with `COPY_SRC`
+    /// usage back as RGBA, after the work submitted so far.
+    pub fn read_texture(&self, texture: &wgpu::Texture) -> Result<RgbaImage> {
+        use wgpu::TextureFormat as F;
+        let bgra = match texture.format() {
+            F::Rgba8Unorm | F::Rgba8UnormSrgb => false,
+            F::Bgra8Unorm | F::Bgra8UnormSrgb => true,
+            other => {
+                return Err(param(
+                    "texture format to read back",
+                    format!("{other:?}"),
+                    "Rgba8Unorm(Srgb) or Bgra8Unorm(Srgb)",
+                ));
+            }
+        };
+        let (w, h) = (texture.width(), texture.height());
         let row = (w * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
             * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
         let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
@@ -541,10 +579,9 @@ impl Renderer {
         let mut encoder = self
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
-        self.encode_frame(&mut encoder, &view, &depth, mesh, material, settings);
         encoder.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
-                texture: &target,
+                texture,
                 mip_level: 0,
                 origin: wgpu::Origin3d::ZERO,
                 aspect: wgpu::TextureAspect::All,
@@ -579,7 +616,13 @@ impl Renderer {
         let mut pixels = Vec::with_capacity((w * h) as usize);
         for y in 0..h as usize {
             let line = &data[y * row as usize..y * row as usize + w as usize * 4];
-            pixels.extend(line.chunks_exact(4).map(|p| [p[0], p[1], p[2], p[3]]));
+            pixels.extend(line.chunks_exact(4).map(|p| {
+                if bgra {
+                    [p[2], p[1], p[0], p[3]]
+                } else {
+                    [p[0], p[1], p[2], p[3]]
+                }
+            }));
         }
         drop(data);
         buffer.unmap();

@@ -7,8 +7,9 @@
 //! direction in the tile frame picks, with hardware bilinear filtering, the displacement
 //! `Δ = d · normalize(δ)` from the packed VDIM texture ([`VdimTexture`], layout of
 //! [`btf_synth::packed::PackedVdim`]); `(s, t) = R(⌊xN⌋, ⌊yN⌋) + Δ` (+ sub-texel offset)
-//! addresses the normal and diffuse maps ([`FlatMaterial`]), shaded under a directional
-//! light by [`shading::shade`] and sRGB-encoded. `RenderSettings::vdim = false` gives plain
+//! addresses the normal, diffuse and specular maps ([`FlatMaterial`]; the Phong lobe per
+//! texel or uniform, [`Specular`]), shaded under a directional light by [`shading::shade`]
+//! and sRGB-encoded. `RenderSettings::vdim = false` gives plain
 //! normal mapping `(s, t) = (x, y)`.
 //!
 //! Architecture invariant: [`shading`] is the single source of truth of the formulas;
@@ -24,6 +25,9 @@
 //! discarded on both renderers.
 //!
 //! Architecture invariant: no codec dependency: the decoder's inputs are its own types.
+//!
+//! With the feature `window`, [`window::run`] opens the interactive viewer (winit + a wgpu
+//! surface, the same pipeline), which `experiments view` drives.
 //!
 //! ```no_run
 //! use btf_gpu::{FlatMaterial, Mesh, RenderSettings, Renderer, VdimFormat, VdimTexture};
@@ -51,6 +55,8 @@ pub mod shading;
 #[doc(hidden)]
 pub mod test_support;
 pub mod vdim_texture;
+#[cfg(feature = "window")]
+pub mod window;
 
 #[cfg(test)]
 mod tests;
@@ -59,8 +65,8 @@ pub use cpu::{CpuFrame, render_cpu};
 pub use error::{GpuError, Result};
 pub use gpu::{FpsStat, GpuMaterial, GpuMesh, Renderer, SHADER_SOURCE};
 pub use image::{ImageDiff, RgbaImage};
-pub use material::{FlatMaterial, Phong};
-pub use mesh::{Mesh, Vertex};
+pub use material::{FlatMaterial, Phong, Specular};
+pub use mesh::{FIGURE_MESHES, Mesh, Vertex};
 pub use set::{FrameStat, Job, SetMaterial, render_set};
 pub use settings::{Camera, FrameUniform, Light, MaterialParams, RenderSettings};
 pub use vdim_texture::{VdimFormat, VdimTexture, f16_displacement_error};

@@ -11,8 +11,44 @@ pub struct Phong {
     pub exponent: f32,
 }
 
+/// The specular part of a [`FlatMaterial`].
+///
+/// Decision: the GPU always reads the lobe from a specular texture (`Rgba16Float`, k_s in
+/// rgb, exponent in a; binding 6 of `shaders/flat_btf.wgsl`), bilinear and periodic like the
+/// other maps: M × M texels for [`Specular::PerTexel`], one texel for [`Specular::Uniform`].
+/// The CPU reference samples the same f16-rounded texels.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum Specular {
+    /// Lambertian only.
+    #[default]
+    None,
+    /// One normalized Phong lobe over the whole tile.
+    Uniform(Phong),
+    /// One lobe per Flat-BTF texel (M × M, row-major like the other maps): what the
+    /// `normal-diffuse` codec stores (per-texel grey k_s, one exponent per stream).
+    PerTexel(Vec<Phong>),
+}
+
+impl Specular {
+    /// Whether there is a lobe at all.
+    pub fn is_some(&self) -> bool {
+        !matches!(self, Specular::None)
+    }
+
+    /// The specular texture: its side (1 or M) and its texels `[ks_r, ks_g, ks_b, e]`.
+    pub fn texels(&self, m: usize) -> (usize, Vec<[f32; 4]>) {
+        let t = |p: &Phong| [p.ks[0], p.ks[1], p.ks[2], p.exponent];
+        match self {
+            Specular::None => (1, vec![[0.0; 4]]),
+            Specular::Uniform(p) => (1, vec![t(p)]),
+            Specular::PerTexel(v) => (m, v.iter().map(t).collect()),
+        }
+    }
+}
+
 /// A Flat-BTF compressed to a normal map and a diffuse albedo map in parameter space
-/// (M × M texels, row-major, row 0 at t ≈ 0, periodic in s and t).
+/// (M × M texels, row-major, row 0 at t ≈ 0, periodic in s and t), with an optional
+/// specular lobe (uniform or per texel).
 #[derive(Debug, Clone, PartialEq)]
 pub struct FlatMaterial {
     /// M, texels per side.
@@ -21,8 +57,8 @@ pub struct FlatMaterial {
     pub normals: Vec<[f32; 3]>,
     /// Diffuse albedo (linear RGB) per texel.
     pub diffuse: Vec<[f32; 3]>,
-    /// Optional normalized Phong specular lobe, uniform over the tile.
-    pub specular: Option<Phong>,
+    /// The specular lobe: none, uniform over the tile, or one per texel.
+    pub specular: Specular,
 }
 
 impl FlatMaterial {
@@ -52,13 +88,27 @@ impl FlatMaterial {
                 });
             }
         }
-        if let Some(p) = self.specular
-            && (p.ks.iter().any(|c| !c.is_finite() || *c < 0.0)
-                || !(0.0..=10000.0).contains(&p.exponent))
-        {
+        let lobes: &[Phong] = match &self.specular {
+            Specular::None => &[],
+            Specular::Uniform(p) => std::slice::from_ref(p),
+            Specular::PerTexel(v) => {
+                if v.len() != m * m {
+                    return Err(GpuError::Length {
+                        what: "specular",
+                        found: v.len(),
+                        expected: m * m,
+                    });
+                }
+                v
+            }
+        };
+        if let Some((index, p)) = lobes.iter().enumerate().find(|(_, p)| {
+            p.ks.iter().any(|c| !c.is_finite() || *c < 0.0)
+                || !(0.0..=10000.0).contains(&p.exponent)
+        }) {
             return Err(param(
                 "phong lobe",
-                format!("ks {:?}, exponent {}", p.ks, p.exponent),
+                format!("texel {index}: ks {:?}, exponent {}", p.ks, p.exponent),
                 "ks finite >= 0 and exponent in 0..=10000",
             ));
         }
@@ -94,7 +144,7 @@ impl FlatMaterial {
             resolution: m,
             normals,
             diffuse,
-            specular: None,
+            specular: Specular::None,
         }
     }
 }

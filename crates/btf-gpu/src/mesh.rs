@@ -32,7 +32,20 @@ pub struct Mesh {
     pub indices: Vec<u32>,
 }
 
+/// Names of the meshes of the report's figures, in the order of [`Mesh::figures`].
+pub const FIGURE_MESHES: [&str; 3] = ["sphere", "vase", "bottle"];
+
 impl Mesh {
+    /// The meshes of the report's Figures 8 and 12 at the resolution the `gpu` experiment and
+    /// the viewer use: a unit sphere, a vase and a bottle ([`FIGURE_MESHES`]).
+    pub fn figures() -> [Mesh; 3] {
+        [
+            Mesh::sphere(1.0, 128, 64),
+            Mesh::vase(128, 64),
+            Mesh::bottle(128, 64),
+        ]
+    }
+
     /// A UV sphere of the given radius centred at the origin: `segments` around z,
     /// `rings` from the south pole (v = 0) to the north pole (v = 1).
     pub fn sphere(radius: f32, segments: usize, rings: usize) -> Self {

@@ -3,7 +3,7 @@
 use glam::{Mat4, Vec3, Vec4};
 
 use crate::error::{Result, param};
-use crate::material::{FlatMaterial, Phong};
+use crate::material::FlatMaterial;
 use crate::vdim_texture::VdimTexture;
 
 /// An orbit camera looking at the origin, z up.
@@ -208,8 +208,8 @@ pub struct FrameUniform {
     pub eye: [f32; 4],
     /// Unit vector towards the light (xyz), intensity (w).
     pub light: [f32; 4],
-    /// Phong ks (rgb) and exponent (w).
-    pub specular: [f32; 4],
+    /// Reserved (zero): the Phong lobe is read from the specular texture (binding 6).
+    pub reserved: [f32; 4],
     /// repeat (xy), uv offset (zw).
     pub tile: [f32; 4],
     /// N, θmax (rad), α_u, β_u.
@@ -223,8 +223,8 @@ pub struct FrameUniform {
 /// What the uniform block needs from a material and its VDIM.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MaterialParams {
-    /// The Phong lobe, if any.
-    pub specular: Option<Phong>,
+    /// Whether the material has a Phong lobe (its texture is sampled per fragment).
+    pub specular: bool,
     /// N of the VDIM.
     pub vdim_resolution: usize,
     /// θmax of the packed VDIM (rad).
@@ -237,7 +237,7 @@ impl MaterialParams {
     /// The parameters of `material` and `vdim`.
     pub fn of(material: &FlatMaterial, vdim: &VdimTexture) -> Self {
         Self {
-            specular: material.specular,
+            specular: material.specular.is_some(),
             vdim_resolution: vdim.packed.resolution,
             theta_max: vdim.packed.theta_max,
             alpha_beta: vdim.packed.alpha_beta(),
@@ -254,15 +254,11 @@ impl FrameUniform {
         let eye = settings.camera.eye();
         let l = settings.light.direction();
         let [au, bu, av, bv] = material.alpha_beta.map(|x| x as f32);
-        let (spec, on) = match material.specular {
-            Some(p) => ([p.ks[0], p.ks[1], p.ks[2], p.exponent], 1),
-            None => ([0.0; 4], 0),
-        };
         Self {
             view_proj: vp.to_cols_array_2d(),
             eye: [eye.x, eye.y, eye.z, 1.0],
             light: [l.x, l.y, l.z, settings.light.intensity],
-            specular: spec,
+            reserved: [0.0; 4],
             tile: [
                 settings.repeat[0],
                 settings.repeat[1],
@@ -278,7 +274,7 @@ impl FrameUniform {
             vdim_b: [av, bv, 0.0, 0.0],
             flags: [
                 settings.vdim as u32,
-                on,
+                material.specular as u32,
                 settings.subtexel as u32,
                 encode_srgb as u32,
             ],

@@ -4,7 +4,7 @@ use btf_core::Direction;
 
 use crate::cpu::render_cpu;
 use crate::error::GpuError;
-use crate::material::{FlatMaterial, Phong};
+use crate::material::{FlatMaterial, Phong, Specular};
 use crate::mesh::{Mesh, cross, dot};
 use crate::settings::{Camera, Light, RenderSettings};
 use crate::shading::{VdimParams, indirection, shade, srgb8, tile_frame, to_tile, view_angles};
@@ -201,7 +201,7 @@ fn cpu_lambert_sphere_centre_pixel() {
         resolution: m,
         normals: vec![[0.0, 0.0, 1.0]; m * m],
         diffuse: vec![[0.5, 0.25, 0.125]; m * m],
-        specular: None,
+        specular: Specular::None,
     };
     let vdim = VdimTexture::analytic_plane(4, 2, 4, 80.0, 0.0, VdimFormat::Rgba16Float).unwrap();
     let settings = RenderSettings {

@@ -5,8 +5,8 @@
 use std::path::PathBuf;
 
 use btf_gpu::{
-    Camera, FlatMaterial, Light, Mesh, RenderSettings, RgbaImage, VdimFormat, VdimTexture,
-    render_cpu,
+    Camera, FlatMaterial, Light, Mesh, Phong, RenderSettings, RgbaImage, Specular, VdimFormat,
+    VdimTexture, render_cpu,
 };
 
 /// The renderer of a test, or `return` from the test where it is skipped.
@@ -87,6 +87,86 @@ fn golden_gpu_matches_cpu_reference() {
             save_failure("golden", &gpu, &cpu)
         );
     }
+}
+
+/// Per-texel Phong lobes (k_s and exponent varying over the tile): the GPU samples the
+/// specular texture as the CPU reference does, and the lobes show (the image differs from
+/// the same material with one lobe of the mean k_s, and from no lobe).
+#[test]
+fn per_texel_specular_matches_cpu_reference_and_shows() {
+    let r = renderer!();
+    let mut mat = material();
+    let m = mat.resolution;
+    let lobes: Vec<Phong> = (0..m * m)
+        .map(|k| {
+            let (i, j) = (k % m, k / m);
+            // stripes of shiny and matte texels, exponent growing along t
+            let ks = if (i / 8) % 2 == 0 { 0.6 } else { 0.0 };
+            Phong {
+                ks: [ks, ks * 0.9, ks * 0.8],
+                exponent: 10.0 + 60.0 * j as f32 / m as f32,
+            }
+        })
+        .collect();
+    let mean_ks = lobes.iter().map(|p| p.ks[0]).sum::<f32>() / lobes.len() as f32;
+    mat.specular = Specular::PerTexel(lobes);
+    let vdim = VdimTexture::analytic_plane(64, 8, 16, 80.0, 0.05, VdimFormat::Rgba16Float).unwrap();
+    let mesh = Mesh::sphere(1.0, 96, 48);
+    // the light near the eye, so highlights cover the sphere's centre
+    let s = RenderSettings {
+        light: Light::at(70.0, 25.0),
+        ..golden_settings(256)
+    };
+    let gmesh = r.upload_mesh(&mesh);
+    let gpu = r
+        .render(&gmesh, &r.upload_material(&mat, &vdim).unwrap(), &s)
+        .unwrap();
+    let cpu = render_cpu(&mesh, &mat, &vdim, &s).unwrap().image;
+    let d = gpu.compare(&cpu).unwrap();
+    println!("per-texel specular: GPU vs CPU {d:?}");
+    if !(d.compared > 20_000
+        && d.mean < 1.0
+        && d.p99 < 5.0
+        && d.coverage_mismatch < d.compared / 100)
+    {
+        panic!(
+            "per-texel specular: GPU vs CPU {d:?}; images: {}",
+            save_failure("specular", &gpu, &cpu)
+        );
+    }
+    let mut uniform = mat.clone();
+    uniform.specular = Specular::Uniform(Phong {
+        ks: [mean_ks; 3],
+        exponent: 40.0,
+    });
+    let gpu_u = r
+        .render(&gmesh, &r.upload_material(&uniform, &vdim).unwrap(), &s)
+        .unwrap();
+    let cpu_u = render_cpu(&mesh, &uniform, &vdim, &s).unwrap().image;
+    let du = gpu_u.compare(&cpu_u).unwrap();
+    assert!(du.mean < 1.0 && du.p99 < 5.0, "uniform lobe: {du:?}");
+    let mut none = mat.clone();
+    none.specular = Specular::None;
+    let gpu_n = r
+        .render(&gmesh, &r.upload_material(&none, &vdim).unwrap(), &s)
+        .unwrap();
+    let vs_uniform = gpu.compare(&gpu_u).unwrap();
+    let vs_none = gpu.compare(&gpu_n).unwrap();
+    println!("per-texel vs uniform {vs_uniform:?}, vs none {vs_none:?}");
+    assert!(vs_uniform.mean > 1.0, "{vs_uniform:?}");
+    assert!(vs_none.mean > 1.0, "{vs_none:?}");
+    // a wrong-length map is a named error
+    let mut bad = mat.clone();
+    bad.specular = Specular::PerTexel(vec![Phong {
+        ks: [0.1; 3],
+        exponent: 10.0,
+    }]);
+    assert!(
+        r.upload_material(&bad, &vdim)
+            .unwrap_err()
+            .to_string()
+            .contains("specular")
+    );
 }
 
 #[test]

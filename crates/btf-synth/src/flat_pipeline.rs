@@ -431,12 +431,8 @@ impl FlatDecoder {
     /// view `values` through the VDIM (periodic bilinear lookups).
     pub fn reconstruct(&self, v: usize, values: &[Rgb]) -> Result<Vec<Rgb>> {
         self.check_view(v, values)?;
-        let mm = self.m * self.m;
-        let mut out = Vec::with_capacity(values.len() / mm * self.n * self.n);
-        for slice in values.chunks_exact(mm) {
-            out.extend(reconstruct_view(slice, self.m, &self.coords[v], self.n)?);
-        }
-        Ok(out)
+        // All lights at once: the lookups' taps are computed once per view, lights in parallel.
+        reconstruct_view(values, self.m, &self.coords[v], self.n)
     }
 
     /// [`FlatDecoder::refill`] then [`FlatDecoder::reconstruct`].

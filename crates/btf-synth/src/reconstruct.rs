@@ -9,27 +9,53 @@ use crate::error::{Result, SynthError};
 /// Bilinear sample of an M x M periodic image (row-major, texel (c, r) centred at
 /// ((c + 0.5) / M, (r + 0.5) / M)) at unwrapped (s, t); wraps across the seam.
 pub fn sample_periodic(image: &[Rgb], m: usize, s: f64, t: f64) -> Rgb {
-    let x = s * m as f64 - 0.5;
-    let y = t * m as f64 - 0.5;
-    // libm-free floor (the baseline x86-64 target has no SSE4.1 `roundsd`).
-    let (x0, y0) = (
-        crate::parallel::fast_floor(x),
-        crate::parallel::fast_floor(y),
-    );
-    let (fx, fy) = ((x - x0) as f32, (y - y0) as f32);
-    let mi = m as i64;
-    let xi = (x0 as i64).rem_euclid(mi) as usize;
-    let yi = (y0 as i64).rem_euclid(mi) as usize;
-    let x1 = (xi + 1) % m;
-    let y1 = (yi + 1) % m;
-    let p = |c: usize, r: usize| image[r * m + c];
-    let (a, b, c, d) = (p(xi, yi), p(x1, yi), p(xi, y1), p(x1, y1));
-    let mut out = [0.0f32; 3];
-    for k in 0..3 {
-        out[k] =
-            (a[k] * (1.0 - fx) + b[k] * fx) * (1.0 - fy) + (c[k] * (1.0 - fx) + d[k] * fx) * fy;
+    Tap::new(m, s, t).sample(image)
+}
+
+/// The four texels and weights of one periodic bilinear lookup, computed once per VDIM entry
+/// and applied to every light of a view (the lookups differ only in the image).
+#[derive(Debug, Clone, Copy)]
+struct Tap {
+    /// Row-major indices of the texels (x0, y0), (x1, y0), (x0, y1), (x1, y1).
+    at: [u32; 4],
+    fx: f32,
+    fy: f32,
+}
+
+impl Tap {
+    fn new(m: usize, s: f64, t: f64) -> Tap {
+        let x = s * m as f64 - 0.5;
+        let y = t * m as f64 - 0.5;
+        // libm-free floor (the baseline x86-64 target has no SSE4.1 `roundsd`).
+        let (x0, y0) = (
+            crate::parallel::fast_floor(x),
+            crate::parallel::fast_floor(y),
+        );
+        let (fx, fy) = ((x - x0) as f32, (y - y0) as f32);
+        let mi = m as i64;
+        let xi = (x0 as i64).rem_euclid(mi) as usize;
+        let yi = (y0 as i64).rem_euclid(mi) as usize;
+        let x1 = (xi + 1) % m;
+        let y1 = (yi + 1) % m;
+        let at = |c: usize, r: usize| (r * m + c) as u32;
+        Tap {
+            at: [at(xi, yi), at(x1, yi), at(xi, y1), at(x1, y1)],
+            fx,
+            fy,
+        }
     }
-    out
+
+    #[inline]
+    fn sample(&self, image: &[Rgb]) -> Rgb {
+        let [a, b, c, d] = self.at.map(|i| image[i as usize]);
+        let (fx, fy) = (self.fx, self.fy);
+        let mut out = [0.0f32; 3];
+        for k in 0..3 {
+            out[k] =
+                (a[k] * (1.0 - fx) + b[k] * fx) * (1.0 - fy) + (c[k] * (1.0 - fx) + d[k] * fx) * fy;
+        }
+        out
+    }
 }
 
 /// Reconstructs the `lights * N * N` BTF block of one view from its `lights * M * M` (filled)
@@ -60,12 +86,21 @@ pub fn reconstruct_view(flat: &[Rgb], m: usize, vdim: &[[f64; 2]], n: usize) -> 
             value: [c[0], c[1], 0.0],
         });
     }
+    // M² ≤ 2³² texels: checked so the taps' u32 indices cannot wrap.
+    if u32::try_from(m * m).is_err() {
+        return Err(SynthError::Length {
+            what: "Flat-BTF slice texels (at most 2^32)",
+            found: m * m,
+            expected: u32::MAX as usize,
+        });
+    }
+    let taps: Vec<Tap> = vdim.par_iter().map(|c| Tap::new(m, c[0], c[1])).collect();
     let lights = flat.len() / (m * m);
     let mut out = vec![[0.0f32; 3]; lights * n * n];
     out.par_chunks_mut(n * n).enumerate().for_each(|(l, img)| {
         let src = &flat[l * m * m..(l + 1) * m * m];
-        for (k, o) in img.iter_mut().enumerate() {
-            *o = sample_periodic(src, m, vdim[k][0], vdim[k][1]);
+        for (o, tap) in img.iter_mut().zip(&taps) {
+            *o = tap.sample(src);
         }
     });
     Ok(out)

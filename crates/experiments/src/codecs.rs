@@ -12,7 +12,8 @@ pub fn registry() -> Registry {
         .register::<codec_abrdf_image::AbrdfImage>()
         .register::<codec_normal_diffuse::NormalDiffuse>()
         .register::<codec_lpca::Lpca>()
-        .register::<codec_tucker::Tucker>();
+        .register::<codec_tucker::Tucker>()
+        .register::<codec_dfmf::Dfmf>();
     r
 }
 
@@ -25,6 +26,7 @@ mod tests {
             r.names(),
             [
                 "abrdf-image",
+                "dfmf",
                 "lafortune",
                 "lpca",
                 "normal-diffuse",

@@ -19,12 +19,15 @@
 //! stages); the error is printed on one line with the thing, the value and what was expected.
 
 pub mod codecs;
+mod convert;
 mod export;
 mod inspect;
 mod preview;
 pub mod runner;
 mod staging;
 mod tile;
+#[cfg(feature = "gpu")]
+pub mod view;
 
 use btf_codec::Registry;
 use clap::{Parser, Subcommand};
@@ -48,6 +51,9 @@ enum Command {
     Inspect(inspect::InspectArgs),
     /// Writes the reference, Flat-BTF, mask, VDIM and reconstruction of one (view, light) pair.
     Export(export::ExportArgs),
+    /// Converts a model (built-in, mesh:PATH) or a measured BTF to a UBO2014 .btf (DFMF, FMF)
+    /// or a UTIA EXR folder.
+    Convert(convert::ConvertArgs),
     /// Runs an experiment file (a bare name is looked up in experiments/).
     Run(runner::RunArgs),
     /// Rewrites the Markdown report and the figures of a finished run from its CSV (no recomputation).
@@ -58,6 +64,12 @@ enum Command {
     Merge(runner::MergeArgs),
     /// Lists the done, running and pending jobs of a (sharded) run's job store.
     Status(runner::StatusArgs),
+    /// Opens the interactive viewer of the GPU decoder on a model (fitted) or a stored fit.
+    #[cfg(feature = "gpu")]
+    View(view::ViewArgs),
+    /// Fits a model as the viewer does and stores it for `view --stream FILE`.
+    #[cfg(feature = "gpu")]
+    Fit(view::FitArgs),
 }
 
 /// The `experiments` command line with the codecs of `registry`, reading the process's
@@ -83,11 +95,16 @@ pub fn main_with_args(args: impl IntoIterator<Item = OsString>, registry: Regist
     let result = match cli.command {
         Command::Inspect(args) => inspect::run(&args),
         Command::Export(args) => export::run(&args),
+        Command::Convert(args) => convert::run(&args),
         Command::Run(args) => runner::run(&args, &registry),
         Command::Report(args) => runner::report(&args, &registry),
         Command::Plan(args) => runner::plan(&args, &registry),
         Command::Merge(args) => runner::merge(&args, &registry),
         Command::Status(args) => runner::status(&args, &registry),
+        #[cfg(feature = "gpu")]
+        Command::View(args) => view::run_view(&args),
+        #[cfg(feature = "gpu")]
+        Command::Fit(args) => view::run_fit(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

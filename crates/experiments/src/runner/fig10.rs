@@ -198,7 +198,13 @@ impl Experiment for Fig10 {
                         .collect(),
                 })
                 .collect();
-            let (canvas, ymax) = line_plot(&series, (0.0, 90.0), 10.0);
+            let y_title = if metric == 2 {
+                "mean VDIM error (texels)"
+            } else {
+                "largest VDIM error (texels)"
+            };
+            let titles = ("view polar angle θ (degrees)", y_title);
+            let (canvas, ymax) = line_plot(&series, (0.0, 90.0), 10.0, titles);
             canvas.save(&figures.join(format!("{model}{suffix}.png")))?;
             rows.push(row(
                 "",

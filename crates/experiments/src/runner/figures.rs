@@ -1,6 +1,7 @@
 //! Small picture helpers shared by the report figures: an 8-bit RGB canvas, image panels of
 //! linear values, parameter coordinates, displacements and log-scale scalar maps, panels side
-//! by side, and a tiny line plot with numeric tick labels (3 × 5 pixel digits).
+//! by side, and a line plot with tick labels and axis titles, all text in the embedded
+//! TrueType font (DejaVu Sans through plotters' ab_glyph rasterizer).
 //!
 //! Every image is written row 0 first (DESIGN §3), sRGB-encoded 8-bit.
 
@@ -80,29 +81,50 @@ impl Canvas {
         }
     }
 
-    /// Draws `text` (digits, letters as capitals, `. - = _ / : ( ) +`, space) with 3 × 5 glyphs magnified `scale` times,
-    /// top-left at (x, y). Other characters are left blank.
+    /// Draws `text` in the embedded TrueType font (DejaVu Sans, anti-aliased), capitals
+    /// `5 · scale` pixels high, the top-left of the capitals at (x, y).
     pub fn text(&mut self, x: i64, y: i64, text: &str, scale: i64, c: [u8; 3]) {
-        for (k, ch) in text.chars().enumerate() {
-            let Some(rows) = glyph(ch) else { continue };
-            let gx = x + k as i64 * 4 * scale;
-            for (r, bits) in rows.iter().enumerate() {
-                for col in 0..3 {
-                    if bits & (0b100 >> col) != 0 {
-                        for dy in 0..scale {
-                            for dx in 0..scale {
-                                self.set(gx + col * scale + dx, y + r as i64 * scale + dy, c);
-                            }
-                        }
-                    }
-                }
+        self.text_with(x, y, text, scale, c, false);
+    }
+
+    /// [`Canvas::text`] turned a quarter left (reading upwards, for a y-axis title): the
+    /// text's top-left corner at (x, y + width) before the turn, so it spans x .. x + 7·scale
+    /// and y .. y + [`Canvas::text_width`].
+    pub fn text_up(&mut self, x: i64, y: i64, text: &str, scale: i64, c: [u8; 3]) {
+        self.text_with(x, y, text, scale, c, true);
+    }
+
+    fn text_with(&mut self, x: i64, y: i64, text: &str, scale: i64, c: [u8; 3], up: bool) {
+        let Some(font) = font(scale) else { return };
+        let width = Canvas::text_width(text, scale);
+        let mut blend = |px: i64, py: i64, a: f32| {
+            if px < 0 || py < 0 || px as usize >= self.width || py as usize >= self.height {
+                return;
             }
-        }
+            let p = &mut self.pixels[py as usize * self.width + px as usize];
+            let a = a.clamp(0.0, 1.0);
+            for k in 0..3 {
+                p[k] = (f32::from(p[k]) * (1.0 - a) + f32::from(c[k]) * a).round() as u8;
+            }
+        };
+        // plotters puts the baseline at the origin's y + size / 2 = y + 4·scale; the capitals'
+        // bottom belongs at 5·scale, so the origin is (0, scale).
+        let _ = font.draw(text, (0, scale as i32), |gx, gy, a| {
+            let (gx, gy) = (i64::from(gx), i64::from(gy));
+            if up {
+                blend(x + gy, y + width - gx, a);
+            } else {
+                blend(x + gx, y + gy, a);
+            }
+            Ok::<(), ()>(())
+        });
     }
 
     /// Width in pixels of `text` drawn at `scale`.
     pub fn text_width(text: &str, scale: i64) -> i64 {
-        (text.chars().count() as i64 * 4 - 1).max(0) * scale
+        font(scale)
+            .and_then(|f| f.box_size(text).ok())
+            .map_or(0, |(w, _)| i64::from(w))
     }
 
     /// Writes the canvas as an 8-bit RGB PNG.
@@ -112,56 +134,27 @@ impl Canvas {
     }
 }
 
-/// 3 × 5 glyph rows (bit 2 = left column).
-fn glyph(c: char) -> Option<[u8; 5]> {
-    Some(match c {
-        '0' => [0b111, 0b101, 0b101, 0b101, 0b111],
-        '1' => [0b010, 0b110, 0b010, 0b010, 0b111],
-        '2' => [0b111, 0b001, 0b111, 0b100, 0b111],
-        '3' => [0b111, 0b001, 0b111, 0b001, 0b111],
-        '4' => [0b101, 0b101, 0b111, 0b001, 0b001],
-        '5' => [0b111, 0b100, 0b111, 0b001, 0b111],
-        '6' => [0b111, 0b100, 0b111, 0b101, 0b111],
-        '7' => [0b111, 0b001, 0b010, 0b010, 0b010],
-        '8' => [0b111, 0b101, 0b111, 0b101, 0b111],
-        '9' => [0b111, 0b101, 0b111, 0b001, 0b111],
-        '.' => [0b000, 0b000, 0b000, 0b000, 0b010],
-        '-' => [0b000, 0b000, 0b111, 0b000, 0b000],
-        ' ' => [0; 5],
-        'A' | 'a' => [0b010, 0b101, 0b111, 0b101, 0b101],
-        'B' | 'b' => [0b110, 0b101, 0b110, 0b101, 0b110],
-        'C' | 'c' => [0b011, 0b100, 0b100, 0b100, 0b011],
-        'D' | 'd' => [0b110, 0b101, 0b101, 0b101, 0b110],
-        'E' | 'e' => [0b111, 0b100, 0b110, 0b100, 0b111],
-        'F' | 'f' => [0b111, 0b100, 0b110, 0b100, 0b100],
-        'G' | 'g' => [0b011, 0b100, 0b101, 0b101, 0b011],
-        'H' | 'h' => [0b101, 0b101, 0b111, 0b101, 0b101],
-        'I' | 'i' => [0b111, 0b010, 0b010, 0b010, 0b111],
-        'J' | 'j' => [0b001, 0b001, 0b001, 0b101, 0b010],
-        'K' | 'k' => [0b101, 0b101, 0b110, 0b101, 0b101],
-        'L' | 'l' => [0b100, 0b100, 0b100, 0b100, 0b111],
-        'M' | 'm' => [0b101, 0b111, 0b111, 0b101, 0b101],
-        'N' | 'n' => [0b110, 0b101, 0b101, 0b101, 0b101],
-        'O' | 'o' => [0b010, 0b101, 0b101, 0b101, 0b010],
-        'P' | 'p' => [0b110, 0b101, 0b110, 0b100, 0b100],
-        'Q' | 'q' => [0b010, 0b101, 0b101, 0b110, 0b011],
-        'R' | 'r' => [0b110, 0b101, 0b110, 0b101, 0b101],
-        'S' | 's' => [0b011, 0b100, 0b010, 0b001, 0b110],
-        'T' | 't' => [0b111, 0b010, 0b010, 0b010, 0b010],
-        'U' | 'u' => [0b101, 0b101, 0b101, 0b101, 0b111],
-        'V' | 'v' => [0b101, 0b101, 0b101, 0b101, 0b010],
-        'W' | 'w' => [0b101, 0b101, 0b111, 0b111, 0b101],
-        'X' | 'x' => [0b101, 0b101, 0b010, 0b101, 0b101],
-        'Y' | 'y' => [0b101, 0b101, 0b010, 0b010, 0b010],
-        'Z' | 'z' => [0b111, 0b001, 0b010, 0b100, 0b111],
-        '=' => [0b000, 0b111, 0b000, 0b111, 0b000],
-        '_' => [0b000, 0b000, 0b000, 0b000, 0b111],
-        '/' => [0b001, 0b001, 0b010, 0b100, 0b100],
-        ':' => [0b000, 0b010, 0b000, 0b010, 0b000],
-        '(' => [0b010, 0b100, 0b100, 0b100, 0b010],
-        ')' => [0b010, 0b001, 0b001, 0b001, 0b010],
-        '+' => [0b000, 0b010, 0b111, 0b010, 0b000],
-        _ => return None,
+/// The family name the embedded font is registered under.
+const FONT_FAMILY: &str = "flatbtf-dejavu-sans";
+
+/// DejaVu Sans (Bitstream Vera licence, assets/DejaVuSans-LICENSE.txt), embedded so every
+/// figure looks the same on every machine.
+static FONT_BYTES: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
+
+/// The embedded font at the pixel size whose capitals are `5 · scale` high; None only if the
+/// embedded file were unreadable (a test checks it is not).
+fn font(scale: i64) -> Option<plotters::style::FontDesc<'static>> {
+    use plotters::style::{FontDesc, FontFamily, FontStyle, register_font};
+    static REGISTERED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    let ok = *REGISTERED
+        .get_or_init(|| register_font(FONT_FAMILY, FontStyle::Normal, FONT_BYTES).is_ok());
+    // DejaVu's capitals are 0.63 of ab_glyph's pixel scale (ascent + descent): 8 · scale.
+    ok.then(|| {
+        FontDesc::new(
+            FontFamily::Name(FONT_FAMILY),
+            8.0 * scale as f64,
+            FontStyle::Normal,
+        )
     })
 }
 
@@ -331,14 +324,20 @@ pub fn tick_label(v: f64) -> String {
 
 /// A line plot (white background, black axes, grey grid, numeric tick labels): x from
 /// `x_range.0` to `x_range.1` with ticks every `x_step`, y from 0 to a nice maximum above the
-/// largest value. Returns the canvas and the y maximum used.
-pub fn line_plot(series: &[Series], x_range: (f64, f64), x_step: f64) -> (Canvas, f64) {
+/// largest value, the axis titles (with units) below and left. Returns the canvas and the y
+/// maximum used.
+pub fn line_plot(
+    series: &[Series],
+    x_range: (f64, f64),
+    x_step: f64,
+    (x_title, y_title): (&str, &str),
+) -> (Canvas, f64) {
     const W: usize = 640;
     const H: usize = 400;
-    const LEFT: f64 = 60.0;
+    const LEFT: f64 = 84.0;
     const RIGHT: f64 = 20.0;
     const TOP: f64 = 20.0;
-    const BOTTOM: f64 = 40.0;
+    const BOTTOM: f64 = 56.0;
     let mut c = Canvas::new(W, H, [255; 3]);
     let ymax_data = series
         .iter()
@@ -375,6 +374,13 @@ pub fn line_plot(series: &[Series], x_range: (f64, f64), x_step: f64) -> (Canvas
     }
     c.line((px(x0), py(0.0)), (px(x1), py(0.0)), black, 2);
     c.line((px(x0), py(0.0)), (px(x0), py(ymax)), black, 2);
+    axis_titles(
+        &mut c,
+        (px(x0), px(x1)),
+        (py(ymax), py(0.0)),
+        x_title,
+        y_title,
+    );
     for s in series {
         let pts: Vec<(f64, f64)> = s
             .points
@@ -392,9 +398,60 @@ pub fn line_plot(series: &[Series], x_range: (f64, f64), x_step: f64) -> (Canvas
     (c, ymax)
 }
 
+/// The x title centred under the plot area `x` (left, right) and the y title reading upwards,
+/// centred beside the area `y` (top, bottom), both at scale 2 in black.
+pub fn axis_titles(c: &mut Canvas, x: (f64, f64), y: (f64, f64), x_title: &str, y_title: &str) {
+    let w = Canvas::text_width(x_title, 2);
+    c.text(
+        ((x.0 + x.1) / 2.0) as i64 - w / 2,
+        y.1 as i64 + 30,
+        x_title,
+        2,
+        [0; 3],
+    );
+    let h = Canvas::text_width(y_title, 2);
+    c.text_up(
+        x.0 as i64 - 78,
+        ((y.0 + y.1) / 2.0) as i64 - h / 2,
+        y_title,
+        2,
+        [0; 3],
+    );
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_embedded_font_draws_mixed_case_text_across_and_upwards() {
+        let (w_cap, w_small) = (Canvas::text_width("ABC", 2), Canvas::text_width("abc", 2));
+        // DejaVu Sans at capitals 10 px: "ABC" about 31 px wide, lower case narrower.
+        assert!((24..=40).contains(&w_cap), "width of ABC: {w_cap}");
+        assert!(w_small > 0 && w_small < w_cap, "abc {w_small}, ABC {w_cap}");
+        let ink = |c: &Canvas| -> Vec<(usize, usize)> {
+            (0..c.pixels.len())
+                .filter(|&i| c.pixels[i][0] < 128)
+                .map(|i| (i % c.width, i / c.width))
+                .collect()
+        };
+        let mut c = Canvas::new(80, 80, [255; 3]);
+        c.text(10, 20, "ΔE76 x", 2, [0; 3]);
+        let across = ink(&c);
+        let (ys, xs): (Vec<usize>, Vec<usize>) = across.iter().map(|&(x, y)| (y, x)).unzip();
+        // Capitals from y = 20 to 30 (descender-free text), starting at x ≈ 10.
+        assert!(*ys.iter().min().unwrap() >= 19 && *ys.iter().max().unwrap() <= 31);
+        assert!((9..=12).contains(xs.iter().min().unwrap()));
+        let mut c = Canvas::new(80, 80, [255; 3]);
+        c.text_up(10, 5, "ΔE76 x", 2, [0; 3]);
+        let up = ink(&c);
+        let span = |v: Vec<usize>| v.iter().max().unwrap() - v.iter().min().unwrap();
+        // Turned: the long side is vertical now.
+        assert!(
+            span(up.iter().map(|p| p.1).collect()) > 2 * span(up.iter().map(|p| p.0).collect())
+        );
+        assert_eq!(across.len(), up.len());
+    }
 
     #[test]
     fn nice_axis_and_labels() {
@@ -420,6 +477,7 @@ mod tests {
             }],
             (0.0, 90.0),
             10.0,
+            ("view θ (degrees)", "error (texels)"),
         );
         assert_eq!(ymax, 5.0);
         assert!(plot.pixels.contains(&[255, 0, 0]));

@@ -11,9 +11,15 @@
 //! Frames per second: every mesh with the VDIM on and off for the first model, the sphere
 //! with the VDIM on for the others (the rate hardly depends on the material).
 //!
-//! The GPU material has one Phong lobe per tile: the codec's per-texel k_s is averaged over
-//! the texels (recorded as `ks_mean`).
+//! The GPU material holds the codec's Phong lobe per texel (k_s per texel, the stream's
+//! exponent) in its specular texture, so the GPU renders what `normal-diffuse` stored
+//! (`ks_mean`, the mean k_s over the texels, is recorded for reference).
+//!
+//! [`fit`] is the whole per-model pipeline (reference setup → Flat-BTF → `normal-diffuse`
+//! fit → packed VDIM); `experiments view` and `experiments fit` call it too.
 
+#[cfg(feature = "gpu")]
+use super::model_spec::ModelSpec;
 use super::rows::Row;
 #[cfg(feature = "gpu")]
 use super::rows::Setting;
@@ -29,8 +35,8 @@ use btf_codec::{Codec, EncodeInput};
 use btf_core::Sampling;
 #[cfg(feature = "gpu")]
 use btf_gpu::{
-    Camera, FlatMaterial, Light, Mesh, Phong, RenderSettings, Renderer, VdimFormat, VdimTexture,
-    render_cpu,
+    Camera, FlatMaterial, Light, Mesh, Phong, RenderSettings, Renderer, Specular as GpuSpecular,
+    VdimFormat, VdimTexture, render_cpu,
 };
 #[cfg(feature = "gpu")]
 use btf_synth::flat_pipeline::FlatPipeline;
@@ -39,7 +45,7 @@ use btf_synth::packed::PackedVdim;
 #[cfg(feature = "gpu")]
 use btf_synth::vdim::{VdimEncoding, VdimParams};
 #[cfg(feature = "gpu")]
-use codec_normal_diffuse::{NormalDiffuse, NormalDiffuseParams, Specular};
+use codec_normal_diffuse::{NormalDiffuse, NormalDiffuseMaps, NormalDiffuseParams, Specular};
 #[cfg(feature = "gpu")]
 use indicatif::ProgressBar;
 use std::fmt::Write as _;
@@ -64,11 +70,10 @@ pub struct Gpu {
 pub const LIGHTS: [(f32, f32); 2] = [(40.0, 30.0), (65.0, 330.0)];
 
 #[cfg(feature = "gpu")]
-fn row(plan: &Plan, job: &Job, codec: &str, setting: Setting, metric: &str, value: f64) -> Row {
-    let model = job.model.to_string();
+fn row(plan: &Plan, model: &str, codec: &str, setting: Setting, metric: &str, value: f64) -> Row {
     Row::new(
         plan.kind(),
-        &model,
+        model,
         "fbtf-vdim",
         codec,
         setting,
@@ -77,16 +82,66 @@ fn row(plan: &Plan, job: &Job, codec: &str, setting: Setting, metric: &str, valu
     )
 }
 
-/// The Flat-BTF material and packed VDIM of a model.
+/// What [`fit`] gives for a model: the GPU material and VDIM, and what they were made of.
 #[cfg(feature = "gpu")]
-fn material(
+#[derive(Debug, Clone)]
+pub struct Fitted {
+    /// The decoder's material (the codec's maps, per-texel Phong lobes).
+    pub material: FlatMaterial,
+    /// The packed VDIM texture and R.
+    pub vdim: VdimTexture,
+    /// The `normal-diffuse` stream.
+    pub stream: Vec<u8>,
+    /// The packed VDIM (f32 texels, before any f16 rounding).
+    pub packed: PackedVdim,
+    /// R(i, j), unwrapped (s, t).
+    pub reference: Vec<[f64; 2]>,
+}
+
+/// The GPU material of decoded `normal-diffuse` maps: normals, albedo and, when the stream
+/// has a lobe, one grey Phong lobe per texel (k_s per texel, the stream's exponent).
+#[cfg(feature = "gpu")]
+pub fn flat_material(maps: &NormalDiffuseMaps) -> Result<FlatMaterial> {
+    if maps.rows != maps.cols {
+        anyhow::bail!(
+            "normal-diffuse maps of {}x{} texels (expected a square Flat-BTF)",
+            maps.rows,
+            maps.cols
+        );
+    }
+    let specular = match &maps.specular {
+        Some(sp) => GpuSpecular::PerTexel(
+            sp.ks
+                .iter()
+                .map(|&k| Phong {
+                    ks: [k; 3],
+                    exponent: sp.exponent,
+                })
+                .collect(),
+        ),
+        None => GpuSpecular::None,
+    };
+    Ok(FlatMaterial {
+        resolution: maps.rows,
+        normals: maps.normals.clone(),
+        diffuse: maps.albedo.clone(),
+        specular,
+    })
+}
+
+/// The whole per-model pipeline of the experiment: setup → Flat-BTF at the plan's views and
+/// lights → `normal-diffuse` fit (Phong, exponent 40) → VDIMs of `cfg.packed` → packed
+/// texture. Appends stage times, `bytes` and `ks_mean` rows to `rows`; progress on `bar`.
+#[cfg(feature = "gpu")]
+pub fn fit(
     cfg: &Gpu,
     plan: &Plan,
-    job: &Job,
+    model: &ModelSpec,
     rows: &mut Vec<Row>,
     bar: &ProgressBar,
-) -> Result<(FlatMaterial, VdimTexture)> {
-    let s = setup(plan, &job.model, rows)?;
+) -> Result<Fitted> {
+    let name = model.to_string();
+    let s = setup(plan, model, rows)?;
     let views = plan.views.directions();
     let lights = plan.lights.directions();
     let vparams = VdimParams {
@@ -95,9 +150,10 @@ fn material(
     };
     let pipeline = FlatPipeline::new(&s.scene, &s.gi, &s.param.uv, &lights, vparams)?;
     let mut push = |codec: &str, setting: Setting, metric: &str, value: f64| {
-        rows.push(row(plan, job, codec, setting, metric, value));
+        rows.push(row(plan, &name, codec, setting, metric, value));
     };
     bar.set_length(views.len() as u64);
+    bar.set_position(0);
     bar.set_message("Flat-BTF");
     let clock = Instant::now();
     let (values, mask) = pipeline.encode_flat(&views, |_, _, _| {
@@ -110,6 +166,7 @@ fn material(
         "seconds",
         clock.elapsed().as_secs_f64(),
     );
+    bar.set_message("normal-diffuse fit");
     let clock = Instant::now();
     let params = NormalDiffuseParams {
         specular: Specular::Phong,
@@ -132,23 +189,11 @@ fn material(
         "bytes",
         stream.len() as f64,
     );
-    let (ks, exponent) = match &maps.specular {
-        Some(sp) => (
-            sp.ks.iter().map(|&k| f64::from(k)).sum::<f64>() / sp.ks.len().max(1) as f64,
-            sp.exponent,
-        ),
-        None => (0.0, 1.0),
-    };
+    let ks = maps.specular.as_ref().map_or(0.0, |sp| {
+        sp.ks.iter().map(|&k| f64::from(k)).sum::<f64>() / sp.ks.len().max(1) as f64
+    });
     push("normal-diffuse", Setting::new(), "ks_mean", ks);
-    let mat = FlatMaterial {
-        resolution: pipeline.flat_resolution(),
-        normals: maps.normals.clone(),
-        diffuse: maps.albedo.clone(),
-        specular: (ks > 0.0).then_some(Phong {
-            ks: [ks as f32; 3],
-            exponent,
-        }),
-    };
+    let mat = flat_material(&maps)?;
 
     let clock = Instant::now();
     let Sampling::Grid {
@@ -178,11 +223,19 @@ fn material(
         "seconds",
         clock.elapsed().as_secs_f64(),
     );
-    Ok((mat, vdim))
+    Ok(Fitted {
+        material: mat,
+        vdim,
+        stream,
+        packed,
+        reference: enc.reference,
+    })
 }
 
+/// The figures' frame settings: `image_size` square, the default camera and tiling, `light`
+/// (θ, φ in degrees), the VDIM on or off.
 #[cfg(feature = "gpu")]
-fn settings(cfg: &Gpu, light: (f32, f32), vdim: bool) -> RenderSettings {
+pub fn settings(cfg: &Gpu, light: (f32, f32), vdim: bool) -> RenderSettings {
     RenderSettings {
         width: cfg.image_size as u32,
         height: cfg.image_size as u32,
@@ -205,21 +258,21 @@ impl Experiment for Gpu {
     fn run(&self, plan: &Plan, job: &Job, cx: &JobContext<'_>) -> Result<Vec<Row>> {
         let (figures, bar) = (cx.figures, cx.bar);
         let mut rows = Vec::new();
-        let (mat, vdim) = material(self, plan, job, &mut rows, bar)?;
+        let Fitted {
+            material: mat,
+            vdim,
+            ..
+        } = fit(self, plan, &job.model, &mut rows, bar)?;
+        let model = job.model.to_string();
         let mut push = |codec: &str, setting: Setting, metric: &str, value: f64| {
-            rows.push(row(plan, job, codec, setting, metric, value));
+            rows.push(row(plan, &model, codec, setting, metric, value));
         };
         let renderer = Renderer::new()
             .context("no GPU adapter (on CPU-only machines install mesa-vulkan-drivers)")?;
         let info = renderer.adapter_info();
         let adapter = format!("{} ({:?})", info.name.replace(',', " "), info.backend);
         let gm = renderer.upload_material(&mat, &vdim)?;
-        let model = job.model.to_string();
-        let meshes = [
-            Mesh::sphere(1.0, 128, 64),
-            Mesh::vase(128, 64),
-            Mesh::bottle(128, 64),
-        ];
+        let meshes = Mesh::figures();
         bar.set_length(meshes.len() as u64);
         bar.set_position(0);
         bar.set_message("render");
@@ -297,8 +350,8 @@ impl Experiment for Gpu {
         let _ = writeln!(
             md,
             "# GPU decoder: normal + diffuse Flat-BTF through the packed VDIM\n\n\
-             Flat-BTF {m} × {m} fitted by `normal-diffuse` (Phong exponent 40, per-texel k_s averaged \
-             for the GPU), VDIM {n} × {n} packed at `{}`, images {s} × {s}, {} frames per measurement. \
+             Flat-BTF {m} × {m} fitted by `normal-diffuse` (Phong exponent 40, k_s per texel on the \
+             GPU too), VDIM {n} × {n} packed at `{}`, images {s} × {s}, {} frames per measurement. \
              Figures: `{}/MODEL-MESH-lightK.png` (VDIM on) and `-novdim` (plain normal mapping).\n\n\
              | model | mesh | VDIM | fps | setting |\n| --- | --- | --- | ---: | --- |",
             self.packed,

@@ -10,6 +10,7 @@ mod figures;
 pub mod gpu;
 pub mod jobs;
 pub mod model_spec;
+mod pareto;
 pub mod rd;
 mod rd_inputs;
 pub mod rows;

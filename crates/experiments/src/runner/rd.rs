@@ -541,11 +541,26 @@ impl Experiment for Rd {
                 .collect();
             plot(&dir.join(format!("{m}.png")), &mine)?;
         }
+        // The speed/accuracy plots: one colour per codec, the same in every model's plot.
+        let pts = super::pareto::points(rows);
+        let mut names: Vec<&str> = pts.iter().map(|p| p.codec.as_str()).collect();
+        names.sort_unstable();
+        names.dedup();
+        let colors = |c: &str| color(names.iter().position(|n| *n == c).unwrap_or(0));
+        std::fs::create_dir_all(dir.join("pareto"))?;
+        let mut models: Vec<&str> = pts.iter().map(|p| p.model.as_str()).collect();
+        models.dedup();
+        for m in models {
+            let mine: Vec<&super::pareto::Point> = pts.iter().filter(|p| p.model == m).collect();
+            super::pareto::plot(&dir.join("pareto").join(format!("{m}.png")), &mine, &colors)?;
+        }
         Ok(())
     }
 
     fn report(&self, plan: &Plan, rows: &[Row]) -> String {
-        report(plan, rows)
+        let views = plan.views.len();
+        let raw = (views * plan.lights.len() * plan.resolution * plan.resolution * 3) as f64;
+        report(plan, rows) + &super::pareto::markdown(&super::pareto::points(rows), raw, views)
     }
 }
 
@@ -613,12 +628,12 @@ fn color(i: usize) -> [u8; 3] {
 /// de_mean against bytes (log axis), one colour per codec; Flat-BTF solid with filled dots,
 /// BTF dashed with hollow squares.
 fn plot(path: &Path, curves: &Curves) -> Result<()> {
-    const W: usize = 860;
-    const H: usize = 460;
-    const LEFT: f64 = 60.0;
-    const RIGHT: f64 = 260.0;
-    const TOP: f64 = 20.0;
-    const BOTTOM: f64 = 40.0;
+    const W: usize = 900;
+    const H: usize = 480;
+    const LEFT: f64 = 84.0;
+    const RIGHT: f64 = 276.0;
+    const TOP: f64 = 28.0;
+    const BOTTOM: f64 = 56.0;
     let pts: Vec<&(f64, f64, String)> = curves.values().flatten().collect();
     let mut c = Canvas::new(W, H, [255; 3]);
     if pts.is_empty() {
@@ -669,12 +684,12 @@ fn plot(path: &Path, curves: &Curves) -> Result<()> {
     }
     c.line((LEFT, py(0.0)), (W as f64 - RIGHT, py(0.0)), black, 2);
     c.line((LEFT, py(0.0)), (LEFT, py(ymax)), black, 2);
-    c.text(
-        LEFT as i64 + 8,
-        4,
-        "mean dE76 against bytes (log)",
-        2,
-        black,
+    super::figures::axis_titles(
+        &mut c,
+        (LEFT, W as f64 - RIGHT),
+        (py(ymax), py(0.0)),
+        "stream size (bytes, log scale)",
+        "mean ΔE76 (CIELAB)",
     );
     let mut codecs: Vec<&String> = curves.keys().map(|k| &k.1).collect();
     codecs.dedup();
@@ -802,7 +817,8 @@ fn report(plan: &Plan, rows: &[Row]) -> String {
         "# Rate–distortion: codecs on BTF vs Flat-BTF + VDIM input\n\n\
          {} × {} texels (Flat-BTF {} × {}), {} views × {} lights. Error: CIELAB ΔE76 against the \
          reference BTF after decoding (and, for `fbtf-vdim`, reconstruction through the stored \
-         VDIM). `bytes` of `fbtf-vdim` include the parallax side information (`side_bytes`:          the mode in the CSV's `parallax=` setting). Plots: `{}/MODEL.png` (de_mean \
+         VDIM). `bytes` of `fbtf-vdim` include the parallax side information (`side_bytes`; \
+         the mode in the CSV's `parallax=` setting). Plots: `{}/MODEL.png` (de_mean \
          against bytes, log axis; solid = Flat-BTF + VDIM, dashed = BTF).\n",
         plan.resolution,
         plan.resolution,

@@ -26,7 +26,6 @@ use btf_synth::flat_pipeline::FlatPipeline;
 use btf_synth::vdim::VdimParams;
 use glam::DVec3;
 use image::ImageEncoder;
-use image::codecs::jpeg::JpegEncoder;
 use image::codecs::png::{CompressionType, FilterType, PngEncoder};
 use std::path::Path;
 
@@ -136,15 +135,18 @@ fn encode_png(pixels: &[u8], w: u32, h: u32) -> Result<Vec<u8>> {
     Ok(out)
 }
 
+/// JPEG at quality 100, 4:4:4, with optimized Huffman tables: the `abrdf-image` codec's
+/// encoder (jpeg-encoder).
 fn encode_jpeg(pixels: &[u8], w: u32, h: u32) -> Result<Vec<u8>> {
-    let mut out = Vec::new();
-    JpegEncoder::new_with_quality(&mut out, 100).write_image(
+    use codec_abrdf_image::{Chroma, Huffman};
+    Ok(codec_abrdf_image::encode_jpeg(
         pixels,
         w,
         h,
-        image::ExtendedColorType::Rgb8,
-    )?;
-    Ok(out)
+        100,
+        Chroma::Full,
+        Huffman::Optimized,
+    )?)
 }
 
 /// The figure of one model (report Figures 13–14): BTF and Flat-BTF ABRDFs of both texels,
@@ -326,7 +328,7 @@ impl Experiment for Table3 {
             "# Table 3: ABRDF image sizes ({} views × {} lights, {}×{} texels)\n\n\
              Bytes of the ABRDF images (rows = views, columns = lights, 8-bit sRGB) of texel 1 (same \
              meso-geometry point) and texel 2 (same image texel), Flat-BTF < BTF where the \
-             representation helps. PNG at maximum compression, JPEG at quality 100. Report values \
+             representation helps. PNG at maximum compression, JPEG at quality 100 (jpeg-encoder, 4:4:4, optimized Huffman tables). Report values \
              (kB, fbtf < btf) beside ours.\n\n\
              `fbtf` holds the push-pull filled values at the views where the Flat-BTF texel is \
              undefined (what the Flat-BTF stores); `fbtf-viewfill` replaces them, light by light, by \
