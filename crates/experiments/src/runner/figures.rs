@@ -398,6 +398,104 @@ pub fn line_plot(
     (c, ymax)
 }
 
+/// Where a plot's area sits on its canvas: the canvas size and the margins around the area.
+#[derive(Debug, Clone, Copy)]
+pub struct Frame {
+    /// Canvas width in pixels.
+    pub width: usize,
+    /// Canvas height in pixels.
+    pub height: usize,
+    /// Margins in pixels.
+    pub left: f64,
+    /// Right margin (legend room).
+    pub right: f64,
+    /// Top margin.
+    pub top: f64,
+    /// Bottom margin.
+    pub bottom: f64,
+}
+
+/// The mapping of a (stream bytes, mean ΔE) plot: log10 bytes over whole decades, ΔE from 0 to
+/// a nice maximum.
+#[derive(Debug, Clone, Copy)]
+pub struct BytesAxes {
+    frame: Frame,
+    lo: f64,
+    hi: f64,
+    /// The top of the ΔE axis.
+    pub ymax: f64,
+}
+
+impl BytesAxes {
+    /// Pixel x of `bytes`.
+    pub fn x(&self, bytes: f64) -> f64 {
+        let f = &self.frame;
+        f.left
+            + (bytes.log10() - self.lo) / (self.hi - self.lo) * (f.width as f64 - f.left - f.right)
+    }
+
+    /// Pixel y of ΔE `y` (clamped to the axis).
+    pub fn y(&self, y: f64) -> f64 {
+        let f = &self.frame;
+        f.height as f64
+            - f.bottom
+            - y.min(self.ymax) / self.ymax * (f.height as f64 - f.top - f.bottom)
+    }
+}
+
+/// Draws the grid, tick labels (decades `1eN`, ΔE steps), axes and titles of a (bytes, mean
+/// ΔE76) plot over `points` (bytes, ΔE; not empty) and returns its mapping.
+pub fn bytes_axes(c: &mut Canvas, frame: Frame, points: &[(f64, f64)]) -> BytesAxes {
+    let lo = points
+        .iter()
+        .map(|p| p.0)
+        .fold(f64::INFINITY, f64::min)
+        .log10()
+        .floor();
+    let hi = points
+        .iter()
+        .map(|p| p.0)
+        .fold(0.0, f64::max)
+        .log10()
+        .ceil()
+        .max(lo + 1.0);
+    let (ymax, ystep) = nice_max(points.iter().map(|p| p.1).fold(0.0, f64::max));
+    let a = BytesAxes {
+        frame,
+        lo,
+        hi,
+        ymax,
+    };
+    let (grey, black) = ([220; 3], [0; 3]);
+    let (left, right) = (frame.left, frame.width as f64 - frame.right);
+    let mut y = 0.0;
+    while y <= ymax * (1.0 + 1e-9) {
+        c.line((left, a.y(y)), (right, a.y(y)), grey, 1);
+        let label = tick_label(y);
+        let w = Canvas::text_width(&label, 2);
+        c.text(left as i64 - 8 - w, a.y(y) as i64 - 5, &label, 2, black);
+        y += ystep;
+    }
+    for e in lo as i64..=hi as i64 {
+        let x = a.x(10f64.powi(e as i32));
+        c.line((x, a.y(0.0)), (x, a.y(ymax)), grey, 1);
+        let label = format!("1e{e}");
+        let w = Canvas::text_width(&label, 2);
+        let below = (frame.height as f64 - frame.bottom) as i64 + 8;
+        c.text(x as i64 - w / 2, below, &label, 2, black);
+    }
+    c.line((left, a.y(0.0)), (right, a.y(0.0)), black, 2);
+    c.line((left, a.y(0.0)), (left, a.y(ymax)), black, 2);
+    axis_titles(
+        c,
+        (left, right),
+        (a.y(ymax), a.y(0.0)),
+        "stream size (bytes, log scale)",
+        "mean ΔE76 (CIELAB)",
+    );
+    a
+}
+
 /// The x title centred under the plot area `x` (left, right) and the y title reading upwards,
 /// centred beside the area `y` (top, bottom), both at scale 2 in black.
 pub fn axis_titles(c: &mut Canvas, x: (f64, f64), y: (f64, f64), x_title: &str, y_title: &str) {

@@ -3,7 +3,7 @@
 //! the Pareto front (no other point both smaller and more accurate) joined by a black line;
 //! and the front as a Markdown table with the compression ratio and the times.
 
-use super::figures::{Canvas, axis_titles, nice_max, tick_label};
+use super::figures::{Canvas, Frame, bytes_axes};
 use super::rows::Row;
 use anyhow::Result;
 use std::collections::BTreeMap;
@@ -91,63 +91,22 @@ fn radius(seconds: f64) -> f64 {
 
 /// Writes the plot of one model's points to `path`; `colors` gives each codec's colour.
 pub fn plot(path: &Path, pts: &[&Point], colors: &dyn Fn(&str) -> [u8; 3]) -> Result<()> {
-    const W: usize = 900;
-    const H: usize = 480;
-    const LEFT: f64 = 84.0;
-    const RIGHT: f64 = 250.0;
-    const TOP: f64 = 20.0;
-    const BOTTOM: f64 = 56.0;
-    let mut c = Canvas::new(W, H, [255; 3]);
+    let frame = Frame {
+        width: 900,
+        height: 480,
+        left: 84.0,
+        right: 250.0,
+        top: 20.0,
+        bottom: 56.0,
+    };
+    let mut c = Canvas::new(frame.width, frame.height, [255; 3]);
     if pts.is_empty() {
         return c.save(path);
     }
-    let lo = pts
-        .iter()
-        .map(|p| p.bytes)
-        .fold(f64::INFINITY, f64::min)
-        .log10()
-        .floor();
-    let hi = pts
-        .iter()
-        .map(|p| p.bytes)
-        .fold(0.0, f64::max)
-        .log10()
-        .ceil()
-        .max(lo + 1.0);
-    let (ymax, ystep) = nice_max(pts.iter().map(|p| p.de_mean).fold(0.0, f64::max));
-    let px = |b: f64| LEFT + (b.log10() - lo) / (hi - lo) * (W as f64 - LEFT - RIGHT);
-    let py = |y: f64| H as f64 - BOTTOM - y.min(ymax) / ymax * (H as f64 - TOP - BOTTOM);
+    let xy: Vec<(f64, f64)> = pts.iter().map(|p| (p.bytes, p.de_mean)).collect();
+    let axes = bytes_axes(&mut c, frame, &xy);
+    let (px, py) = (|b: f64| axes.x(b), |y: f64| axes.y(y));
     let (grey, black) = ([220; 3], [0; 3]);
-    let mut y = 0.0;
-    while y <= ymax * (1.0 + 1e-9) {
-        c.line((LEFT, py(y)), (W as f64 - RIGHT, py(y)), grey, 1);
-        let label = tick_label(y);
-        let w = Canvas::text_width(&label, 2);
-        c.text(LEFT as i64 - 8 - w, py(y) as i64 - 5, &label, 2, black);
-        y += ystep;
-    }
-    for e in lo as i64..=hi as i64 {
-        let x = px(10f64.powi(e as i32));
-        c.line((x, py(0.0)), (x, py(ymax)), grey, 1);
-        let label = format!("1e{e}");
-        let w = Canvas::text_width(&label, 2);
-        c.text(
-            x as i64 - w / 2,
-            H as i64 - BOTTOM as i64 + 8,
-            &label,
-            2,
-            black,
-        );
-    }
-    c.line((LEFT, py(0.0)), (W as f64 - RIGHT, py(0.0)), black, 2);
-    c.line((LEFT, py(0.0)), (LEFT, py(ymax)), black, 2);
-    axis_titles(
-        &mut c,
-        (LEFT, W as f64 - RIGHT),
-        (py(ymax), py(0.0)),
-        "stream size (bytes, log scale)",
-        "mean ΔE76 (CIELAB)",
-    );
     // Largest markers first, so small (fast) points stay visible on top.
     let mut order: Vec<&&Point> = pts.iter().collect();
     order.sort_by(|a, b| (b.encode_s + b.decode_s).total_cmp(&(a.encode_s + a.decode_s)));
@@ -168,8 +127,8 @@ pub fn plot(path: &Path, pts: &[&Point], colors: &dyn Fn(&str) -> [u8; 3]) -> Re
         );
     }
     // Legend: codecs, inputs, marker sizes.
-    let lx = W as i64 - RIGHT as i64 + 16;
-    let mut ly = TOP as i64;
+    let lx = frame.width as i64 - frame.right as i64 + 16;
+    let mut ly = frame.top as i64;
     let mut codecs: Vec<&str> = pts.iter().map(|p| p.codec.as_str()).collect();
     codecs.sort_unstable();
     codecs.dedup();

@@ -628,72 +628,25 @@ fn color(i: usize) -> [u8; 3] {
 /// de_mean against bytes (log axis), one colour per codec; Flat-BTF solid with filled dots,
 /// BTF dashed with hollow squares.
 fn plot(path: &Path, curves: &Curves) -> Result<()> {
-    const W: usize = 900;
-    const H: usize = 480;
-    const LEFT: f64 = 84.0;
-    const RIGHT: f64 = 276.0;
-    const TOP: f64 = 28.0;
-    const BOTTOM: f64 = 56.0;
-    let pts: Vec<&(f64, f64, String)> = curves.values().flatten().collect();
-    let mut c = Canvas::new(W, H, [255; 3]);
+    let frame = super::figures::Frame {
+        width: 900,
+        height: 480,
+        left: 84.0,
+        right: 276.0,
+        top: 28.0,
+        bottom: 56.0,
+    };
+    let pts: Vec<(f64, f64)> = curves.values().flatten().map(|p| (p.0, p.1)).collect();
+    let mut c = Canvas::new(frame.width, frame.height, [255; 3]);
     if pts.is_empty() {
         return c.save(path);
     }
-    let lo = pts
-        .iter()
-        .map(|p| p.0)
-        .fold(f64::INFINITY, f64::min)
-        .log10()
-        .floor();
-    let hi = pts
-        .iter()
-        .map(|p| p.0)
-        .fold(0.0, f64::max)
-        .log10()
-        .ceil()
-        .max(lo + 1.0);
-    let ymax_data = pts.iter().map(|p| p.1).fold(0.0, f64::max);
-    let (ymax, ystep) = super::figures::nice_max(ymax_data);
-    let px = |b: f64| LEFT + (b.log10() - lo) / (hi - lo) * (W as f64 - LEFT - RIGHT);
-    let py = |y: f64| H as f64 - BOTTOM - y.min(ymax) / ymax * (H as f64 - TOP - BOTTOM);
-    let (grey, black) = ([220; 3], [0; 3]);
-    let mut y = 0.0;
-    while y <= ymax * (1.0 + 1e-9) {
-        c.line((LEFT, py(y)), (W as f64 - RIGHT, py(y)), grey, 1);
-        let label = super::figures::tick_label(y);
-        c.text(
-            LEFT as i64 - 8 - Canvas::text_width(&label, 2),
-            py(y) as i64 - 5,
-            &label,
-            2,
-            black,
-        );
-        y += ystep;
-    }
-    for e in lo as i64..=hi as i64 {
-        let x = px(10f64.powi(e as i32));
-        c.line((x, py(0.0)), (x, py(ymax)), grey, 1);
-        let label = format!("1e{e}");
-        c.text(
-            x as i64 - Canvas::text_width(&label, 2) / 2,
-            H as i64 - BOTTOM as i64 + 8,
-            &label,
-            2,
-            black,
-        );
-    }
-    c.line((LEFT, py(0.0)), (W as f64 - RIGHT, py(0.0)), black, 2);
-    c.line((LEFT, py(0.0)), (LEFT, py(ymax)), black, 2);
-    super::figures::axis_titles(
-        &mut c,
-        (LEFT, W as f64 - RIGHT),
-        (py(ymax), py(0.0)),
-        "stream size (bytes, log scale)",
-        "mean ΔE76 (CIELAB)",
-    );
+    let axes = super::figures::bytes_axes(&mut c, frame, &pts);
+    let (px, py) = (|b: f64| axes.x(b), |y: f64| axes.y(y));
+    let black = [0u8; 3];
     let mut codecs: Vec<&String> = curves.keys().map(|k| &k.1).collect();
     codecs.dedup();
-    let mut legend_y = TOP as i64;
+    let mut legend_y = frame.top as i64;
     for ((_, codec, rep), pts) in curves {
         let color = color(codecs.iter().position(|c| *c == codec).unwrap_or(0));
         let flat = rep == "fbtf-vdim";
@@ -712,7 +665,7 @@ fn plot(path: &Path, curves: &Curves) -> Result<()> {
                 square(&mut c, q, color);
             }
         }
-        let lx = W as i64 - RIGHT as i64 + 12;
+        let lx = frame.width as i64 - frame.right as i64 + 12;
         if flat {
             c.line(
                 (lx as f64, legend_y as f64 + 4.0),
