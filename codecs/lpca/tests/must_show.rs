@@ -2,6 +2,7 @@
 //! as many clusters as texels is lossless within the precision; rank-deficient, all-black and
 //! masked inputs; determinism on any thread count; parameter errors.
 
+use btf_codec::conformance::assert_rank_k_exact;
 use btf_codec::{Codec, EncodeInput, compare, fixtures};
 use btf_core::BtfShape;
 use codec_lpca::{Lpca, LpcaParams, MaskMode, Precision};
@@ -19,24 +20,9 @@ fn params(clusters: usize, components: usize, precision: Precision, mask: MaskMo
 #[test]
 fn one_cluster_is_an_exact_pca_of_rank_k_on_a_rank_k_input() {
     let shape = BtfShape::new(4, 5, 8, 7).unwrap(); // 56 texels, 60 values per ABRDF
-    for k in [1, 3, 6] {
-        let f = fixtures::rank_k(shape, k, 42);
-        let c = Lpca::new(params(1, k, Precision::F32, MaskMode::Weighted)).unwrap();
-        let e = f.error_of(&c).unwrap();
-        println!("rank {k}, 1 cluster, k = {k}: max_abs {:.3e}", e.max_abs);
-        assert!(e.max_abs < 1e-5, "rank {k}: max_abs {}", e.max_abs);
-        if k > 1 {
-            // One component fewer cannot be exact: the test is not trivially passed.
-            let c = Lpca::new(params(1, k - 1, Precision::F32, MaskMode::Weighted)).unwrap();
-            let e = f.error_of(&c).unwrap();
-            assert!(
-                e.max_abs > 1e-3,
-                "rank {k} with {} components: {}",
-                k - 1,
-                e.max_abs
-            );
-        }
-    }
+    assert_rank_k_exact(shape, &[1, 3, 6], 1e-5, |k| {
+        Lpca::new(params(1, k, Precision::F32, MaskMode::Weighted)).unwrap()
+    });
 }
 
 #[test]

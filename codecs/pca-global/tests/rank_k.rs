@@ -2,7 +2,6 @@
 //! randomized error against the exact truncated SVD; seeds; masks.
 
 use btf_codec::{Codec, EncodeInput, compare, fixtures};
-use btf_core::rng::SplitMix64;
 use btf_core::{Btf, BtfShape};
 use codec_pca_global::fit::{FitSettings, fit_profiled};
 use codec_pca_global::{PcaGlobal, PcaGlobalParams};
@@ -39,18 +38,7 @@ fn rank_k_fixture_is_reproduced_with_k_components() {
 /// Smooth fixture plus Gaussian noise: a full-rank matrix with a decaying spectrum.
 fn noisy(shape: BtfShape, sigma: f32) -> btf_codec::fixtures::Fixture {
     let mut f = fixtures::smooth(shape);
-    let mut rng = SplitMix64::new(3);
-    for v in 0..shape.views {
-        for l in 0..shape.lights {
-            for r in 0..shape.rows {
-                for c in 0..shape.cols {
-                    let x = f.values.get(v, l, r, c);
-                    f.values
-                        .set(v, l, r, c, x.map(|x| x + sigma * rng.normal() as f32));
-                }
-            }
-        }
-    }
+    f.add_noise(sigma, 3);
     f
 }
 

@@ -1,6 +1,7 @@
 //! Must-show: a rank-k fixture is reproduced within 1e-5 by k components in f32; components
 //! beyond the rank stay finite; the mask modes behave as documented.
 
+use btf_codec::conformance::assert_rank_k_exact;
 use btf_codec::{Codec, CodecError, EncodeInput, compare, fixtures};
 use btf_core::BtfShape;
 use codec_pca_view::linalg::LinalgError;
@@ -17,24 +18,9 @@ fn params(k: usize, precision: Precision, mask: MaskMode) -> PcaViewParams {
 #[test]
 fn rank_k_fixture_is_reproduced_with_k_components() {
     let shape = BtfShape::new(3, 5, 8, 7).unwrap();
-    for k in [1, 3, 6] {
-        let f = fixtures::rank_k(shape, k, 42);
-        let c = PcaView::new(params(k, Precision::F32, MaskMode::Weighted)).unwrap();
-        let e = f.error_of(&c).unwrap();
-        println!("rank {k}: max_abs {:.3e}", e.max_abs);
-        assert!(e.max_abs < 1e-5, "rank {k}: max_abs {}", e.max_abs);
-        // One component fewer cannot be exact.
-        if k > 1 {
-            let c = PcaView::new(params(k - 1, Precision::F32, MaskMode::Weighted)).unwrap();
-            let e = f.error_of(&c).unwrap();
-            assert!(
-                e.max_abs > 1e-3,
-                "rank {k} with {} components: {}",
-                k - 1,
-                e.max_abs
-            );
-        }
-    }
+    assert_rank_k_exact(shape, &[1, 3, 6], 1e-5, |k| {
+        PcaView::new(params(k, Precision::F32, MaskMode::Weighted)).unwrap()
+    });
 }
 
 #[test]

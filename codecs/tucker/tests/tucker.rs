@@ -311,18 +311,7 @@ fn streams_do_not_depend_on_the_thread_count() {
 fn hooi_is_never_worse_than_the_hosvd() {
     let shape = BtfShape::new(6, 8, 12, 12).unwrap();
     let mut f = fixtures::smooth(shape);
-    let mut rng = SplitMix64::new(11);
-    for v in 0..shape.views {
-        for l in 0..shape.lights {
-            for r in 0..shape.rows {
-                for c in 0..shape.cols {
-                    let x = f.values.get(v, l, r, c);
-                    f.values
-                        .set(v, l, r, c, x.map(|x| x + 0.05 * rng.normal() as f32));
-                }
-            }
-        }
-    }
+    f.add_noise(0.05, 11);
     let input = f.input().unwrap();
     let mut last = f64::INFINITY;
     for it in [0, 1, 4] {

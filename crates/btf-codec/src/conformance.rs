@@ -506,6 +506,38 @@ pub fn fuzz_payload<C: Codec>(data: &[u8]) -> bool {
     }
 }
 
+/// Asserts the must-show of the PCA family on `shape`: for every k of `ranks`, `codec(k)`
+/// reproduces `fixtures::rank_k(shape, k, 42)` within `tol` (largest absolute error) and
+/// `codec(k − 1)` cannot (error above 1e-3), so the check is not passed trivially.
+pub fn assert_rank_k_exact<C: Codec>(
+    shape: BtfShape,
+    ranks: &[usize],
+    tol: f64,
+    codec: impl Fn(usize) -> C,
+) {
+    for &k in ranks {
+        let f = crate::fixtures::rank_k(shape, k, 42);
+        let e = f.error_of(&codec(k)).expect("rank-k round trip");
+        println!("[{}] rank {k}: max_abs {:.3e}", C::NAME, e.max_abs);
+        assert!(
+            e.max_abs < tol,
+            "[{}] rank {k}: max_abs {}",
+            C::NAME,
+            e.max_abs
+        );
+        if k > 1 {
+            let e = f.error_of(&codec(k - 1)).expect("rank-k round trip");
+            assert!(
+                e.max_abs > 1e-3,
+                "[{}] rank {k} with {} components: {}",
+                C::NAME,
+                k - 1,
+                e.max_abs
+            );
+        }
+    }
+}
+
 /// The small shape [`fuzz_payload`] reads from a payload's first byte: two bits per dimension,
 /// each 1..=4 (views, lights, rows, cols from the low bits up).
 pub fn fuzz_shape(dims: u8) -> BtfShape {

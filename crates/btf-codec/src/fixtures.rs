@@ -44,6 +44,25 @@ impl Fixture {
         }
     }
 
+    /// Adds Gaussian noise of standard deviation `sigma` to every value (SplitMix64 `seed`,
+    /// values in the DESIGN §3 order, channels in order): a full-rank fixture with the
+    /// decaying spectrum of the original.
+    pub fn add_noise(&mut self, sigma: f32, seed: u64) {
+        let s = self.values.shape();
+        let mut rng = SplitMix64::new(seed);
+        for v in 0..s.views {
+            for l in 0..s.lights {
+                for r in 0..s.rows {
+                    for c in 0..s.cols {
+                        let x = self.values.get(v, l, r, c);
+                        let y = x.map(|x| x + sigma * rng.normal() as f32);
+                        self.values.set(v, l, r, c, y);
+                    }
+                }
+            }
+        }
+    }
+
     /// Encodes the fixture with `codec`, decodes the stream and returns the error over the
     /// defined values.
     pub fn error_of<C: Codec>(&self, codec: &C) -> crate::Result<ErrorStats> {
