@@ -185,9 +185,7 @@ fn render_synthetic(args: &ConvertArgs) -> Result<Source> {
     let mut btf = Btf::zeros_f16(BtfShape::new(views.len(), lights.len(), n, n)?)?;
     for (vi, &v) in views.iter().enumerate() {
         let r = reference_view(&scene, v, &lights, &params)?;
-        for (l, slice) in r.values.chunks_exact(n * n).enumerate() {
-            btf.set_slice(vi, l, &btf_core::Image::from_data(n, n, slice.to_vec())?)?;
-        }
+        crate::runner::rd::set_view(&mut btf, vi, &r.values, n)?;
         eprint!("\r  rendering {}: view {}/{}", spec, vi + 1, views.len());
     }
     eprintln!();

@@ -90,7 +90,8 @@ fn view_rgb(b: &Btf, v: usize) -> Vec<Rgb> {
         .collect()
 }
 
-fn set_view(b: &mut Btf, v: usize, values: &[Rgb], size: usize) -> Result<()> {
+/// Stores view `v` (`lights · size²` values, light-major) into `b`, slice by slice.
+pub(crate) fn set_view(b: &mut Btf, v: usize, values: &[Rgb], size: usize) -> Result<()> {
     for l in 0..b.shape().lights {
         let img = Image::from_data(
             size,
@@ -568,33 +569,12 @@ impl Experiment for Rd {
 type Curves = BTreeMap<(String, String, String), Vec<(f64, f64, String)>>;
 
 fn curves_of(rows: &[Row]) -> Curves {
-    let mut by: BTreeMap<(String, String, String, String), (f64, f64)> = BTreeMap::new();
-    for r in rows
-        .iter()
-        .filter(|r| !r.codec.is_empty() && r.codec != "none")
-    {
-        let e = by
-            .entry((
-                r.model.clone(),
-                r.codec.clone(),
-                r.representation.clone(),
-                r.setting.to_string(),
-            ))
-            .or_insert((f64::NAN, f64::NAN));
-        match r.metric.as_str() {
-            "bytes" => e.0 = r.value,
-            "de_mean" => e.1 = r.value,
-            _ => {}
-        }
-    }
     let mut curves: Curves = BTreeMap::new();
-    for ((model, codec, rep, setting), (b, e)) in by {
-        if b.is_finite() && e.is_finite() {
-            curves
-                .entry((model, codec, rep))
-                .or_default()
-                .push((b, e, setting));
-        }
+    for p in super::pareto::points(rows) {
+        curves
+            .entry((p.model, p.codec, p.input))
+            .or_default()
+            .push((p.bytes, p.de_mean, p.setting));
     }
     for c in curves.values_mut() {
         c.sort_by(|a, b| a.0.total_cmp(&b.0));
