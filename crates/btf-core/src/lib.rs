@@ -12,6 +12,8 @@
 //!   [`FlatBtf`].
 //! - [`color`]: sRGB transfer, linear RGB → XYZ → CIELAB (with the libm-free cube roots
 //!   [`cbrt_fast`] / [`cbrtf_fast`]), ΔE76 and ΔE2000.
+//! - [`ssim`]: [`ssim()`] (Wang et al. 2004, 11 × 11 Gaussian window) on display values
+//!   ([`display_srgb`]).
 //! - [`stats`]: [`RunningStats`] (Welford, mergeable).
 //! - [`fill`]: the [`Filler`] trait (with the in-place [`Filler::fill_slice`]) and
 //!   [`PushPull`] hole filling (one reused per-thread pyramid buffer, no allocation per level).
@@ -68,6 +70,7 @@ pub mod fill;
 pub mod io;
 pub mod rng;
 pub mod sampling;
+pub mod ssim;
 pub mod stats;
 pub mod tensor;
 
@@ -81,6 +84,7 @@ pub use io::{
     write_png_rgb8, write_png_srgb,
 };
 pub use sampling::{Direction, Interpolation, Ring, Sampling, SamplingError};
+pub use ssim::{SsimError, display_srgb, ssim};
 pub use stats::RunningStats;
 pub use tensor::{
     Btf, BtfShape, FlatBtf, Image, ImageMask, Mask, Rgb, ShapeError, Storage, f16_to_f32,

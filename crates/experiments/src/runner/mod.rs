@@ -17,6 +17,7 @@ pub mod rows;
 pub mod schema;
 mod setup;
 pub mod shard;
+pub mod slice_metrics;
 mod sweep;
 pub mod table1;
 pub mod table2;

@@ -18,12 +18,17 @@
 //! `bytes` of every `fbtf-vdim` point is the codec stream plus `side_bytes`; `codec_bytes` the
 //! codec's part; the baseline `raw8_bytes` is views · lights · N² · 3 (8-bit RGB).
 //!
+//! Errors of every point and of the floor: `de_mean`, `de_max`, `de_var` (ΔE76) and `psnr`
+//! over every value; `de2000_mean`, `ssim` and `flip` on `image_slices` scored slices
+//! ([`slice_metrics`](super::slice_metrics), the metrics papers report).
+//!
 
 use super::figures::Canvas;
 use super::rd_inputs::{self, Data};
 use super::rows::{Row, Setting};
 use super::schema::{CodecSpec, Plan, Representation, Target};
 use super::setup::setup;
+use super::slice_metrics::{self, SlicePair, SliceScores};
 use super::{Experiment, Job, JobContext, JobPoint, base_cost};
 use anyhow::{Context, Result};
 use btf_codec::{DynCodec, EncodeInput, view_len};
@@ -56,6 +61,9 @@ pub struct Rd {
     /// `sampled` parallax: the sampling the VDIM is stored at (`vdim_views`, default: the
     /// experiment's views; otherwise the decoder interpolates it at them, report §3.4).
     pub vdim_views: Option<btf_core::Sampling>,
+    /// Slices scored with ΔE2000, SSIM and ꟻLIP per point (`image_slices`, default 64; 0:
+    /// none, the three metrics are NaN).
+    pub image_slices: usize,
 }
 
 fn as_name<S: serde::Serializer>(m: &ParallaxMode, s: S) -> Result<S::Ok, S::Error> {
@@ -81,6 +89,7 @@ struct Point {
     decode_s: f64,
     error: ViewError,
     mse: f64,
+    slices: SliceScores,
 }
 
 fn view_rgb(b: &Btf, v: usize) -> Vec<Rgb> {
@@ -194,19 +203,36 @@ fn row(
     )
 }
 
+/// What [`measure`] found for one decoded input.
+struct Measured {
+    /// Decoding (and, for Flat-BTF input, re-filling) every view.
+    decode_s: f64,
+    /// ΔE76 over every value.
+    error: ViewError,
+    /// Mean squared error over every value (linear RGB).
+    mse: f64,
+    /// ΔE2000, SSIM and ꟻLIP on the plan's scored slices.
+    slices: SliceScores,
+}
+
 /// Decodes `decode(v)` for every view, re-fills and reconstructs through the VDIM for
-/// Flat-BTF input (the decode side, timed with decoding), and compares with the reference.
+/// Flat-BTF input (the decode side, timed with decoding), and compares with the reference:
+/// ΔE76 and squared error over every value, streamed over views, and the image metrics on
+/// the slices `scored` (view-major; see [`slice_metrics`](super::slice_metrics)).
 fn measure(
     d: &Data,
     rep: Representation,
+    scored: &[(usize, usize)],
     mut decode: impl FnMut(usize, &mut [f32]) -> Result<()>,
-) -> Result<(f64, ViewError, f64)> {
+) -> Result<Measured> {
     let shape = match rep {
         Representation::Btf => d.btf.shape(),
         Representation::FbtfVdim => d.prepared.fbtf.shape(),
     };
     let mut buf = vec![0.0f32; view_len(shape)];
     let (mut decode_s, mut total, mut se, mut count) = (0.0, ViewError::empty(), 0.0f64, 0usize);
+    let texels = d.n * d.n;
+    let mut pairs = Vec::with_capacity(scored.len());
     for v in 0..d.views.len() {
         let clock = Instant::now();
         decode(v, &mut buf)?;
@@ -220,10 +246,26 @@ fn measure(
             Representation::FbtfVdim => d.prepared.decoder.reconstruct(v, &decoded)?,
         };
         total.merge(&compare_lab(d.view_lab(v), &recon, None)?);
-        se += squared_error(&d.btf.view_f32(v), recon.as_flattened());
+        let reference = d.btf.view_f32(v);
+        se += squared_error(&reference, recon.as_flattened());
         count += 3 * recon.len();
+        for &(_, l) in scored.iter().filter(|s| s.0 == v) {
+            let slice = l * texels..(l + 1) * texels;
+            pairs.push(SlicePair {
+                reference: reference[3 * slice.start..3 * slice.end]
+                    .as_chunks::<3>()
+                    .0
+                    .to_vec(),
+                recon: recon[slice].to_vec(),
+            });
+        }
     }
-    Ok((decode_s, total, se / count.max(1) as f64))
+    Ok(Measured {
+        decode_s,
+        error: total,
+        mse: se / count.max(1) as f64,
+        slices: slice_metrics::score(&pairs, d.n)?,
+    })
 }
 
 /// Σ (a − b)² over two equally long value slices, rayon-parallel, in f64.
@@ -240,7 +282,13 @@ fn squared_error(a: &[f32], b: &[f32]) -> f64 {
         .sum()
 }
 
-fn evaluate(d: &Data, codec: &dyn DynCodec, rep: Representation, seed: u64) -> Result<Point> {
+fn evaluate(
+    d: &Data,
+    codec: &dyn DynCodec,
+    rep: Representation,
+    seed: u64,
+    scored: &[(usize, usize)],
+) -> Result<Point> {
     let input = match rep {
         Representation::Btf => EncodeInput::new(&d.btf, &d.views, &d.lights)?,
         Representation::FbtfVdim => {
@@ -254,13 +302,14 @@ fn evaluate(d: &Data, codec: &dyn DynCodec, rep: Representation, seed: u64) -> R
     let clock = Instant::now();
     let decoded = codec.open(&stream)?;
     let open_s = clock.elapsed().as_secs_f64();
-    let (decode_s, error, mse) = measure(d, rep, |v, out| Ok(decoded.decode_view(v, out)?))?;
+    let m = measure(d, rep, scored, |v, out| Ok(decoded.decode_view(v, out)?))?;
     Ok(Point {
         codec_bytes: stream.len(),
         encode_s,
-        decode_s: open_s + decode_s,
-        error,
-        mse,
+        decode_s: open_s + m.decode_s,
+        error: m.error,
+        mse: m.mse,
+        slices: m.slices,
     })
 }
 
@@ -300,6 +349,11 @@ fn point_cost(spec: &CodecSpec, setting: &toml::Table) -> f64 {
 }
 
 impl Rd {
+    /// The slices every point of a model is scored on with the image metrics.
+    fn scored_slices(&self, d: &Data) -> Vec<(usize, usize)> {
+        slice_metrics::pick(d.views.len(), d.lights.len(), self.image_slices)
+    }
+
     /// The first job of a model: its inputs' rows, the side information and the floor.
     fn model_rows(&self, plan: &Plan, job: &Job, d: &Data) -> Result<Vec<Row>> {
         let mut rows = d.build_rows.clone();
@@ -326,19 +380,24 @@ impl Rd {
         }
         // The preconditioning alone: the uncompressed (f16) Flat-BTF through the stored VDIM.
         let fb = &d.prepared.fbtf;
-        let (_, floor, mse) = measure(d, Representation::FbtfVdim, |v, out| {
+        let scored = self.scored_slices(d);
+        let m = measure(d, Representation::FbtfVdim, &scored, |v, out| {
             let vals = view_rgb(fb, v);
             for (o, x) in out.chunks_exact_mut(3).zip(vals) {
                 o.copy_from_slice(&x);
             }
             Ok(())
         })?;
+        let floor = m.error;
         for (metric, value) in [
             ("de_mean", floor.de_mean),
             ("de_max", floor.de_max),
             ("de_var", floor.de_var),
-            ("psnr", psnr(mse)),
-        ] {
+            ("psnr", psnr(m.mse)),
+        ]
+        .into_iter()
+        .chain(m.slices.metrics())
+        {
             rows.push(row(
                 plan,
                 job,
@@ -364,6 +423,7 @@ impl Rd {
         let spec = &self.codecs[point.codec];
         let rep = point.representation;
         let base = &spec.settings[point.setting];
+        let scored = self.scored_slices(d);
         let run = |params: toml::Table| -> Result<(Setting, Point)> {
             let codec = cx
                 .registry
@@ -372,7 +432,7 @@ impl Rd {
             let key = Setting::of_params(&codec.params_toml());
             cx.bar
                 .set_message(format!("{} {} {key}", spec.name, rep.name()));
-            let p = evaluate(d, codec.as_ref(), rep, plan.seed)
+            let p = evaluate(d, codec.as_ref(), rep, plan.seed, &scored)
                 .with_context(|| format!("codec {} ({key}) on {}", spec.name, rep.name()))?;
             Ok((key, p))
         };
@@ -406,6 +466,7 @@ impl Rd {
             ("de_var", p.error.de_var),
             ("psnr", psnr(p.mse)),
         ];
+        metrics.extend(p.slices.metrics());
         if let Some((met, evaluations)) = search {
             metrics.push(("target_met", if met { 1.0 } else { 0.0 }));
             metrics.push(("evaluations", evaluations as f64));
@@ -783,7 +844,7 @@ fn report(plan: &Plan, rows: &[Row]) -> String {
     }
     let _ = writeln!(
         md,
-        "\n## Every point\n\n| model | codec | setting | input | bytes | ratio vs raw 8-bit | ΔE mean | ΔE max | PSNR dB | encode s | decode s |\n| --- | --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"
+        "\n## Every point\n\nΔE2000, SSIM and ꟻLIP are means over the scored slices (the file's `image_slices`, spread over views × lights), SSIM and ꟻLIP on the slices as a display shows them (clamped, sRGB).\n\n| model | codec | setting | input | bytes | ratio vs raw 8-bit | ΔE mean | ΔE max | PSNR dB | ΔE2000 | SSIM | ꟻLIP | encode s | decode s |\n| --- | --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"
     );
     for ((m, codec, rep), pts) in &curves {
         let raw8 = value(rows, m, "btf", "", "", "raw8_bytes").unwrap_or(f64::NAN);
@@ -791,10 +852,13 @@ fn report(plan: &Plan, rows: &[Row]) -> String {
             let g = |metric: &str| value(rows, m, rep, codec, setting, metric).unwrap_or(f64::NAN);
             let _ = writeln!(
                 md,
-                "| {m} | {codec} | {setting} | {rep} | {b:.0} | {:.1} | {e:.3} | {:.2} | {:.2} | {:.2} | {:.2} |",
+                "| {m} | {codec} | {setting} | {rep} | {b:.0} | {:.1} | {e:.3} | {:.2} | {:.2} | {:.3} | {:.4} | {:.4} | {:.2} | {:.2} |",
                 raw8 / b,
                 g("de_max"),
                 g("psnr"),
+                g("de2000_mean"),
+                g("ssim"),
+                g("flip"),
                 g("encode_seconds"),
                 g("decode_seconds")
             );
@@ -878,7 +942,21 @@ mod tests {
             let s32 = "components=32;mask=weighted;precision=f16";
             assert!(get(rep, "pca-view", s32, "bytes") > get(rep, "pca-view", s1, "bytes"));
             assert!(get(rep, "pca-view", s32, "de_mean") < get(rep, "pca-view", s1, "de_mean"));
+            // The literature's metrics move with ΔE76: less ΔE2000 and ꟻLIP, more SSIM.
+            let m = |s: &str, metric: &str| get(rep, "pca-view", s, metric);
+            assert!(m(s32, "de2000_mean") < m(s1, "de2000_mean"), "{rep}");
+            assert!(m(s32, "flip") < m(s1, "flip"), "{rep}");
+            assert!(
+                m(s32, "ssim") > m(s1, "ssim") && m(s32, "ssim") <= 1.0,
+                "{rep}"
+            );
+            // ΔE2000 compresses large differences: below ΔE76 for the coarse point.
+            assert!(m(s1, "de2000_mean") < m(s1, "de_mean"), "{rep}");
         }
+        // f16 raw storage: near-perfect on every image metric.
+        let raw = |metric: &str| get("btf", "raw", "precision=f16", metric);
+        assert!(raw("ssim") > 0.999 && raw("flip") < 0.01 && raw("de2000_mean") < 0.05);
+        assert!(get("fbtf-vdim", "none", "", "ssim") <= 1.0);
         assert!(out.join("rd").join("pulli.png").exists());
         let md = std::fs::read_to_string(out.join("rd.md")).unwrap();
         assert!(md.contains("at equal bytes") && md.contains("| pulli | pca-view |"));

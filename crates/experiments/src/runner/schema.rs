@@ -76,6 +76,7 @@ struct RawExperiment {
     vdim_bits: Option<Spanned<i64>>,
     parallax: Option<Spanned<String>>,
     vdim_views: Option<Spanned<String>>,
+    image_slices: Option<Spanned<i64>>,
     codecs: Option<Spanned<Vec<RawCodec>>>,
     frames: Option<Spanned<i64>>,
     image_size: Option<Spanned<i64>>,
@@ -210,8 +211,9 @@ impl ExperimentConfig {
 pub const KINDS: [&str; 6] = ["table1", "table2", "table3", "fig10", "rd", "gpu"];
 
 /// The kind-specific keys and the kinds that take them (every other key is common to all).
-const KIND_KEYS: [(&str, &[&str]); 13] = [
+const KIND_KEYS: [(&str, &[&str]); 14] = [
     ("parallax", &["rd"]),
+    ("image_slices", &["rd"]),
     ("vdim_views", &["rd"]),
     ("texel1", &["table3"]),
     ("texel2", &["table3"]),
@@ -269,7 +271,7 @@ pub const REFERENCE_SPP: usize = 3;
 
 /// Version of the fingerprint's canonical form; bump it when a change to the runner changes
 /// rows without changing any plan value, so that `--resume` never mixes old and new rows.
-const FINGERPRINT_VERSION: u32 = 4;
+const FINGERPRINT_VERSION: u32 = 5;
 
 impl Plan {
     /// The experiment kind's name (`table3`, `rd`, …): the CSV's `table` column.
@@ -501,6 +503,7 @@ fn present_kind_keys(raw: &RawExperiment) -> Vec<(&'static str, Range<usize>)> {
         at("vdim_bits", &raw.vdim_bits),
         at("parallax", &raw.parallax),
         at("vdim_views", &raw.vdim_views),
+        at("image_slices", &raw.image_slices),
         at("codecs", &raw.codecs),
         at("frames", &raw.frames),
         at("image_size", &raw.image_size),
@@ -854,12 +857,17 @@ fn rd_config(
         Some(v) => Some(ctx.sampling(v, "vdim_views")?),
         None => None,
     };
+    let image_slices = match &raw.image_slices {
+        Some(v) => ctx.int(v, "image_slices", 0..=1_000_000)?,
+        None => super::slice_metrics::DEFAULT_SLICES,
+    };
     Ok(Rd {
         vdim_spp,
         vdim,
         codecs,
         parallax,
         vdim_views,
+        image_slices,
     })
 }
 
