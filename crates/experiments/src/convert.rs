@@ -157,15 +157,8 @@ fn render_synthetic(args: &ConvertArgs) -> Result<Source> {
     if args.crop.is_some() {
         bail!("--crop applies to measured input only (got {})", args.input);
     }
-    if !(8..=1024).contains(&args.resolution) {
-        bail!(
-            "invalid --resolution {} (expected 8..=1024)",
-            args.resolution
-        );
-    }
-    if !(1..=16).contains(&args.spp) {
-        bail!("invalid --spp {} (expected 1..=16)", args.spp);
-    }
+    crate::check_flag("resolution", args.resolution, 8..=1024)?;
+    crate::check_flag("spp", args.spp, 1..=16)?;
     let spec = crate::runner::model_spec::ModelSpec::parse(&args.input, Path::new("."))
         .map_err(|e| anyhow::anyhow!("invalid input {:?}: {e}", args.input))?;
     let tile = spec.tile(&btf_meso::models::ModelParams {

@@ -49,19 +49,10 @@ pub struct ExportArgs {
 
 /// Runs `experiments export`.
 pub fn run(args: &ExportArgs) -> Result<()> {
-    if !(8..=4096).contains(&args.resolution) {
-        bail!(
-            "invalid --resolution {} (expected 8..=4096)",
-            args.resolution
-        );
-    }
-    if !(1..=16).contains(&args.spp) {
-        bail!("invalid --spp {} (expected 1..=16)", args.spp);
-    }
+    crate::check_flag("resolution", args.resolution, 8..=4096)?;
+    crate::check_flag("spp", args.spp, 1..=16)?;
     let albedo_resolution = args.albedo_resolution.unwrap_or(4 * args.resolution);
-    if !(8..=8192).contains(&albedo_resolution) {
-        bail!("invalid --albedo-resolution {albedo_resolution} (expected 8..=8192)");
-    }
+    crate::check_flag("albedo-resolution", albedo_resolution, 8..=8192)?;
     let mut tile = args.tile.load(96)?;
     match args.brdf.as_str() {
         "lambert" => tile.material.brdf = Brdf::Lambert,

@@ -4,7 +4,7 @@
 use crate::preview::{IsoLineView, render_iso_lines, side_by_side};
 use crate::staging::Staging;
 use crate::tile::TileArgs;
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use btf_core::Direction;
 use btf_core::io::{write_exr_rgb, write_png_rgb8, write_png_srgb};
 use btf_core::tensor::Image;
@@ -41,15 +41,8 @@ pub struct InspectArgs {
 
 /// Runs `experiments inspect`.
 pub fn run(args: &InspectArgs) -> Result<()> {
-    if !(8..=4096).contains(&args.maps) {
-        bail!("invalid --maps {} (expected 8..=4096)", args.maps);
-    }
-    if !(1..=8).contains(&args.supersample) {
-        bail!(
-            "invalid --supersample {} (expected 1..=8)",
-            args.supersample
-        );
-    }
+    crate::check_flag("maps", args.maps, 8..=4096)?;
+    crate::check_flag("supersample", args.supersample, 1..=8)?;
     let mut stages: Vec<(&str, f64)> = Vec::new();
     let clock = Instant::now();
     let mut source = args.tile.clone();

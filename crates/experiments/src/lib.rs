@@ -115,6 +115,22 @@ pub fn main_with_args(args: impl IntoIterator<Item = OsString>, registry: Regist
     }
 }
 
+/// Checks a command-line value: `invalid --FLAG VALUE (expected LO..=HI)` outside `range`.
+pub fn check_flag(
+    flag: &str,
+    value: usize,
+    range: std::ops::RangeInclusive<usize>,
+) -> anyhow::Result<()> {
+    if range.contains(&value) {
+        return Ok(());
+    }
+    anyhow::bail!(
+        "invalid --{flag} {value} (expected {}..={})",
+        range.start(),
+        range.end()
+    )
+}
+
 /// The error and its causes on one line, leaving out a cause whose text the line already
 /// holds (library errors often print their source in their own message).
 pub fn one_line(e: &anyhow::Error) -> String {

@@ -326,9 +326,7 @@ pub fn run_view(args: &ViewArgs) -> Result<()> {
     {
         bail!("invalid --exit-after-frames 0 (expected >= 1)");
     }
-    if !(16..=8192).contains(&args.size) {
-        bail!("invalid --size {} (expected 16..=8192)", args.size);
-    }
+    crate::check_flag("size", args.size as usize, 16..=8192)?;
     let mut models: Vec<ModelSpec> = Model::ALL.into_iter().map(ModelSpec::Builtin).collect();
     let (stored, first) = match (&args.stream, &args.model) {
         (Some(path), _) => (Some(read_stream(path)?), 0),

@@ -18,39 +18,31 @@
 //! [`fit`] is the whole per-model pipeline (reference setup → Flat-BTF → `normal-diffuse`
 //! fit → packed VDIM); `experiments view` and `experiments fit` call it too.
 
-#[cfg(feature = "gpu")]
-use super::model_spec::ModelSpec;
 use super::rows::Row;
-#[cfg(feature = "gpu")]
-use super::rows::Setting;
 use super::schema::Plan;
-#[cfg(feature = "gpu")]
-use super::setup::setup;
 use super::{Experiment, Job, JobContext};
-#[cfg(feature = "gpu")]
-use anyhow::Context;
 use anyhow::Result;
-#[cfg(feature = "gpu")]
-use btf_codec::{Codec, EncodeInput};
 use btf_core::Sampling;
-#[cfg(feature = "gpu")]
-use btf_gpu::{
-    Camera, FlatMaterial, Light, Mesh, Phong, RenderSettings, Renderer, Specular as GpuSpecular,
-    VdimFormat, VdimTexture, render_cpu,
-};
-#[cfg(feature = "gpu")]
-use btf_synth::flat_pipeline::FlatPipeline;
-#[cfg(feature = "gpu")]
-use btf_synth::packed::PackedVdim;
-#[cfg(feature = "gpu")]
-use btf_synth::vdim::{VdimEncoding, VdimParams};
-#[cfg(feature = "gpu")]
-use codec_normal_diffuse::{NormalDiffuse, NormalDiffuseMaps, NormalDiffuseParams, Specular};
-#[cfg(feature = "gpu")]
-use indicatif::ProgressBar;
 use std::fmt::Write as _;
+// What only the GPU build uses, behind one cfg.
 #[cfg(feature = "gpu")]
-use std::time::Instant;
+use {
+    super::model_spec::ModelSpec,
+    super::rows::Setting,
+    super::setup::setup,
+    anyhow::Context,
+    btf_codec::{Codec, EncodeInput},
+    btf_gpu::{
+        Camera, FlatMaterial, Light, Mesh, Phong, RenderSettings, Renderer,
+        Specular as GpuSpecular, VdimFormat, VdimTexture, render_cpu,
+    },
+    btf_synth::flat_pipeline::FlatPipeline,
+    btf_synth::packed::PackedVdim,
+    btf_synth::vdim::{VdimEncoding, VdimParams},
+    codec_normal_diffuse::{NormalDiffuse, NormalDiffuseMaps, NormalDiffuseParams, Specular},
+    indicatif::ProgressBar,
+    std::time::Instant,
+};
 
 /// The GPU experiment.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]

@@ -24,19 +24,20 @@
 //!
 
 use super::figures::Canvas;
+use super::model_spec::{MeasuredModel, ModelSpec};
 use super::rd_inputs::{self, Data};
 use super::rows::{Row, Setting};
 use super::schema::{CodecSpec, Plan, Representation, Target};
-use super::setup::setup;
+use super::setup::{exact_reference, setup};
 use super::slice_metrics::{self, SlicePair, SliceScores};
 use super::{Experiment, Job, JobContext, JobPoint, base_cost};
 use anyhow::{Context, Result};
 use btf_codec::{DynCodec, EncodeInput, view_len};
-use btf_core::{Btf, BtfShape, Image, Rgb};
+use btf_core::{Btf, BtfShape, Direction, Image, Rgb};
 use btf_synth::flat_pipeline::{ParallaxConfig, TileInput, prepare};
 use btf_synth::parallax::ParallaxMode;
 use btf_synth::pipeline::{ViewError, compare_lab};
-use btf_synth::reference::{ReferenceParams, Visibility, reference_view};
+use btf_synth::reference::reference_view;
 use btf_synth::vdim::VdimParams;
 use btf_synth::vdim_store;
 use indicatif::ProgressBar;
@@ -112,7 +113,27 @@ pub(crate) fn set_view(b: &mut Btf, v: usize, values: &[Rgb], size: usize) -> Re
     Ok(())
 }
 
+/// The view and light directions of a model: a measured BTF's file directions, else the plan's.
+fn directions(plan: &Plan, model: &ModelSpec) -> (Vec<Direction>, Vec<Direction>) {
+    match model.measured() {
+        Some(m) => m.directions(),
+        None => (plan.views.directions(), plan.lights.directions()),
+    }
+}
+
+/// A measured model's inputs: its values (BTF input only; no meso-geometry, no Flat-BTF).
+fn build_measured(plan: &Plan, job: &Job, m: &MeasuredModel, bar: &ProgressBar) -> Result<Data> {
+    bar.set_message(format!("reading {}", m.spec));
+    let clock = Instant::now();
+    let btf = m.read().map_err(anyhow::Error::msg)?;
+    let read = stage_row(plan, job, "btf", "read", clock);
+    Ok(Data::new(m.directions(), btf, None, vec![read]))
+}
+
 fn build(cfg: &Rd, plan: &Plan, job: &Job, bar: &ProgressBar) -> Result<Data> {
+    if let Some(m) = job.model.measured() {
+        return build_measured(plan, job, m, bar);
+    }
     let mut build_rows = Vec::new();
     let rows = &mut build_rows;
     let s = setup(plan, &job.model, rows)?;
@@ -123,11 +144,7 @@ fn build(cfg: &Rd, plan: &Plan, job: &Job, bar: &ProgressBar) -> Result<Data> {
         resolution: n,
         samples_per_axis: cfg.vdim_spp,
     };
-    let rparams = ReferenceParams {
-        resolution: n,
-        samples_per_axis: plan.spp,
-        visibility: Visibility::Exact,
-    };
+    let rparams = exact_reference(plan);
     let mut btf = Btf::zeros_f16(BtfShape::new(views.len(), lights.len(), n, n)?)?;
     bar.set_length(views.len() as u64);
     bar.set_message("reference");
@@ -137,15 +154,7 @@ fn build(cfg: &Rd, plan: &Plan, job: &Job, bar: &ProgressBar) -> Result<Data> {
         set_view(&mut btf, vi, &reference.values, n)?;
         bar.inc(1);
     }
-    rows.push(row(
-        plan,
-        job,
-        "btf",
-        "",
-        Setting::of("stage", "reference"),
-        "seconds",
-        clock.elapsed().as_secs_f64(),
-    ));
+    rows.push(stage_row(plan, job, "btf", "reference", clock));
     bar.set_message("Flat-BTF and parallax side information");
     let clock = Instant::now();
     let tile = TileInput {
@@ -163,24 +172,8 @@ fn build(cfg: &Rd, plan: &Plan, job: &Job, bar: &ProgressBar) -> Result<Data> {
         ..ParallaxConfig::default()
     };
     let prepared = prepare(tile, &views, &lights, vparams, &config)?;
-    rows.push(row(
-        plan,
-        job,
-        "fbtf-vdim",
-        "",
-        Setting::of("stage", "flat_btf"),
-        "seconds",
-        clock.elapsed().as_secs_f64(),
-    ));
-    Ok(Data {
-        views,
-        lights,
-        btf,
-        prepared,
-        n,
-        build_rows,
-        lab: Vec::new(),
-    })
+    rows.push(stage_row(plan, job, "fbtf-vdim", "flat_btf", clock));
+    Ok(Data::new((views, lights), btf, Some(prepared), build_rows))
 }
 
 fn row(
@@ -215,6 +208,20 @@ struct Measured {
     slices: SliceScores,
 }
 
+/// The row of a build stage's time since `clock`.
+fn stage_row(plan: &Plan, job: &Job, representation: &str, stage: &str, clock: Instant) -> Row {
+    let secs = clock.elapsed().as_secs_f64();
+    row(
+        plan,
+        job,
+        representation,
+        "",
+        Setting::of("stage", stage),
+        "seconds",
+        secs,
+    )
+}
+
 /// Decodes `decode(v)` for every view, re-fills and reconstructs through the VDIM for
 /// Flat-BTF input (the decode side, timed with decoding), and compares with the reference:
 /// ΔE76 and squared error over every value, streamed over views, and the image metrics on
@@ -225,10 +232,11 @@ fn measure(
     scored: &[(usize, usize)],
     mut decode: impl FnMut(usize, &mut [f32]) -> Result<()>,
 ) -> Result<Measured> {
-    let shape = match rep {
-        Representation::Btf => d.btf.shape(),
-        Representation::FbtfVdim => d.prepared.fbtf.shape(),
+    let flat = match rep {
+        Representation::Btf => None,
+        Representation::FbtfVdim => Some(d.flat()?),
     };
+    let shape = flat.map_or(d.btf.shape(), |p| p.fbtf.shape());
     let mut buf = vec![0.0f32; view_len(shape)];
     let (mut decode_s, mut total, mut se, mut count) = (0.0, ViewError::empty(), 0.0f64, 0usize);
     let texels = d.n * d.n;
@@ -237,13 +245,13 @@ fn measure(
         let clock = Instant::now();
         decode(v, &mut buf)?;
         let mut decoded: Vec<Rgb> = buf.as_chunks::<3>().0.to_vec();
-        if rep == Representation::FbtfVdim {
-            d.prepared.decoder.refill(v, &mut decoded)?;
+        if let Some(p) = flat {
+            p.decoder.refill(v, &mut decoded)?;
         }
         decode_s += clock.elapsed().as_secs_f64();
-        let recon = match rep {
-            Representation::Btf => decoded,
-            Representation::FbtfVdim => d.prepared.decoder.reconstruct(v, &decoded)?,
+        let recon = match flat {
+            None => decoded,
+            Some(p) => p.decoder.reconstruct(v, &decoded)?,
         };
         total.merge(&compare_lab(d.view_lab(v), &recon, None)?);
         let reference = d.btf.view_f32(v);
@@ -292,7 +300,8 @@ fn evaluate(
     let input = match rep {
         Representation::Btf => EncodeInput::new(&d.btf, &d.views, &d.lights)?,
         Representation::FbtfVdim => {
-            EncodeInput::new(&d.prepared.fbtf, &d.views, &d.lights)?.with_mask(&d.prepared.mask)?
+            let p = d.flat()?;
+            EncodeInput::new(&p.fbtf, &d.views, &d.lights)?.with_mask(&p.mask)?
         }
     }
     .with_seed(seed);
@@ -367,8 +376,10 @@ impl Rd {
             "raw8_bytes",
             raw8,
         ));
+        let Some(p) = &d.prepared else {
+            return Ok(rows);
+        };
         // The parallax side information: one row per metric, setting = the mode chosen.
-        let p = &d.prepared;
         let mode = Setting::of("parallax", p.side.mode());
         for (metric, value) in [
             ("side_bytes", p.side.bytes() as f64),
@@ -379,7 +390,7 @@ impl Rd {
             rows.push(row(plan, job, "fbtf-vdim", "", mode.clone(), metric, value));
         }
         // The preconditioning alone: the uncompressed (f16) Flat-BTF through the stored VDIM.
-        let fb = &d.prepared.fbtf;
+        let fb = &p.fbtf;
         let scored = self.scored_slices(d);
         let m = measure(d, Representation::FbtfVdim, &scored, |v, out| {
             let vals = view_rgb(fb, v);
@@ -451,10 +462,9 @@ impl Rd {
                 (key, s.point, Some((s.met, s.evaluations)))
             }
         };
-        let side = if rep == Representation::FbtfVdim {
-            d.prepared.side.bytes()
-        } else {
-            0
+        let side = match rep {
+            Representation::FbtfVdim => d.flat()?.side.bytes(),
+            Representation::Btf => 0,
         };
         let mut metrics = vec![
             ("bytes", (p.codec_bytes + side) as f64),
@@ -537,10 +547,13 @@ impl Experiment for Rd {
     /// Per model: one job for its inputs (reference, Flat-BTF, side information, floor), then
     /// one job per codec setting and representation, all sharing the model's cached inputs.
     fn jobs(&self, plan: &Plan) -> Vec<Job> {
-        let values =
-            (plan.views.len() * plan.lights.len() * plan.resolution * plan.resolution) as f64 * 3.0;
         let mut jobs = Vec::new();
         for m in &plan.models {
+            let (views, lights) = directions(plan, m);
+            let n = m
+                .measured()
+                .map_or(plan.resolution, MeasuredModel::resolution);
+            let values = (views.len() * lights.len() * n * n) as f64 * 3.0;
             jobs.push(Job {
                 id: format!("{}/{m}", plan.name),
                 model: m.clone(),
@@ -549,7 +562,13 @@ impl Experiment for Rd {
             });
             for (ci, spec) in self.codecs.iter().enumerate() {
                 for (si, setting) in spec.settings.iter().enumerate() {
-                    for &rep in &spec.representations {
+                    // A measured BTF has no Flat-BTF input.
+                    let measured = m.measured().is_some();
+                    for &rep in spec
+                        .representations
+                        .iter()
+                        .filter(|&&r| !measured || r == Representation::Btf)
+                    {
                         let mut key = Setting::of_params(setting);
                         if let Some(t) = &spec.target {
                             key = key.with("target_de_mean", t.de_mean);
@@ -572,17 +591,18 @@ impl Experiment for Rd {
     }
 
     fn run(&self, plan: &Plan, job: &Job, cx: &JobContext<'_>) -> Result<Vec<Row>> {
+        let (views, lights) = directions(plan, &job.model);
         let d = rd_inputs::get(
             cx.inputs,
             &plan.fingerprint(),
             &job.model.to_string(),
-            &plan.views.directions(),
-            &plan.lights.directions(),
+            &views,
+            &lights,
             || build(self, plan, job, cx.bar),
         )?;
         match job.point {
             None => {
-                for note in &d.prepared.notes {
+                for note in d.prepared.iter().flat_map(|p| &p.notes) {
                     eprintln!("  {}: parallax {note}", job.id);
                 }
                 self.model_rows(plan, job, &d)
@@ -910,6 +930,7 @@ fn report(plan: &Plan, rows: &[Row]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::path::PathBuf;
 
     #[test]
     fn quick_run_measures_every_codec_on_both_inputs() {
@@ -1008,6 +1029,127 @@ mod tests {
             de("btf")
         );
         std::fs::remove_dir_all(&dir).ok();
+    }
+
+    /// A small DFMF file (full rank: exact up to f16) of 4 views × 5 lights × 8 × 8 texels,
+    /// and an rd file that reads a 6 × 6 crop of it.
+    fn measured_fixture(dir: &Path, model: &str) -> PathBuf {
+        use btf_core::Direction;
+        let shape = BtfShape::new(4, 5, 8, 8).unwrap();
+        let values: Vec<f32> = (0..shape.values())
+            .map(|i| 0.1 + 0.6 * (((i * 37) % 101) as f32 / 101.0))
+            .collect();
+        let btf = Btf::from_f32(shape, values).unwrap();
+        let views = [0.0, 30.0, 45.0, 60.0].map(|t| Direction::from_degrees(t, 90.0));
+        let lights = [0.0, 15.0, 30.0, 45.0, 60.0].map(|t| Direction::from_degrees(t, 0.0));
+        let opts = btf_measured::FactorOptions {
+            components: 20,
+            color_model: btf_measured::ColorModel::Rgb,
+            ..Default::default()
+        };
+        std::fs::create_dir_all(dir).unwrap();
+        btf_measured::write_dfmf(dir.join("tiny.btf"), &btf, &views, &lights, &opts).unwrap();
+        let file = dir.join("measured.toml");
+        std::fs::write(
+            &file,
+            format!(
+                "experiment = 'rd'\nmodels = [{model}]\n\
+                 [[codecs]]\nname = 'raw'\nsweep = {{ precision = ['f16'] }}\n\
+                 [[codecs]]\nname = 'pca-view'\nparams = {{ precision = 'f16' }}\n\
+                 sweep = {{ components = [1, 4] }}\n"
+            ),
+        )
+        .unwrap();
+        file
+    }
+
+    #[test]
+    fn a_measured_btf_runs_every_codec_on_btf_input() {
+        use crate::runner::{RunOptions, run_file, schema::Scale};
+        let dir = std::env::temp_dir().join(format!("flatbtf-rd-measured-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let file = measured_fixture(&dir, "{ model = 'ubo2014:tiny.btf', crop = [1, 2, 6, 6] }");
+        let options = RunOptions {
+            out: dir.join("out"),
+            resume: false,
+            scale: Scale::Paper,
+            print_report: false,
+            shard: None,
+        };
+        let (_, rows) = run_file(&file, &options, &crate::codecs::registry()).unwrap();
+        let get = |codec: &str, setting: &str, metric: &str| {
+            value(&rows, "tiny", "btf", codec, setting, metric)
+                .unwrap_or_else(|| panic!("no row {codec} {setting} {metric}"))
+        };
+        // 4 views × 5 lights × 6² texels × RGB of the crop.
+        assert_eq!(get("", "", "raw8_bytes"), (4 * 5 * 36 * 3) as f64);
+        // The reference is the file's values in f16: f16 storage of them is exact (ΔE within
+        // the vectorized f32 CIELAB path's 2·10⁻⁴).
+        assert!(get("raw", "precision=f16", "de_mean") < 1e-3);
+        assert!(get("raw", "precision=f16", "ssim") > 1.0 - 1e-9);
+        let c = |k: usize, metric: &str| {
+            get(
+                "pca-view",
+                &format!("components={k};mask=weighted;precision=f16"),
+                metric,
+            )
+        };
+        assert!(c(4, "de_mean") < c(1, "de_mean") && c(4, "bytes") > c(1, "bytes"));
+        assert!(c(4, "ssim") > c(1, "ssim"));
+        // No Flat-BTF input for a BTF without meso-geometry.
+        assert!(
+            rows.iter().all(|r| r.representation != "fbtf-vdim"),
+            "fbtf rows"
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn measured_entries_are_checked_when_the_plan_loads() {
+        let dir =
+            std::env::temp_dir().join(format!("flatbtf-rd-measured-bad-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let load = |model: &str| {
+            let file = measured_fixture(&dir, model);
+            crate::runner::schema::load(
+                &file,
+                crate::runner::schema::Scale::Paper,
+                &crate::codecs::registry(),
+            )
+            .map(|_| ())
+            .unwrap_err()
+            .to_string()
+        };
+        let e = load("{ model = 'ubo2014:tiny.btf', crop = [0, 0, 6, 5] }");
+        assert!(e.contains("not square"), "{e}");
+        let e = load("{ model = 'ubo2014:tiny.btf', crop = [4, 4, 6, 6] }");
+        assert!(e.contains("tiny.btf"), "{e}");
+        let e = load("{ model = 'button', crop = [0, 0, 4, 4] }");
+        assert!(e.contains("measured models only"), "{e}");
+        let e = load("'ubo2014:missing.btf'");
+        assert!(e.contains("missing.btf"), "{e}");
+        let e = load("{ model = 'ubo2014:tiny.btf', directions = 'ubo82' }");
+        assert!(e.contains("ubo82"), "{e}");
+        // Another kind refuses a measured model.
+        let file = measured_fixture(&dir, "'ubo2014:tiny.btf'");
+        let text = std::fs::read_to_string(&file).unwrap();
+        let table3 = dir.join("t3.toml");
+        std::fs::write(
+            &table3,
+            "experiment = 'table3'\nmodels = ['ubo2014:tiny.btf']\n",
+        )
+        .unwrap();
+        let e = crate::runner::schema::load(
+            &table3,
+            crate::runner::schema::Scale::Paper,
+            &crate::codecs::registry(),
+        )
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("only experiment 'rd'"), "{e}");
+        assert!(text.contains("tiny.btf"));
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]

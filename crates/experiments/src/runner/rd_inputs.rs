@@ -31,8 +31,9 @@ pub struct Data {
     pub lights: Vec<Direction>,
     /// The reference BTF (f16).
     pub btf: Btf,
-    /// The encode side with its parallax side information and the decoder of it.
-    pub prepared: Prepared,
+    /// The encode side with its parallax side information and the decoder of it; `None` for
+    /// a measured BTF without meso-geometry (its points take BTF input only).
+    pub prepared: Option<Prepared>,
     /// N.
     pub n: usize,
     /// The rows measured while building (stage timings), reported by the model's first job.
@@ -43,6 +44,32 @@ pub struct Data {
 }
 
 impl Data {
+    /// The inputs of a model (the Lab values are filled when they are cached or read).
+    pub fn new(
+        (views, lights): (Vec<Direction>, Vec<Direction>),
+        btf: Btf,
+        prepared: Option<Prepared>,
+        build_rows: Vec<Row>,
+    ) -> Self {
+        let n = btf.shape().rows;
+        Data {
+            views,
+            lights,
+            btf,
+            prepared,
+            n,
+            build_rows,
+            lab: Vec::new(),
+        }
+    }
+
+    /// The Flat-BTF side of the inputs; an error for a model that has none.
+    pub fn flat(&self) -> Result<&Prepared> {
+        self.prepared.as_ref().context(
+            "this model has no Flat-BTF + VDIM input (a measured BTF without meso-geometry)",
+        )
+    }
+
     /// The CIELAB values of view `v` of the reference.
     pub fn view_lab(&self, v: usize) -> &[[f32; 3]] {
         let per_view = self.lab.len() / self.views.len().max(1);
@@ -68,7 +95,10 @@ impl Data {
 }
 
 const MAGIC: &[u8; 8] = b"FBTFRDIN";
+/// The layout with the Flat-BTF sections.
 const VERSION: u32 = 1;
+/// The layout without them (BTF input only): the reference, then the checksum.
+const VERSION_BTF_ONLY: u32 = 2;
 
 /// The in-process cache: the key (fingerprint and model) and the inputs of the last model.
 type Slot = Option<(String, Arc<Data>)>;
@@ -223,41 +253,19 @@ fn save(path: &Path, fingerprint: &str, model: &str, d: &Data) -> Result<()> {
             hash: Hash::new(),
         };
         o.bytes(MAGIC)?;
-        o.u64(u64::from(VERSION))?;
+        let version = if d.prepared.is_some() {
+            VERSION
+        } else {
+            VERSION_BTF_ONLY
+        };
+        o.u64(u64::from(version))?;
         o.block(fingerprint.as_bytes())?;
         o.block(model.as_bytes())?;
         o.block(to_csv(&d.build_rows)?.as_bytes())?;
         o.btf(&d.btf)?;
-        let p = &d.prepared;
-        o.btf(&p.fbtf)?;
-        o.block(&vdim_store::store_mask(&p.mask))?;
-        match &p.side {
-            SideInfo::Identity {
-                views,
-                resolution,
-                flat_resolution,
-            } => {
-                o.u64(0)?;
-                for x in [*views, *resolution, *flat_resolution] {
-                    o.u64(x as u64)?;
-                }
-            }
-            SideInfo::Geometry { mode, bytes } => {
-                o.u64(1)?;
-                o.block(mode.name().as_bytes())?;
-                o.block(bytes)?;
-            }
-            SideInfo::Sampled { vdim, mask, at } => {
-                o.u64(2)?;
-                o.block(vdim)?;
-                o.block(mask)?;
-                o.u64(u64::from(at.is_some()))?;
-            }
+        if let Some(p) = &d.prepared {
+            save_flat(&mut o, p)?;
         }
-        o.f64(p.vdim_error.0)?;
-        o.f64(p.vdim_error.1)?;
-        o.f64(p.side_decode_seconds)?;
-        o.block(p.notes.join("\n").as_bytes())?;
         let sum = o.hash.finish();
         o.w.write_all(&sum.to_le_bytes())?;
         o.w.flush()?;
@@ -265,6 +273,40 @@ fn save(path: &Path, fingerprint: &str, model: &str, d: &Data) -> Result<()> {
     };
     write().with_context(|| format!("cannot write {}", tmp.display()))?;
     std::fs::rename(&tmp, path).with_context(|| format!("cannot move {} into place", tmp.display()))
+}
+
+/// The Flat-BTF sections: Flat-BTF, mask, side information, VDIM error, notes.
+fn save_flat<W: Write>(o: &mut Out<W>, p: &Prepared) -> Result<()> {
+    o.btf(&p.fbtf)?;
+    o.block(&vdim_store::store_mask(&p.mask))?;
+    match &p.side {
+        SideInfo::Identity {
+            views,
+            resolution,
+            flat_resolution,
+        } => {
+            o.u64(0)?;
+            for x in [*views, *resolution, *flat_resolution] {
+                o.u64(x as u64)?;
+            }
+        }
+        SideInfo::Geometry { mode, bytes } => {
+            o.u64(1)?;
+            o.block(mode.name().as_bytes())?;
+            o.block(bytes)?;
+        }
+        SideInfo::Sampled { vdim, mask, at } => {
+            o.u64(2)?;
+            o.block(vdim)?;
+            o.block(mask)?;
+            o.u64(u64::from(at.is_some()))?;
+        }
+    }
+    o.f64(p.vdim_error.0)?;
+    o.f64(p.vdim_error.1)?;
+    o.f64(p.side_decode_seconds)?;
+    o.block(p.notes.join("\n").as_bytes())?;
+    Ok(())
 }
 
 /// The cached inputs, `None` when there is no file; an error when there is one that is not
@@ -285,7 +327,13 @@ fn load(
         r: BufReader::with_capacity(1 << 20, file),
         hash: Hash::new(),
     };
-    if i.bytes(8)? != MAGIC || i.u64()? != u64::from(VERSION) {
+    let magic = i.bytes(8)?;
+    let version = i.u64()?;
+    if magic != MAGIC
+        || ![VERSION, VERSION_BTF_ONLY]
+            .map(u64::from)
+            .contains(&version)
+    {
         bail!("not an rd inputs file of this version");
     }
     let text = |b: Vec<u8>| String::from_utf8(b).context("text that is not UTF-8");
@@ -298,6 +346,33 @@ fn load(
     }
     let build_rows = from_csv(&text(i.block()?)?)?;
     let btf = i.btf()?;
+    let prepared = if version == u64::from(VERSION) {
+        Some(load_flat(&mut i, views)?)
+    } else {
+        None
+    };
+    let expect = i.hash.finish();
+    let mut sum = [0u8; 8];
+    i.r.read_exact(&mut sum)
+        .context("the checksum is missing")?;
+    if u64::from_le_bytes(sum) != expect {
+        bail!("checksum mismatch (a damaged file)");
+    }
+    let mut rest = [0u8; 1];
+    if i.r.read(&mut rest)? != 0 {
+        bail!("bytes after the checksum");
+    }
+    Ok(Some(Data::new(
+        (views.to_vec(), lights.to_vec()),
+        btf,
+        prepared,
+        build_rows,
+    )))
+}
+
+/// The sections [`save_flat`] writes.
+fn load_flat<R: Read>(i: &mut In<R>, views: &[Direction]) -> Result<Prepared> {
+    let text = |b: Vec<u8>| String::from_utf8(b).context("text that is not UTF-8");
     let fbtf = i.btf()?;
     let mask = vdim_store::load_mask(&i.block()?)?;
     let side = match i.u64()? {
@@ -331,40 +406,20 @@ fn load(
     let vdim_error = (i.f64()?, i.f64()?);
     let side_decode_seconds = i.f64()?;
     let notes_text = text(i.block()?)?;
-    let expect = i.hash.finish();
-    let mut sum = [0u8; 8];
-    i.r.read_exact(&mut sum)
-        .context("the checksum is missing")?;
-    if u64::from_le_bytes(sum) != expect {
-        bail!("checksum mismatch (a damaged file)");
-    }
-    let mut rest = [0u8; 1];
-    if i.r.read(&mut rest)? != 0 {
-        bail!("bytes after the checksum");
-    }
     let decoder = FlatDecoder::open(&side)?;
-    let n = btf.shape().rows;
-    Ok(Some(Data {
-        views: views.to_vec(),
-        lights: lights.to_vec(),
-        btf,
-        prepared: Prepared {
-            fbtf,
-            mask,
-            side,
-            decoder,
-            vdim_error,
-            side_decode_seconds,
-            notes: notes_text
-                .lines()
-                .filter(|l| !l.is_empty())
-                .map(str::to_string)
-                .collect(),
-        },
-        n,
-        build_rows,
-        lab: Vec::new(),
-    }))
+    Ok(Prepared {
+        fbtf,
+        mask,
+        side,
+        decoder,
+        vdim_error,
+        side_decode_seconds,
+        notes: notes_text
+            .lines()
+            .filter(|l| !l.is_empty())
+            .map(str::to_string)
+            .collect(),
+    })
 }
 
 /// A fast 64-bit checksum over 8-byte words (the tail zero-padded), for telling a damaged or

@@ -6,7 +6,7 @@
 use super::Experiment;
 use super::fig10::Fig10;
 use super::gpu::Gpu;
-use super::model_spec::ModelSpec;
+use super::model_spec::{EntryOptions, ModelSpec};
 use super::rd::Rd;
 use super::table1::Table1;
 use super::table2::Table2;
@@ -35,7 +35,7 @@ pub enum Scale {
 #[derive(Debug, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 struct RawOverrides {
-    models: Option<Spanned<Vec<Spanned<String>>>>,
+    models: Option<Spanned<Vec<Spanned<RawModel>>>>,
     mesh_resolution: Option<Spanned<i64>>,
     resolution: Option<Spanned<i64>>,
     views: Option<Spanned<String>>,
@@ -58,7 +58,7 @@ struct RawExperiment {
     experiment: Option<Spanned<String>>,
     /// The old name of `experiment`, still accepted.
     table: Option<Spanned<String>>,
-    models: Spanned<Vec<Spanned<String>>>,
+    models: Spanned<Vec<Spanned<RawModel>>>,
     seed: Option<Spanned<i64>>,
     mesh_resolution: Option<Spanned<i64>>,
     resolution: Option<Spanned<i64>>,
@@ -82,6 +82,23 @@ struct RawExperiment {
     image_size: Option<Spanned<i64>>,
     packed: Option<Spanned<String>>,
     quick: Option<RawOverrides>,
+}
+
+/// One entry of `models`: a spec, or a table with a measured model's crop and directions.
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+enum RawModel {
+    Spec(String),
+    Entry(RawModelEntry),
+}
+
+/// `{ model = "ubo2014:PATH", crop = [x, y, w, h], directions = "ubo81" }`, as written.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawModelEntry {
+    model: String,
+    crop: Option<[i64; 4]>,
+    directions: Option<String>,
 }
 
 /// One `[[codecs]]` entry of a rate–distortion experiment, as written.
@@ -425,19 +442,41 @@ impl Ctx<'_> {
             None => Ok(if self.quick { default.1 } else { default.0 }),
         }
     }
-    fn models(&self, v: &Spanned<Vec<Spanned<String>>>) -> Result<Vec<ModelSpec>, PlanError> {
+    fn models(&self, v: &Spanned<Vec<Spanned<RawModel>>>) -> Result<Vec<ModelSpec>, PlanError> {
         if v.get_ref().is_empty() {
             return Err(self.err(
                 &v.span(),
-                "key 'models': empty list (expected at least one of button, isba, pulli, sponge or mesh:PATH)"
+                "key 'models': empty list (expected at least one of button, isba, pulli, sponge, mesh:PATH or a measured BTF)"
                     .into(),
             ));
         }
         v.get_ref()
             .iter()
             .map(|m| {
-                ModelSpec::parse(m.get_ref(), &self.base)
-                    .map_err(|e| self.err(&m.span(), format!("key 'models': {e}")))
+                let err = |e: String| self.err(&m.span(), format!("key 'models': {e}"));
+                match m.get_ref() {
+                    RawModel::Spec(spec) => ModelSpec::parse(spec, &self.base).map_err(err),
+                    RawModel::Entry(e) => {
+                        let crop = match e.crop {
+                            Some(c) if c.iter().all(|&x| x >= 0) => Some(c.map(|x| x as usize)),
+                            Some(c) => {
+                                return Err(err(format!(
+                                    "{}: crop {c:?} has a negative value (expected [x, y, w, h] in texels)",
+                                    e.model
+                                )));
+                            }
+                            None => None,
+                        };
+                        let directions = match &e.directions {
+                            Some(d) => Some(d.parse::<Sampling>().map_err(|x| {
+                                err(format!("{}: directions {d:?}: {x}", e.model))
+                            })?),
+                            None => None,
+                        };
+                        let options = EntryOptions { crop, directions };
+                        ModelSpec::parse_entry(&e.model, &options, &self.base).map_err(err)
+                    }
+                }
             })
             .collect()
     }
@@ -595,7 +634,21 @@ pub fn parse(
     };
     let none = RawOverrides::default();
     let q = q.unwrap_or(&none);
-    let models = ctx.models(q.models.as_ref().unwrap_or(&raw.models))?;
+    let model_list = q.models.as_ref().unwrap_or(&raw.models);
+    let models = ctx.models(model_list)?;
+    if kind.as_str() != "rd"
+        && let Some(m) = models.iter().find_map(ModelSpec::measured)
+    {
+        return Err(ctx.err(
+            &model_list.span(),
+            format!(
+                "key 'models': {} is a measured BTF, which only experiment 'rd' takes (expected \
+                 built-in models or mesh:PATH for '{}')",
+                m.spec,
+                kind.as_str()
+            ),
+        ));
+    }
     let seed = match &raw.seed {
         Some(s) => ctx.int(s, "seed", 0..=i64::MAX)? as u64,
         None => 1,
