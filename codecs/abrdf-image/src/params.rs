@@ -136,22 +136,14 @@ impl Default for AbrdfImageParams {
 impl AbrdfImageParams {
     /// Checks every range.
     pub fn validate(&self) -> Result<()> {
-        if !(1..=100).contains(&self.quality) {
-            return Err(CodecError::parameter(
-                crate::NAME,
-                "quality",
-                self.quality,
-                "1..=100",
-            ));
-        }
-        if !(1..=MAX_TEXELS_PER_IMAGE).contains(&self.texels_per_image) {
-            return Err(CodecError::parameter(
-                crate::NAME,
-                "texels_per_image",
-                self.texels_per_image,
-                format!("1..={MAX_TEXELS_PER_IMAGE}"),
-            ));
-        }
-        Ok(())
+        let check = |name: &'static str, x: u32, hi: u32| {
+            CodecError::check_range(crate::NAME, name, x, 1, hi)
+        };
+        check("quality", self.quality, 100)?;
+        check(
+            "texels_per_image",
+            self.texels_per_image,
+            MAX_TEXELS_PER_IMAGE,
+        )
     }
 }

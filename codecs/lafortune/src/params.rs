@@ -104,22 +104,8 @@ impl LafortuneParams {
     /// Checks every range; the error names the parameter, its value and the range.
     pub fn validate(&self) -> Result<()> {
         let name = crate::NAME;
-        if !(1..=MAX_LOBES).contains(&self.lobes) {
-            return Err(CodecError::parameter(
-                name,
-                "lobes",
-                self.lobes,
-                format!("1..={MAX_LOBES}"),
-            ));
-        }
-        if self.iterations > ITERATION_LIMIT {
-            return Err(CodecError::parameter(
-                name,
-                "iterations",
-                self.iterations,
-                format!("0..={ITERATION_LIMIT}"),
-            ));
-        }
+        CodecError::check_range(name, "lobes", self.lobes, 1, MAX_LOBES)?;
+        CodecError::check_range(name, "iterations", self.iterations, 0, ITERATION_LIMIT)?;
         if !(self.exponent_max.is_finite() && (1.0..=EXPONENT_LIMIT).contains(&self.exponent_max)) {
             return Err(CodecError::parameter(
                 name,

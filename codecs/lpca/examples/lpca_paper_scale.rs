@@ -7,13 +7,12 @@
 //! patches, each an albedo × cosine term plus its own Phong-like highlight, with per-texel
 //! albedo and four texture factors of decaying amplitude — rank about 8 per material.
 
-use btf_codec::conformance::bench::Args;
+use btf_codec::conformance::bench::{Args, build_views};
 use btf_codec::fixtures::directions;
 use btf_codec::{Codec, EncodeInput, view_len};
 use btf_core::rng::SplitMix64;
 use btf_core::{Btf, BtfShape};
 use codec_lpca::{Lpca, LpcaParams};
-use rayon::prelude::*;
 use std::time::Instant;
 
 const MATERIALS: usize = 4;
@@ -44,40 +43,34 @@ fn build(shape: BtfShape, seed: u64) -> (Btf, Vec<btf_core::Direction>, Vec<btf_
     let g: Vec<f32> = (0..FACTORS * shape.views * lights * 3)
         .map(|_| rng.normal() as f32)
         .collect();
-    let per_view = 3 * lights * n;
-    let mut data = vec![0.0f32; shape.values()];
-    data.par_chunks_mut(per_view)
-        .enumerate()
-        .for_each(|(v, view)| {
-            let dv = views[v];
-            for (l, slice) in view.chunks_exact_mut(3 * n).enumerate() {
-                let dl = light_dirs[l];
-                let (cl, cv) = (dl.theta.cos() as f32, dv.theta.cos() as f32);
-                let cosh = ((dv.dot(dl) as f32 + 1.0) * 0.5).max(0.0);
-                let base: Vec<f32> = (0..MATERIALS)
-                    .map(|m| (0.15 + 0.85 * cl) * (0.7 + 0.3 * cv) * (1.0 - 0.1 * m as f32))
+    let data = build_views(shape, |v, view| {
+        let dv = views[v];
+        for (l, slice) in view.chunks_exact_mut(3 * n).enumerate() {
+            let dl = light_dirs[l];
+            let (cl, cv) = (dl.theta.cos() as f32, dv.theta.cos() as f32);
+            let cosh = ((dv.dot(dl) as f32 + 1.0) * 0.5).max(0.0);
+            let base: Vec<f32> = (0..MATERIALS)
+                .map(|m| (0.15 + 0.85 * cl) * (0.7 + 0.3 * cv) * (1.0 - 0.1 * m as f32))
+                .collect();
+            let high: Vec<f32> = (0..MATERIALS)
+                .map(|m| cosh.powi(4 + 12 * m as i32) * (0.1 + 0.15 * m as f32))
+                .collect();
+            for ch in 0..3 {
+                let col = (v * lights + l) * 3 + ch;
+                let coef: Vec<f32> = (0..FACTORS)
+                    .map(|f| 0.03 * 0.6f32.powi(f as i32) * g[f * shape.views * lights * 3 + col])
                     .collect();
-                let high: Vec<f32> = (0..MATERIALS)
-                    .map(|m| cosh.powi(4 + 12 * m as i32) * (0.1 + 0.15 * m as f32))
-                    .collect();
-                for ch in 0..3 {
-                    let col = (v * lights + l) * 3 + ch;
-                    let coef: Vec<f32> = (0..FACTORS)
-                        .map(|f| {
-                            0.03 * 0.6f32.powi(f as i32) * g[f * shape.views * lights * 3 + col]
-                        })
-                        .collect();
-                    for t in 0..n {
-                        let m = material[t];
-                        let mut x = albedo[t][ch] * base[m] + high[m];
-                        for (f, c) in coef.iter().enumerate() {
-                            x += c * u[f * n + t];
-                        }
-                        slice[3 * t + ch] = x;
+                for t in 0..n {
+                    let m = material[t];
+                    let mut x = albedo[t][ch] * base[m] + high[m];
+                    for (f, c) in coef.iter().enumerate() {
+                        x += c * u[f * n + t];
                     }
+                    slice[3 * t + ch] = x;
                 }
             }
-        });
+        }
+    });
     (
         Btf::from_f32(shape, data).expect("shape"),
         views,

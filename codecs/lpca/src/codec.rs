@@ -7,7 +7,7 @@ use crate::params::{
 use btf_codec::stream::{ByteReader, ByteWriter};
 use btf_codec::{Codec, CodecError, Decoded, EncodeInput, Result};
 use btf_core::BtfShape;
-use codec_pca_view::store::{read_header, read_vector, write_vector};
+use codec_pca_view::store::{read_header, read_vector, write_view_blocks};
 use faer::{MatMut, MatRef};
 
 /// Payload format version written and accepted.
@@ -51,22 +51,16 @@ impl Codec for Lpca {
         let s = input.shape();
         let (n, cols) = (s.slice_texels(), s.views * s.lights * 3);
         let p = &self.0;
-        if p.components > cols {
-            return Err(CodecError::parameter(
-                Self::NAME,
-                "components",
-                p.components,
-                format!("1..={cols} (views · lights · 3 of the input)"),
-            ));
-        }
-        if p.clusters > n {
-            return Err(CodecError::parameter(
-                Self::NAME,
-                "clusters",
-                p.clusters,
-                format!("1..={n} (the texels of the input)"),
-            ));
-        }
+        // `new` checked the lower bounds; the input bounds the counts from above.
+        let at_most = |name: &'static str, x: usize, max: usize, of: &str| {
+            if x > max {
+                let range = format!("1..={max} ({of} of the input)");
+                return Err(CodecError::parameter(Self::NAME, name, x, range));
+            }
+            Ok(())
+        };
+        at_most("components", p.components, cols, "views · lights · 3")?;
+        at_most("clusters", p.clusters, n, "the texels")?;
         let settings = FitSettings {
             clusters: p.clusters,
             components: p.components,
@@ -179,22 +173,8 @@ fn write_model(out: &mut ByteWriter, m: &LocalModel, s: BtfShape, p: Precision) 
             out.u16(c as u16);
         }
     }
-    let mut part = vec![0.0f32; d];
     for c in &m.clusters {
-        for v in 0..s.views {
-            write_vector(out, &c.mean[v * d..(v + 1) * d], p);
-        }
-        for q in 0..k {
-            for v in 0..s.views {
-                for (j, x) in part.iter_mut().enumerate() {
-                    *x = c.basis[(q, v * d + j)];
-                }
-                write_vector(out, &part, p);
-            }
-        }
-        for q in 0..k {
-            write_vector(out, c.weights.col_as_slice(q), p);
-        }
+        write_view_blocks(out, (&c.mean, &c.basis, &c.weights), (s.views, d, k), p);
     }
 }
 

@@ -7,8 +7,8 @@
 //! Precision policy (as in `pca-view`): the big products over texels run in f32 through faer's
 //! matmul, per view, and are summed over views in f64; every small factorization runs in f64.
 
+use codec_pca_view::linalg::leading_eigen_rows;
 pub use codec_pca_view::linalg::{LinalgError, all_finite, orthonormalize, to_f32};
-use codec_pca_view::linalg::{fix_signs, self_adjoint_eigen};
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatMut, MatRef, Par};
 
@@ -22,16 +22,11 @@ pub fn eigen_desc(
     g: MatRef<'_, f64>,
     what: &'static str,
 ) -> Result<(Vec<f64>, Mat<f64>), LinalgError> {
-    let n = g.nrows();
-    assert_eq!(n, g.ncols(), "eigen_desc of a non-square matrix");
     if !all_finite(g) {
         return Err(LinalgError::NonFinite { what });
     }
-    let (s, u) = self_adjoint_eigen(g, Par::Seq)?;
-    // faer orders eigenvalues increasing; row q of `rows` is the q-th largest pair's vector.
-    let values: Vec<f64> = (0..n).map(|q| s[n - 1 - q].max(0.0)).collect();
-    let mut rows = Mat::<f64>::from_fn(n, n, |q, j| u[(j, n - 1 - q)]);
-    fix_signs(&mut rows);
+    let n = g.nrows();
+    let (values, rows) = leading_eigen_rows(g, n)?;
     let vectors = rows.transpose().to_owned();
     if !all_finite(vectors.as_ref()) || values.iter().any(|v| !v.is_finite()) {
         return Err(LinalgError::NoConvergence {

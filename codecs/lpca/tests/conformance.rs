@@ -49,12 +49,7 @@ fn conformance_as_many_clusters_as_texels_f32_is_exact() {
 fn conformance_one_cluster_f32_full_rank() {
     // One cluster with 30 texels: rank ≤ 29 after centering, 29 components reproduce it.
     let report = Kit::<Lpca>::new(params(1, 29, Precision::F32))
-        .promise(Promise::Bounded {
-            abs: 1e-5,
-            rel: 1e-5,
-        })
-        // f32 rounding at 1e4 exceeds 1e-5 relative at 1e-6.
-        .extreme(Extreme::Range, Promise::RelativeRmse(1e-6))
+        .f32_full_rank()
         .run();
     println!("{report}");
 }

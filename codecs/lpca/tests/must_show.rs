@@ -2,7 +2,7 @@
 //! as many clusters as texels is lossless within the precision; rank-deficient, all-black and
 //! masked inputs; determinism on any thread count; parameter errors.
 
-use btf_codec::conformance::assert_rank_k_exact;
+use btf_codec::conformance::{assert_f32_overflow_refused, assert_rank_k_exact};
 use btf_codec::{Codec, EncodeInput, compare, fixtures};
 use btf_core::BtfShape;
 use codec_lpca::{Lpca, LpcaParams, MaskMode, Precision};
@@ -184,15 +184,8 @@ fn too_many_clusters_or_components_for_the_input_are_parameter_errors() {
 
 #[test]
 fn input_that_overflows_f32_products_is_an_error() {
-    let shape = BtfShape::new(2, 3, 4, 5).unwrap();
-    let mut f = fixtures::smooth(shape);
-    f.values.set(1, 2, 3, 4, [1e30, -1e30, 1e30]);
-    let input = EncodeInput::new(&f.values, &f.views, &f.lights).unwrap();
-    let c = Lpca::new(params(2, 2, Precision::F32, MaskMode::Weighted)).unwrap();
-    let e = c.encode(&input).unwrap_err();
-    assert!(
-        e.to_string().contains("lpca") && e.to_string().contains("non-finite"),
-        "{e}"
+    assert_f32_overflow_refused(
+        &Lpca::new(params(2, 2, Precision::F32, MaskMode::Weighted)).unwrap(),
     );
 }
 

@@ -192,17 +192,11 @@ fn moments(
             }
         }
         m.aa += w * a * a;
-        for c in 0..3 {
-            m.ay[c] += w * a * y[c];
-        }
-        for i in 0..2 {
-            for j in 0..2 {
-                m.daa[i][j] += w * da[i] * da[j];
-            }
-            m.da_a[i] += w * da[i] * a;
-            for c in 0..3 {
-                m.da_y[i][c] += w * da[i] * y[c];
-            }
+        add_times(&mut m.ay, w, a, y);
+        add_outer(&mut m.daa, w, da, da);
+        add_each(&mut m.da_a, w, da, a);
+        for (row, dai) in m.da_y.iter_mut().zip(da) {
+            add_times(row, w, dai, y);
         }
         if b == 0.0 && db == [0.0; 2] {
             continue;
@@ -210,21 +204,38 @@ fn moments(
         let sy = y[0] + y[1] + y[2];
         m.ab += w * a * b;
         m.bb += w * b * b;
-        for c in 0..3 {
-            m.by[c] += w * b * y[c];
-        }
-        for i in 0..2 {
-            for j in 0..2 {
-                m.dab[i][j] += w * da[i] * db[j];
-                m.dbb[i][j] += w * db[i] * db[j];
-            }
-            m.da_b[i] += w * da[i] * b;
-            m.db_a[i] += w * db[i] * a;
-            m.db_b[i] += w * db[i] * b;
-            m.db_sy[i] += w * db[i] * sy;
-        }
+        add_times(&mut m.by, w, b, y);
+        add_outer(&mut m.dab, w, da, db);
+        add_outer(&mut m.dbb, w, db, db);
+        add_each(&mut m.da_b, w, da, b);
+        add_each(&mut m.db_a, w, db, a);
+        add_each(&mut m.db_b, w, db, b);
+        add_each(&mut m.db_sy, w, db, sy);
     }
     m
+}
+
+/// `acc[c] += w · x · y[c]` (in that order of the products).
+fn add_times(acc: &mut [f64; 3], w: f64, x: f64, y: [f64; 3]) {
+    for (a, yc) in acc.iter_mut().zip(y) {
+        *a += w * x * yc;
+    }
+}
+
+/// `acc[i] += w · x[i] · y` (in that order of the products).
+fn add_each(acc: &mut [f64; 2], w: f64, x: [f64; 2], y: f64) {
+    for (a, xi) in acc.iter_mut().zip(x) {
+        *a += w * xi * y;
+    }
+}
+
+/// `acc[i][j] += w · x[i] · y[j]` (in that order of the products).
+fn add_outer(acc: &mut [[f64; 2]; 2], w: f64, x: [f64; 2], y: [f64; 2]) {
+    for (row, xi) in acc.iter_mut().zip(x) {
+        for (a, yj) in row.iter_mut().zip(y) {
+            *a += w * xi * yj;
+        }
+    }
 }
 
 /// Σ_c Σ_s w (ρ_c a + k B − y_c)² − Σ w y², from the moments.

@@ -60,22 +60,8 @@ impl Default for NormalDiffuseParams {
 impl NormalDiffuseParams {
     /// Checks every range ([`CodecError::Parameter`] names the parameter, value and range).
     pub fn validate(&self) -> Result<()> {
-        if !(1.0..=1000.0).contains(&self.exponent) {
-            return Err(CodecError::parameter(
-                NAME,
-                "exponent",
-                self.exponent,
-                "1..=1000",
-            ));
-        }
-        if self.iterations > 100 {
-            return Err(CodecError::parameter(
-                NAME,
-                "iterations",
-                self.iterations,
-                "0..=100",
-            ));
-        }
+        CodecError::check_range(NAME, "exponent", self.exponent, 1.0, 1000.0)?;
+        CodecError::check_range(NAME, "iterations", self.iterations, 0, 100)?;
         if !(0.0..1.0).contains(&self.threshold) {
             return Err(CodecError::parameter(
                 NAME,

@@ -10,7 +10,7 @@ use btf_codec::{Codec, CodecError, Decoded, EncodeInput, Result};
 use btf_core::BtfShape;
 use codec_pca_view::Precision;
 use codec_pca_view::linalg::reconstruct_view;
-use codec_pca_view::store::{read_header, read_vector, write_vector};
+use codec_pca_view::store::{check_payload_length, read_header, read_vector, write_view_blocks};
 use faer::Mat;
 
 /// Payload format version written and accepted.
@@ -40,14 +40,13 @@ impl Codec for PcaGlobal {
             MAX_POWER_ITERATIONS,
         )?;
         check("em_iterations", p.em_iterations, 0, MAX_EM_ITERATIONS)?;
-        if !(0.0..=MAX_EM_TOLERANCE).contains(&p.em_tolerance) {
-            return Err(CodecError::parameter(
-                Self::NAME,
-                "em_tolerance",
-                p.em_tolerance,
-                format!("0..={MAX_EM_TOLERANCE}"),
-            ));
-        }
+        CodecError::check_range(
+            Self::NAME,
+            "em_tolerance",
+            p.em_tolerance,
+            0.0,
+            MAX_EM_TOLERANCE,
+        )?;
         Ok(PcaGlobal(p))
     }
 
@@ -91,16 +90,8 @@ impl Codec for PcaGlobal {
             .saturating_mul(p.vector_bytes(d))
             .saturating_mul(k.saturating_add(1))
             .saturating_add(k.saturating_mul(p.vector_bytes(n)));
-        if r.remaining() != expected {
-            return Err(CodecError::corrupt(
-                "pca-global payload length",
-                r.remaining().saturating_add(6),
-                format!(
-                    "{} for {shape:?} with {k} components",
-                    expected.saturating_add(6)
-                ),
-            ));
-        }
+        let detail = format_args!("for {shape:?} with {k} components");
+        check_payload_length(&r, "pca-global payload length", 6, expected, detail)?;
         let mut mean = Vec::with_capacity(cols);
         for _ in 0..views {
             mean.extend(read_vector(&mut r, d, p, "pca-global mean")?);
@@ -137,21 +128,7 @@ fn write_model(out: &mut ByteWriter, m: &GlobalModel, s: BtfShape, p: Precision)
     out.u8(FORMAT);
     out.u8(p.tag());
     out.u32(k as u32);
-    for v in 0..s.views {
-        write_vector(out, &m.mean[v * d..(v + 1) * d], p);
-    }
-    let mut part = vec![0.0f32; d];
-    for q in 0..k {
-        for v in 0..s.views {
-            for (j, x) in part.iter_mut().enumerate() {
-                *x = m.basis[(q, v * d + j)];
-            }
-            write_vector(out, &part, p);
-        }
-    }
-    for q in 0..k {
-        write_vector(out, m.weights.col_as_slice(q), p);
-    }
+    write_view_blocks(out, (&m.mean, &m.basis, &m.weights), (s.views, d, k), p);
 }
 
 /// A parsed `pca-global` stream.

@@ -279,7 +279,7 @@ impl Data<'_> {
                     );
                 }
                 if let (Some(imp), Some(h), false) = (&self.imputed, self.holes, defined_only) {
-                    impute_times(imp, &h.undefined[v], v, d, rv, p.as_mut());
+                    impute_times(imp, &h.undefined[v], (v, d), rv, p.as_mut());
                 }
                 (p, s)
             },
@@ -322,7 +322,7 @@ impl Data<'_> {
                     add_f64(&mut acc, &part);
                 }
                 if let (Some(imp), Some(h)) = (&self.imputed, self.holes) {
-                    impute_transpose_times(imp, &h.undefined[v], v, d, q, &mut acc);
+                    impute_transpose_times(imp, &h.undefined[v], (v, d), q, &mut acc);
                 }
                 acc
             },
@@ -504,12 +504,11 @@ fn gather_rows(a: MatRef<'_, f32>, idx: &[usize]) -> Mat<f32> {
 }
 
 /// Overwrites the (zero) rows `u` of `p = C_v R_v` by the imputed entries' product:
-/// `shift_vᵀ R_v + W_U (B_v R_v)`.
+/// `shift_vᵀ R_v + W_U (B_v R_v)` (view `v` of `d` columns).
 fn impute_times(
     imp: &Imputation<'_>,
     u: &[usize],
-    v: usize,
-    d: usize,
+    (v, d): (usize, usize),
     rv: MatRef<'_, f32>,
     mut p: MatMut<'_, f32>,
 ) {
@@ -540,12 +539,12 @@ fn impute_times(
     }
 }
 
-/// Adds the imputed entries' part of `C_vᵀ Q`: `shift_v (Σ_U q_t)ᵀ + B_vᵀ (W_Uᵀ Q_U)`.
+/// Adds the imputed entries' part of `C_vᵀ Q`: `shift_v (Σ_U q_t)ᵀ + B_vᵀ (W_Uᵀ Q_U)` (view `v`
+/// of `d` columns).
 fn impute_transpose_times(
     imp: &Imputation<'_>,
     u: &[usize],
-    v: usize,
-    d: usize,
+    (v, d): (usize, usize),
     q: MatRef<'_, f32>,
     acc: &mut Mat<f64>,
 ) {

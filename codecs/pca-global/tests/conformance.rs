@@ -1,6 +1,6 @@
 //! The shared conformance kit on the main settings of `pca-global`.
 
-use btf_codec::conformance::{Extreme, Kit, Promise, random_payloads};
+use btf_codec::conformance::{Kit, Promise, random_payloads};
 use codec_pca_global::{PcaGlobal, PcaGlobalParams};
 use codec_pca_view::{MaskMode, Precision};
 
@@ -33,15 +33,8 @@ fn conformance_f32_full_rank_is_near_lossless() {
         precision: Precision::F32,
         ..Default::default()
     };
-    let report = Kit::<PcaGlobal>::new(p)
-        .promise(Promise::Bounded {
-            abs: 1e-5,
-            rel: 1e-5,
-        })
-        // 1e-6..1e4 in one basis: f32 rounding at 1e4 exceeds 1e-5 relative at 1e-6
-        // (measured rmse 8.9e-8 × rms).
-        .extreme(Extreme::Range, Promise::RelativeRmse(1e-6))
-        .run();
+    // On the 1e-6..1e4 range fixture: measured rmse 8.9e-8 × rms.
+    let report = Kit::<PcaGlobal>::new(p).f32_full_rank().run();
     println!("{report}");
 }
 

@@ -4,7 +4,7 @@ use crate::linalg::{
     LinalgError, centered_view_rows, gram, project, reconstruct_view, to_f32, top_eigen, view_mean,
 };
 use crate::params::{MaskMode, PcaViewParams, Precision};
-use crate::store::{read_header, read_vector, write_vector};
+use crate::store::{check_payload_length, read_header, read_vector, write_vector};
 use btf_codec::stream::{ByteReader, ByteWriter, MAX_DIM};
 use btf_codec::{Codec, CodecError, Decoded, EncodeInput, Result};
 use btf_core::BtfShape;
@@ -122,16 +122,8 @@ impl Codec for PcaView {
             .saturating_add(k.saturating_mul(p.vector_bytes(d)))
             .saturating_add(k.saturating_mul(p.vector_bytes(n)));
         let expected = shape.views.saturating_mul(per_view);
-        if r.remaining() != expected {
-            return Err(CodecError::corrupt(
-                "pca-view payload length",
-                r.remaining() + 6,
-                format!(
-                    "{} for {shape:?} with {k} components",
-                    expected.saturating_add(6)
-                ),
-            ));
-        }
+        let detail = format_args!("for {shape:?} with {k} components");
+        check_payload_length(&r, "pca-view payload length", 6, expected, detail)?;
         let mut views = Vec::with_capacity(shape.views);
         for _ in 0..shape.views {
             views.push(read_model(&mut r, n, d, k, p)?);

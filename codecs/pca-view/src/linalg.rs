@@ -344,18 +344,7 @@ pub fn thin_svd_u(a: MatRef<'_, f64>, par: Par) -> Result<(Mat<f64>, Vec<f64>), 
 /// inside their own rayon tasks.
 pub fn top_eigen(g: &Mat<f64>, k: usize) -> Result<(Vec<f64>, Mat<f64>), LinalgError> {
     let d = g.nrows();
-    let k = k.min(d);
-    let (s, u) = self_adjoint_eigen(g.as_ref(), Par::Seq)?;
-    let mut values = Vec::with_capacity(k);
-    let mut basis = Mat::<f64>::zeros(k, d);
-    for q in 0..k {
-        let col = d - 1 - q;
-        values.push(s[col].max(0.0));
-        for j in 0..d {
-            basis[(q, j)] = u[(j, col)];
-        }
-    }
-    fix_signs(&mut basis);
+    let (values, basis) = leading_eigen_rows(g.as_ref(), k.min(d))?;
     if !all_finite(basis.as_ref()) {
         return Err(LinalgError::NoConvergence {
             what: "eigendecomposition",
@@ -364,6 +353,23 @@ pub fn top_eigen(g: &Mat<f64>, k: usize) -> Result<(Vec<f64>, Mat<f64>), LinalgE
         });
     }
     Ok((values, basis))
+}
+
+/// The `r` (at most its order `n`) leading eigenpairs of the symmetric `g`, sequentially: the
+/// eigenvalues decreasing (negative rounding clamped to 0) and the eigenvectors as the rows of
+/// an `r × n` matrix, signed by [`fix_signs`]. The eigen step of [`top_eigen`] and of `lpca`'s
+/// and `tucker`'s own eigen functions.
+pub fn leading_eigen_rows(
+    g: MatRef<'_, f64>,
+    r: usize,
+) -> Result<(Vec<f64>, Mat<f64>), LinalgError> {
+    let n = g.nrows();
+    let (s, u) = self_adjoint_eigen(g, Par::Seq)?;
+    // faer orders eigenvalues increasing; row q is the q-th largest pair's vector.
+    let values: Vec<f64> = (0..r).map(|q| s[n - 1 - q].max(0.0)).collect();
+    let mut rows = Mat::<f64>::from_fn(r, n, |q, i| u[(i, n - 1 - q)]);
+    fix_signs(&mut rows);
+    Ok((values, rows))
 }
 
 /// Flips each row of `m` so that its largest-magnitude entry is positive.

@@ -4,6 +4,7 @@
 use crate::params::Precision;
 use btf_codec::stream::{ByteReader, ByteWriter};
 use btf_codec::{CodecError, Result};
+use faer::Mat;
 
 /// Writes `xs` in `precision`.
 pub fn write_vector(w: &mut ByteWriter, xs: &[f32], precision: Precision) {
@@ -23,6 +24,32 @@ pub fn write_vector(w: &mut ByteWriter, xs: &[f32], precision: Precision) {
     }
 }
 
+/// Writes a PCA model over `views` blocks of `d` columns (pca-global's model, each lpca
+/// cluster): the mean per view, the `k` basis rows per (component, view), then the `k` weight
+/// columns.
+pub fn write_view_blocks(
+    w: &mut ByteWriter,
+    (mean, basis, weights): (&[f32], &Mat<f32>, &Mat<f32>),
+    (views, d, k): (usize, usize, usize),
+    precision: Precision,
+) {
+    for v in 0..views {
+        write_vector(w, &mean[v * d..(v + 1) * d], precision);
+    }
+    let mut part = vec![0.0f32; d];
+    for q in 0..k {
+        for v in 0..views {
+            for (j, x) in part.iter_mut().enumerate() {
+                *x = basis[(q, v * d + j)];
+            }
+            write_vector(w, &part, precision);
+        }
+    }
+    for q in 0..k {
+        write_vector(w, weights.col_as_slice(q), precision);
+    }
+}
+
 /// Reads the two bytes that open a PCA payload: the format byte, which must be `format`, and
 /// the [`Precision`] tag. `what` names both fields in errors (`["pca-view format",
 /// "pca-view precision"]`).
@@ -37,6 +64,26 @@ pub fn read_header(
     }
     let tag = r.u8(what[1])?;
     Precision::from_tag(tag).ok_or_else(|| CodecError::corrupt(what[1], tag, "0 (f32) or 1 (f16)"))
+}
+
+/// `Ok` when exactly `expected` payload bytes remain after a header of `header` bytes, else a
+/// corrupt-stream error `what` giving both lengths with the header counted, then `detail`
+/// (`format_args!("for {shape:?} with {k} components")`).
+pub fn check_payload_length(
+    r: &ByteReader<'_>,
+    what: &'static str,
+    header: usize,
+    expected: usize,
+    detail: impl std::fmt::Display,
+) -> Result<()> {
+    if r.remaining() == expected {
+        return Ok(());
+    }
+    Err(CodecError::corrupt(
+        what,
+        r.remaining().saturating_add(header),
+        format!("{} {detail}", expected.saturating_add(header)),
+    ))
 }
 
 /// Reads `n` values written by [`write_vector`] (lengths checked before allocating; the scale

@@ -28,13 +28,8 @@ fn conformance_f32_all_components_is_near_lossless() {
         mask: MaskMode::Weighted,
     };
     let report = Kit::<PcaView>::new(p)
-        .promise(Promise::Bounded {
-            abs: 1e-5,
-            rel: 1e-5,
-        })
-        // 1e-6..1e4 in one basis: f32 rounding at 1e4 exceeds 1e-5 relative at 1e-6
-        // (measured rmse 1.1e-7 × rms).
-        .extreme(Extreme::Range, Promise::RelativeRmse(1e-6))
+        // On the 1e-6..1e4 range fixture: measured rmse 1.1e-7 × rms.
+        .f32_full_rank()
         .bad_params(BAD)
         .run();
     println!("{report}");

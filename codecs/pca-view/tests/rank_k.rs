@@ -1,7 +1,7 @@
 //! Must-show: a rank-k fixture is reproduced within 1e-5 by k components in f32; components
 //! beyond the rank stay finite; the mask modes behave as documented.
 
-use btf_codec::conformance::assert_rank_k_exact;
+use btf_codec::conformance::{assert_f32_overflow_refused, assert_rank_k_exact};
 use btf_codec::{Codec, CodecError, EncodeInput, compare, fixtures};
 use btf_core::BtfShape;
 use codec_pca_view::linalg::LinalgError;
@@ -86,15 +86,8 @@ fn too_many_components_for_the_input_is_a_parameter_error() {
 fn input_that_overflows_the_f32_gram_is_an_error() {
     // 1e30² overflows f32: the Gram is not finite, and the encoder says so instead of
     // writing an arbitrary basis.
-    let shape = BtfShape::new(2, 3, 4, 5).unwrap();
-    let mut f = fixtures::smooth(shape);
-    f.values.set(1, 2, 3, 4, [1e30, -1e30, 1e30]);
-    let input = EncodeInput::new(&f.values, &f.views, &f.lights).unwrap();
-    let c = PcaView::new(params(2, Precision::F32, MaskMode::Weighted)).unwrap();
-    let e = c.encode(&input).unwrap_err();
-    assert!(
-        e.to_string().contains("pca-view") && e.to_string().contains("non-finite"),
-        "{e}"
+    let e = assert_f32_overflow_refused(
+        &PcaView::new(params(2, Precision::F32, MaskMode::Weighted)).unwrap(),
     );
     // The factorization's error is kept as the source, not flattened into a string.
     let CodecError::Backend { source, .. } = &e else {

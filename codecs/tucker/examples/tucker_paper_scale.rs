@@ -10,7 +10,7 @@
 //! cosines) plus 6 separable texture terms `u_f(t) g_f(v) h_f(l) k_f(ch)` with decaying
 //! amplitudes, so the default ranks capture it up to f32 and f16 rounding.
 
-use btf_codec::conformance::bench::Args;
+use btf_codec::conformance::bench::{Args, build_views};
 use btf_codec::fixtures::{albedo, directions};
 use btf_codec::{Codec, EncodeInput, view_len};
 use btf_core::rng::SplitMix64;
@@ -71,11 +71,7 @@ fn build(shape: BtfShape, f16: bool) -> Btf {
             });
         Btf::from_storage(shape, Storage::F16(data)).unwrap()
     } else {
-        let mut data = vec![0.0f32; shape.values()];
-        data.par_chunks_mut(per_view)
-            .enumerate()
-            .for_each(|(v, o)| view(v, o));
-        Btf::from_f32(shape, data).unwrap()
+        Btf::from_f32(shape, build_views(shape, view)).unwrap()
     }
 }
 

@@ -8,7 +8,7 @@ use crate::params::{
 use btf_codec::stream::{ByteReader, ByteWriter};
 use btf_codec::{Codec, CodecError, Decoded, EncodeInput, Result};
 use btf_core::BtfShape;
-use codec_pca_view::store::{read_header, read_vector, write_vector};
+use codec_pca_view::store::{check_payload_length, read_header, read_vector, write_vector};
 use faer::Mat;
 
 /// Payload format version written and accepted.
@@ -73,14 +73,7 @@ impl Codec for Tucker {
         check("colours", p.colours, 1, 3)?;
         check("iterations", p.iterations, 0, MAX_ITERATIONS)?;
         check("em_iterations", p.em_iterations, 0, MAX_EM_ITERATIONS)?;
-        if !(0.0..=1.0).contains(&p.em_tolerance) {
-            return Err(CodecError::parameter(
-                Self::NAME,
-                "em_tolerance",
-                p.em_tolerance,
-                "0..=1",
-            ));
-        }
+        CodecError::check_range(Self::NAME, "em_tolerance", p.em_tolerance, 0.0, 1.0)?;
         Ok(Tucker(p))
     }
 
@@ -119,16 +112,8 @@ impl Codec for Tucker {
             .fold(0usize, |acc, &(k, len)| {
                 acc.saturating_add(k.saturating_mul(p.vector_bytes(len)))
             });
-        if r.remaining() != expected {
-            return Err(CodecError::corrupt(
-                "tucker payload length",
-                r.remaining().saturating_add(18),
-                format!(
-                    "{} for {shape:?} with ranks {rt} × {rv} × {rl} × {rc}",
-                    expected.saturating_add(18)
-                ),
-            ));
-        }
+        let detail = format_args!("for {shape:?} with ranks {rt} × {rv} × {rl} × {rc}");
+        check_payload_length(&r, "tucker payload length", 18, expected, detail)?;
         let mut columns = |rows: usize, k: usize, what: &'static str| -> Result<Mat<f32>> {
             let mut m = Mat::<f32>::zeros(rows, k);
             for q in 0..k {

@@ -2,9 +2,7 @@
 //! eigendecomposition of a mode Gram matrix and the thin Q of a QR factorization, both
 //! `pca-view`'s ([`codec_pca_view::linalg`]) with f32 results.
 
-use codec_pca_view::linalg::{
-    all_finite, fix_signs, orthonormalize, self_adjoint_eigen, to_f32, to_f64,
-};
+use codec_pca_view::linalg::{all_finite, leading_eigen_rows, orthonormalize, to_f32, to_f64};
 use faer::{Mat, MatRef, Par};
 use std::fmt;
 
@@ -56,18 +54,13 @@ pub fn top_eigen(
     r: usize,
     what: &'static str,
 ) -> Result<(Vec<f64>, Mat<f32>), LinalgError> {
-    let n = g.nrows();
-    assert_eq!(n, g.ncols(), "top_eigen of a non-square matrix");
     if !all_finite(g) {
         return Err(LinalgError::NonFinite { what });
     }
+    let n = g.nrows();
     let r = r.min(n);
-    let (s, u) =
-        self_adjoint_eigen(g, Par::Seq).map_err(|_| LinalgError::NoConvergence { what, n })?;
-    // faer orders eigenvalues increasing; row q of `rows` is the q-th largest pair's vector.
-    let values: Vec<f64> = (0..r).map(|q| s[n - 1 - q].max(0.0)).collect();
-    let mut rows = Mat::<f64>::from_fn(r, n, |q, i| u[(i, n - 1 - q)]);
-    fix_signs(&mut rows);
+    let (values, rows) =
+        leading_eigen_rows(g, r).map_err(|_| LinalgError::NoConvergence { what, n })?;
     let out = to_f32(rows.transpose());
     if !values.iter().all(|x| x.is_finite())
         || (0..r).any(|q| out.col_as_slice(q).iter().any(|x| !x.is_finite()))

@@ -30,10 +30,7 @@ fn conformance_full_ranks_f32_is_lossless() {
         ..Default::default()
     };
     let report = Kit::<Tucker>::new(p)
-        .promise(Promise::Bounded {
-            abs: 1e-5,
-            rel: 1e-5,
-        })
+        .promise(Promise::F32_FULL_RANK)
         .bad_params(BAD)
         .run();
     println!("{report}");

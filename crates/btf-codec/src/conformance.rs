@@ -57,6 +57,18 @@ pub enum Promise {
     Finite,
 }
 
+impl Promise {
+    /// What a full-rank fit stored in f32 promises on the smooth fixture: every value within
+    /// 1e-5 absolute or 1e-5 relative.
+    pub const F32_FULL_RANK: Promise = Promise::Bounded {
+        abs: 1e-5,
+        rel: 1e-5,
+    };
+    /// The same fit on [`Extreme::Range`] (1e-6..1e4 in one basis): f32 rounding at 1e4
+    /// exceeds 1e-5 relative at 1e-6, so a relative rmse of 1e-6 is promised instead.
+    pub const F32_FULL_RANK_RANGE: Promise = Promise::RelativeRmse(1e-6);
+}
+
 /// The extreme fixtures of check 5, each with its own promise ([`Kit::extreme`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Extreme {
@@ -176,6 +188,13 @@ impl<C: Codec> Kit<C> {
         self.extremes.retain(|(e, _)| *e != which);
         self.extremes.push((which, p));
         self
+    }
+
+    /// The promises of a full-rank fit stored in f32: [`Promise::F32_FULL_RANK`], and
+    /// [`Promise::F32_FULL_RANK_RANGE`] on [`Extreme::Range`].
+    pub fn f32_full_rank(self) -> Self {
+        self.promise(Promise::F32_FULL_RANK)
+            .extreme(Extreme::Range, Promise::F32_FULL_RANK_RANGE)
     }
 
     /// The promise checked on `which`.
@@ -536,6 +555,19 @@ pub fn assert_rank_k_exact<C: Codec>(
             );
         }
     }
+}
+
+/// Asserts that `codec` refuses [`fixtures::f32_overflow`](crate::fixtures::f32_overflow)
+/// with an error naming the codec and a non-finite value (instead of writing an arbitrary
+/// model); returns the error.
+pub fn assert_f32_overflow_refused<C: Codec>(codec: &C) -> crate::CodecError {
+    let f = crate::fixtures::f32_overflow();
+    let e = codec
+        .encode(&f.input().expect("fixture input"))
+        .unwrap_err();
+    let msg = e.to_string();
+    assert!(msg.contains(C::NAME) && msg.contains("non-finite"), "{e}");
+    e
 }
 
 /// The small shape [`fuzz_payload`] reads from a payload's first byte: two bits per dimension,

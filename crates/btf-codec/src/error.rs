@@ -136,15 +136,16 @@ impl CodecError {
     }
 
     /// `Ok` when `lo <= x <= hi`, else a [`CodecError::Parameter`] of `codec` naming `name`,
-    /// the value and the range `lo..=hi`: the check every integer parameter of `new` makes.
-    pub fn check_range(
+    /// the value and the range `lo..=hi` (as `Display` writes them: `0..=1` for floats `0.0`
+    /// and `1.0`): the check every ranged parameter of `new` makes. A NaN is out of range.
+    pub fn check_range<T: PartialOrd + std::fmt::Display>(
         codec: &str,
         name: &'static str,
-        x: usize,
-        lo: usize,
-        hi: usize,
+        x: T,
+        lo: T,
+        hi: T,
     ) -> Result<(), CodecError> {
-        if (lo..=hi).contains(&x) {
+        if lo <= x && x <= hi {
             Ok(())
         } else {
             Err(CodecError::parameter(

@@ -190,6 +190,16 @@ pub fn one_view_texel(shape: BtfShape, garbage: f32) -> Fixture {
     f
 }
 
+/// [`smooth`] of 2 views × 3 lights × 4 × 5 with one value of magnitude 1e30 (view 1, light 2,
+/// texel (3, 4)): its square overflows f32, so f32 products of the input (a Gram, a
+/// covariance) are not finite.
+pub fn f32_overflow() -> Fixture {
+    let mut f = smooth(BtfShape::new(2, 3, 4, 5).expect("fixture shape"));
+    f.values.set(1, 2, 3, 4, [1e30, -1e30, 1e30]);
+    f.name = "f32 overflow";
+    f
+}
+
 /// [`smooth`] scaled per texel by 10^e with e uniform in −6..4: values from about 1e-7 to 1e4.
 pub fn extreme_range(shape: BtfShape, seed: u64) -> Fixture {
     let mut rng = SplitMix64::new(seed);

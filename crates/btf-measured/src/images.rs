@@ -264,38 +264,16 @@ impl ImageSet {
         let mut found = Vec::new();
         let names: Vec<String> = archive.file_names().map(str::to_string).collect();
         for name in &names {
-            let name = name.as_str();
-            if name.ends_with('/') {
-                continue;
+            if !name.ends_with('/') {
+                found.extend(ubo2003_jpeg(path, name)?);
             }
-            let base = name.rsplit('/').next().unwrap_or(name);
-            let is_jpg = strip_ext(base, ".jpg").is_some() || strip_ext(base, ".jpeg").is_some();
-            if !is_jpg {
-                continue;
-            }
-            let a = parse_ubo2003_name(name).ok_or_else(|| {
-                MeasuredError::entry(
-                    path,
-                    name,
-                    "a JPEG whose name does not parse",
-                    "`tl%03d pl%03d tv%03d pv%03d.jpg`",
-                )
-            })?;
-            found.push((
-                a,
-                Entry {
-                    name: name.to_string(),
-                    kind: ImageKind::Jpeg,
-                },
-            ));
         }
         found.sort_by(|a, b| a.1.name.cmp(&b.1.name));
-        Self::build(
+        Self::ubo2003(
             Format::Ubo2003Zip,
             path,
             Store::Zip(Box::new(archive)),
             found,
-            ubo2003_name,
         )
     }
 
@@ -304,33 +282,24 @@ impl ImageSet {
         let dir = dir.as_ref();
         let mut found = Vec::new();
         for name in list_dir(dir)? {
-            let base = name.as_str();
-            if strip_ext(base, ".jpg").is_none() && strip_ext(base, ".jpeg").is_none() {
-                continue;
-            }
-            let a = parse_ubo2003_name(base).ok_or_else(|| {
-                MeasuredError::entry(
-                    dir,
-                    base,
-                    "a JPEG whose name does not parse",
-                    "`tl%03d pl%03d tv%03d pv%03d.jpg`",
-                )
-            })?;
-            found.push((
-                a,
-                Entry {
-                    name,
-                    kind: ImageKind::Jpeg,
-                },
-            ));
+            found.extend(ubo2003_jpeg(dir, &name)?);
         }
-        Self::build(
+        Self::ubo2003(
             Format::Ubo2003Folder,
             dir,
             Store::Folder(dir.to_path_buf()),
             found,
-            ubo2003_name,
         )
+    }
+
+    /// A UBO2003 set (a ZIP or a folder) of the JPEGs `found`, named as UBO2003 names them.
+    fn ubo2003(
+        format: Format,
+        path: &Path,
+        store: Store,
+        found: Vec<(NameAngles, Entry)>,
+    ) -> Result<Self> {
+        Self::build(format, path, store, found, ubo2003_name)
     }
 
     /// Opens a UTIA folder (`tv%03d_pv%03d/` subfolders of PNG or EXR images).
@@ -435,6 +404,29 @@ impl ImageSet {
         }
         Ok(img)
     }
+}
+
+/// The angles and entry of `name` (a ZIP entry or a file of a folder in `source`) when it is a
+/// UBO2003 JPEG (`.jpg` or `.jpeg`), `None` for another file, an error when the name of a JPEG
+/// does not parse.
+fn ubo2003_jpeg(source: &Path, name: &str) -> Result<Option<(NameAngles, Entry)>> {
+    let base = name.rsplit('/').next().unwrap_or(name);
+    if strip_ext(base, ".jpg").is_none() && strip_ext(base, ".jpeg").is_none() {
+        return Ok(None);
+    }
+    let a = parse_ubo2003_name(name).ok_or_else(|| {
+        MeasuredError::entry(
+            source,
+            name,
+            "a JPEG whose name does not parse",
+            "`tl%03d pl%03d tv%03d pv%03d.jpg`",
+        )
+    })?;
+    let entry = Entry {
+        name: name.to_string(),
+        kind: ImageKind::Jpeg,
+    };
+    Ok(Some((a, entry)))
 }
 
 fn ubo2003_name(a: NameAngles) -> String {

@@ -619,30 +619,19 @@ pub(crate) fn load_block<R: Read + Seek>(
     block: &FactorBlock,
     what: &str,
 ) -> Result<Factors> {
-    let sigma = read_scalars(
-        c,
-        block.sigma_offset,
-        block.k,
-        block.scalar_size,
-        &format!("{what} singular values"),
-        None,
-    )?;
-    let u = read_scalars(
-        c,
-        block.u_offset,
-        block.rows * block.k,
-        block.scalar_size,
-        &format!("{what} U"),
-        Some(block.k),
-    )?;
-    let sv = read_scalars(
-        c,
-        block.sv_offset,
-        block.cols * block.k,
-        block.scalar_size,
-        &format!("{what} S·Vᵀ"),
-        Some(block.k),
-    )?;
+    let mut read = |offset, n, part: &str, check| {
+        read_scalars(
+            c,
+            offset,
+            n,
+            block.scalar_size,
+            &format!("{what} {part}"),
+            check,
+        )
+    };
+    let sigma = read(block.sigma_offset, block.k, "singular values", None)?;
+    let u = read(block.u_offset, block.rows * block.k, "U", Some(block.k))?;
+    let sv = read(block.sv_offset, block.cols * block.k, "S·Vᵀ", Some(block.k))?;
     Ok(Factors {
         k: block.k,
         sigma,

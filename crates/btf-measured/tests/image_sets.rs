@@ -9,7 +9,7 @@ use btf_core::{Sampling, srgb_encode};
 use btf_measured::{
     Format, ImageSet, LoadOptions, MeasuredBtf, Region, Selection, load, load_path, plan,
 };
-use common::temp_dir;
+use common::{assert_mentions, temp_dir};
 use std::io::Write;
 use std::path::Path;
 
@@ -124,14 +124,8 @@ fn a_zip_with_a_missing_direction_is_an_error_naming_it() {
     images.remove(4); // view (15, 0), light (30, 0)
     make_zip(&path, &images);
     let msg = ImageSet::open_ubo2003_zip(&path).err().unwrap().to_string();
-    assert!(
-        msg.contains("missing.zip") && msg.contains("tl030 pl000 tv015 pv000.jpg"),
-        "{msg}"
-    );
-    assert!(
-        msg.contains("missing") && msg.contains("3 views × 3 lights"),
-        "{msg}"
-    );
+    assert_mentions(&msg, &["missing.zip", "tl030 pl000 tv015 pv000.jpg"]);
+    assert_mentions(&msg, &["3 views × 3 lights"]);
 }
 
 #[test]
@@ -143,14 +137,13 @@ fn a_zip_with_a_duplicated_direction_is_an_error_naming_both() {
     images.push((format!("copy/{}", again.0), again.1));
     make_zip(&path, &images);
     let msg = ImageSet::open_ubo2003_zip(&path).err().unwrap().to_string();
-    assert!(
-        msg.contains("dup.zip") && msg.contains("duplicates the direction of"),
-        "{msg}"
+    let (copy, first) = (
+        "ubo/copy/tl030 pl000 tv000 pv000.jpg",
+        "ubo/tl030 pl000 tv000 pv000.jpg",
     );
-    assert!(
-        msg.contains("ubo/copy/tl030 pl000 tv000 pv000.jpg")
-            && msg.contains("ubo/tl030 pl000 tv000 pv000.jpg"),
-        "{msg}"
+    assert_mentions(
+        &msg,
+        &["dup.zip", "duplicates the direction of", copy, first],
     );
 }
 
@@ -160,7 +153,7 @@ fn a_corrupt_zip_and_a_bad_jpeg_are_errors_naming_the_entry() {
     let path = dir.join("corrupt.zip");
     std::fs::write(&path, b"PK\x03\x04 this is not a zip").unwrap();
     let msg = ImageSet::open_ubo2003_zip(&path).err().unwrap().to_string();
-    assert!(msg.contains("corrupt.zip") && msg.contains("ZIP"), "{msg}");
+    assert_mentions(&msg, &["corrupt.zip", "ZIP"]);
     let mut images = ubo_images();
     images[3].1.truncate(20);
     let path = dir.join("badjpeg.zip");
@@ -172,10 +165,7 @@ fn a_corrupt_zip_and_a_bad_jpeg_are_errors_naming_the_entry() {
         .err()
         .unwrap()
         .to_string();
-    assert!(
-        msg.contains("tl000 pl000 tv015 pv000.jpg") && msg.contains("JPEG"),
-        "{msg}"
-    );
+    assert_mentions(&msg, &["tl000 pl000 tv015 pv000.jpg", "JPEG"]);
 }
 
 /// UTIA folder of PNGs: line `y` of image (v, l) has levels depending on (v, l, y, x).
@@ -269,10 +259,12 @@ fn a_utia_file_in_the_wrong_view_folder_is_an_error() {
     let from = dir.join("tv000_pv000/tl000_pl000_tv000_pv000.png");
     std::fs::rename(&from, dir.join("tv015_pv000/tl000_pl000_tv000_pv000.png")).unwrap();
     let msg = ImageSet::open_utia(&dir).err().unwrap().to_string();
-    assert!(
-        msg.contains("tv015_pv000/tl000_pl000_tv000_pv000.png")
-            && msg.contains("the folder's view θ 15°, φ 0°"),
-        "{msg}"
+    assert_mentions(
+        &msg,
+        &[
+            "tv015_pv000/tl000_pl000_tv000_pv000.png",
+            "the folder's view θ 15°, φ 0°",
+        ],
     );
 }
 
@@ -331,7 +323,7 @@ fn crops_subsampling_and_nearest_directions() {
         ..Default::default()
     };
     let msg = plan(src.info(), &bad).err().unwrap().to_string();
-    assert!(msg.contains("x + width <= 8"), "{msg}");
+    assert_mentions(&msg, &["x + width <= 8"]);
 }
 
 #[test]

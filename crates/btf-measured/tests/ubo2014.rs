@@ -10,7 +10,7 @@ use btf_measured::{
     ColorModel, FactorOptions, LoadOptions, MeasuredBtf, MeasuredError, Model, Region, Ubo2014,
     encode_dfmf, encode_fmf, load_path, write_dfmf,
 };
-use common::{HandDfmf, temp_dir};
+use common::{HandDfmf, assert_mentions, temp_dir};
 use std::path::Path;
 
 fn write(dir: &Path, name: &str, bytes: &[u8]) -> std::path::PathBuf {
@@ -224,6 +224,13 @@ fn err_of(bytes: &[u8], name: &str) -> String {
     msg
 }
 
+/// [`err_of`] the small hand-made DFMF file after `edit`.
+fn hand_err(name: &str, edit: impl FnOnce(&mut HandDfmf)) -> String {
+    let mut hand = HandDfmf::small();
+    edit(&mut hand);
+    err_of(&hand.bytes(), name)
+}
+
 #[test]
 fn truncated_files_are_errors_naming_file_offset_and_field() {
     let full = HandDfmf::small().bytes();
@@ -247,45 +254,29 @@ fn a_wrong_signature_is_an_error_naming_the_expected_ones() {
     let mut b = HandDfmf::small().bytes();
     b[3] = b'X';
     let msg = err_of(&b, "signature");
-    assert!(
-        msg.contains("DFMF08FC, FMF12FCE or FMF06FC") && msg.contains("at byte 1"),
-        "{msg}"
-    );
+    assert_mentions(&msg, &["DFMF08FC, FMF12FCE or FMF06FC", "at byte 1"]);
 }
 
 #[test]
 fn rows_other_than_views_times_lights_are_an_error() {
-    let mut hand = HandDfmf::small();
-    hand.rows_override = Some(7);
-    let msg = err_of(&hand.bytes(), "rows");
-    assert!(
-        msg.contains("channel 0 rows")
-            && msg.contains("= 7")
-            && msg.contains("6 (views · lights = 2 · 3)"),
-        "{msg}"
+    let msg = hand_err("rows", |h| h.rows_override = Some(7));
+    assert_mentions(
+        &msg,
+        &["channel 0 rows", "= 7", "6 (views · lights = 2 · 3)"],
     );
 }
 
 #[test]
 fn a_header_size_mismatch_is_an_error() {
-    let mut hand = HandDfmf::small();
-    hand.header_size = 268;
-    let msg = err_of(&hand.bytes(), "header");
-    assert!(
-        msg.contains("header size at byte 9 = 268") && msg.contains("expected 264"),
-        "{msg}"
-    );
+    let msg = hand_err("header", |h| h.header_size = 268);
+    assert_mentions(&msg, &["header size at byte 9 = 268", "expected 264"]);
 }
 
 #[test]
 fn nan_factors_are_an_error_naming_the_entry() {
-    let mut hand = HandDfmf::small();
-    hand.channels[1].2[5] = f32::NAN; // channel 1 (f32) U entry (2, 1)
-    let msg = err_of(&hand.bytes(), "nan");
-    assert!(
-        msg.contains("channel 1 U entry (2, 1)") && msg.contains("NaN"),
-        "{msg}"
-    );
+    // channel 1 (f32) U entry (2, 1)
+    let msg = hand_err("nan", |h| h.channels[1].2[5] = f32::NAN);
+    assert_mentions(&msg, &["channel 1 U entry (2, 1)", "NaN"]);
 }
 
 #[test]
@@ -293,14 +284,9 @@ fn trailing_bytes_and_bad_colour_models_are_errors() {
     let mut b = HandDfmf::small().bytes();
     b.push(0);
     let msg = err_of(&b, "trailing");
-    assert!(msg.contains("1 more bytes"), "{msg}");
-    let mut hand = HandDfmf::small();
-    hand.color_model = 5;
-    let msg = err_of(&hand.bytes(), "model");
-    assert!(
-        msg.contains("colour model") && msg.contains("0 (RGB) or 11"),
-        "{msg}"
-    );
+    assert_mentions(&msg, &["1 more bytes"]);
+    let msg = hand_err("model", |h| h.color_model = 5);
+    assert_mentions(&msg, &["colour model", "0 (RGB) or 11"]);
 }
 
 #[test]

@@ -25,6 +25,10 @@
 //! - [`vdim`]: the VDIM per view (unwrapped (s, t) of the first hit), its `R + d δ` encoding
 //!   and its interpolation at any direction; [`packed`]: the GPU texture of Figure 7;
 //! - [`reconstruct`]: `BTF = FBTF ∘ VDIM` with periodic bilinear filtering;
+//! - [`from_data`]: the same preconditioning from BTF data alone, for height-field samples:
+//!   heights by photometric stereo on the top view and Frankot–Chellappa integration, their
+//!   constant from the oblique views' parallax, `height-map` side information from them, and
+//!   the Flat-BTF looked up in the BTF views ([`from_data::prepare_from_btf`]);
 //! - [`pipeline`]: the per-view chain for the runner: [`pipeline::reconstruct`] and the CIELAB
 //!   ΔE76 statistics [`pipeline::compare_view`] (mergeable over views), or
 //!   [`pipeline::compare_lab`] against a reference converted once with [`pipeline::lab_view`].
@@ -91,6 +95,7 @@ pub mod error;
 pub mod fill_view;
 pub mod flat;
 pub mod flat_pipeline;
+pub mod from_data;
 mod lanes;
 pub mod packed;
 pub mod parallax;
@@ -110,6 +115,8 @@ mod test_scenes;
 mod tests;
 #[cfg(test)]
 mod tests_fast;
+#[cfg(test)]
+mod tests_from_data;
 #[cfg(test)]
 mod tests_parallax;
 #[cfg(test)]

@@ -56,14 +56,7 @@ impl Codec for TexelMean {
     const DESCRIPTION: &'static str = "one mean colour per texel (an external example codec)";
 
     fn new(params: TexelMeanParams) -> Result<Self> {
-        if !(1..=16).contains(&params.bits) {
-            return Err(CodecError::parameter(
-                Self::NAME,
-                "bits",
-                params.bits,
-                "1..=16",
-            ));
-        }
+        CodecError::check_range(Self::NAME, "bits", params.bits, 1, 16)?;
         Ok(Self(params))
     }
 

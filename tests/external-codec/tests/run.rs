@@ -1,6 +1,7 @@
 //! `experiments run` with a codec the workspace does not know, registered by this crate's own
 //! binary through `experiments::main_with`.
 
+use std::ffi::OsStr;
 use std::process::Command;
 
 const EXPERIMENT: &str = r#"experiment = "rd"
@@ -38,10 +39,12 @@ fn an_external_codec_runs_through_experiments_run() {
     // This crate's binary registers it, and the whole run goes through.
     let out = dir.join("results");
     let output = Command::new(env!("CARGO_BIN_EXE_external-codec"))
-        .arg("run")
-        .arg(&file)
-        .arg("--out")
-        .arg(&out)
+        .args([
+            OsStr::new("run"),
+            file.as_os_str(),
+            OsStr::new("--out"),
+            out.as_os_str(),
+        ])
         .output()
         .unwrap();
     assert!(

@@ -2,10 +2,10 @@
 //! examples: built straight into the f32 storage (views in parallel), deterministic for its
 //! arguments.
 
+use btf_codec::conformance::bench::build_views;
 use btf_codec::fixtures::{albedo, directions};
 use btf_core::rng::SplitMix64;
 use btf_core::{Btf, BtfShape, Direction, Mask};
-use rayon::prelude::*;
 
 /// Texture factors on top of the smooth BTF (amplitude `0.08 · 0.7^f`).
 pub const FACTORS: usize = 12;
@@ -52,32 +52,29 @@ pub fn build(shape: BtfShape, holes: Option<(f64, f64)>, seed: u64) -> Input {
         .map(|t| albedo(t / shape.cols, t % shape.cols))
         .collect();
     let per_view = 3 * lights * n;
-    let mut data = vec![0.0f32; shape.values()];
-    data.par_chunks_mut(per_view)
-        .enumerate()
-        .for_each(|(v, view)| {
-            let dv = views[v];
-            let mut noise = SplitMix64::new(seed ^ (0x9e37_79b9 + v as u64));
-            let mut coef = [0.0f32; FACTORS];
-            for (l, slice) in view.chunks_exact_mut(3 * n).enumerate() {
-                let dl = light_dirs[l];
-                let (cl, cv) = (dl.theta.cos() as f32, dv.theta.cos() as f32);
-                let h = ((dv.dot(dl) as f32 + 1.0) * 0.5).powi(8) * 0.3;
-                for ch in 0..3 {
-                    let col = (v * lights + l) * 3 + ch;
-                    for (f, c) in coef.iter_mut().enumerate() {
-                        *c = amp[f] * g[f * shape.views * lights * 3 + col];
+    let mut data = build_views(shape, |v, view| {
+        let dv = views[v];
+        let mut noise = SplitMix64::new(seed ^ (0x9e37_79b9 + v as u64));
+        let mut coef = [0.0f32; FACTORS];
+        for (l, slice) in view.chunks_exact_mut(3 * n).enumerate() {
+            let dl = light_dirs[l];
+            let (cl, cv) = (dl.theta.cos() as f32, dv.theta.cos() as f32);
+            let h = ((dv.dot(dl) as f32 + 1.0) * 0.5).powi(8) * 0.3;
+            for ch in 0..3 {
+                let col = (v * lights + l) * 3 + ch;
+                for (f, c) in coef.iter_mut().enumerate() {
+                    *c = amp[f] * g[f * shape.views * lights * 3 + col];
+                }
+                for t in 0..n {
+                    let mut x = alb[t][ch] * (0.15 + 0.85 * cl) * (0.8 + 0.2 * cv) + h;
+                    for (f, c) in coef.iter().enumerate() {
+                        x += c * u[f * n + t];
                     }
-                    for t in 0..n {
-                        let mut x = alb[t][ch] * (0.15 + 0.85 * cl) * (0.8 + 0.2 * cv) + h;
-                        for (f, c) in coef.iter().enumerate() {
-                            x += c * u[f * n + t];
-                        }
-                        slice[3 * t + ch] = x + NOISE * noise.normal() as f32;
-                    }
+                    slice[3 * t + ch] = x + NOISE * noise.normal() as f32;
                 }
             }
-        });
+        }
+    });
     let mask = holes.map(|(lo, hi)| {
         let mut m = Mask::for_shape(&shape, true).expect("mask shape");
         for (v, dv) in views.iter().enumerate() {

@@ -86,6 +86,17 @@ impl Args {
     }
 }
 
+/// The f32 values of a BTF of `shape` built straight into their storage, views in parallel:
+/// `fill(v, view)` writes the `lights · texels · 3` values of view `v` (light-major, then
+/// texel, then channel), starting from zeros. The paper-scale examples' synthetic inputs.
+pub fn build_views(shape: BtfShape, fill: impl Fn(usize, &mut [f32]) + Sync) -> Vec<f32> {
+    let mut data = vec![0.0f32; shape.values()];
+    data.par_chunks_mut(3 * shape.lights * shape.slice_texels())
+        .enumerate()
+        .for_each(|(v, view)| fill(v, view));
+    data
+}
+
 /// What [`measure`] measured.
 #[derive(Debug, Clone)]
 pub struct Throughput {

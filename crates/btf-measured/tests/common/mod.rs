@@ -12,6 +12,14 @@ pub fn temp_dir(name: &str) -> PathBuf {
     d
 }
 
+/// Asserts that the error message `msg` names every one of `parts`.
+#[track_caller]
+pub fn assert_mentions(msg: &str, parts: &[&str]) {
+    for part in parts {
+        assert!(msg.contains(part), "{msg}");
+    }
+}
+
 /// Scalar encodings of a factor block.
 #[derive(Clone, Copy)]
 pub enum Scalar {

@@ -11,8 +11,8 @@
 //! profile by arc length; outside it the sheet is the flat base z = 0. The seed jitters each
 //! dimension by a few percent.
 
-use super::{ModelParams, STREAM_BUTTON};
-use crate::material::{Albedo, Brdf, Material, NoiseAlbedo};
+use super::{ModelParams, STREAM_BUTTON, noise_material};
+use crate::material::{Brdf, Material};
 use crate::noise::Rng;
 use crate::profile::Profile;
 use crate::sheet::Sheet;
@@ -79,16 +79,10 @@ impl Sheet for ButtonSheet {
 
 /// Quasi-uniform Phong plastic: a blue albedo with 4 % noise, white highlight.
 pub(crate) fn material(params: &ModelParams) -> Material {
-    Material {
-        albedo: Albedo::Noise(NoiseAlbedo {
-            base: [0.18, 0.30, 0.55],
-            amplitude: 0.04,
-            cells: 16,
-            seed: params.seed ^ STREAM_BUTTON,
-        }),
-        brdf: Brdf::Phong {
-            ks: [0.25, 0.25, 0.25],
-            exponent: 40.0,
-        },
-    }
+    let brdf = Brdf::Phong {
+        ks: [0.25, 0.25, 0.25],
+        exponent: 40.0,
+    };
+    let seed = params.seed ^ STREAM_BUTTON;
+    noise_material([0.18, 0.30, 0.55], 0.04, 16, seed, brdf)
 }

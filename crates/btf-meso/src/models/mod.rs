@@ -9,7 +9,7 @@ pub mod isba;
 pub mod pulli;
 pub mod sponge;
 
-use crate::material::Material;
+use crate::material::{Albedo, Brdf, Material, NoiseAlbedo, Rgb};
 use crate::mesh::Mesh;
 use crate::sheet::grid_mesh;
 use crate::validate::{MeshError, validate};
@@ -21,6 +21,23 @@ pub(crate) const STREAM_BUTTON: u64 = 0xB077_0400;
 pub(crate) const STREAM_ISBA: u64 = 0x15BA_0001;
 pub(crate) const STREAM_PULLI: u64 = 0x9011_1000;
 pub(crate) const STREAM_SPONGE: u64 = 0x5B0A_6E00;
+
+/// A material with a [`NoiseAlbedo`] of mean colour `base` (Button's and Sponge's).
+pub(crate) fn noise_material(
+    base: Rgb,
+    amplitude: f32,
+    cells: u32,
+    seed: u64,
+    brdf: Brdf,
+) -> Material {
+    let albedo = Albedo::Noise(NoiseAlbedo {
+        base,
+        amplitude,
+        cells,
+        seed,
+    });
+    Material { albedo, brdf }
+}
 
 /// Accepted mesh resolutions (grid cells per tile side).
 pub const RESOLUTION_RANGE: RangeInclusive<usize> = 8..=1024;

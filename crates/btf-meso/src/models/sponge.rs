@@ -7,8 +7,8 @@
 //! roughness (8-cell value noise, 3 octaves), so it stays in about [0.04, 0.16] (H about
 //! 0.16).
 
-use super::{ModelParams, STREAM_SPONGE};
-use crate::material::{Albedo, Brdf, Material, NoiseAlbedo};
+use super::{ModelParams, STREAM_SPONGE, noise_material};
+use crate::material::{Brdf, Material};
 use crate::noise::{Rng, fbm3};
 use crate::sheet::Sheet;
 
@@ -119,13 +119,6 @@ impl Sheet for SpongeSheet {
 
 /// Quasi-uniform yellow diffuse foam (5 % albedo noise).
 pub(crate) fn material(params: &ModelParams) -> Material {
-    Material {
-        albedo: Albedo::Noise(NoiseAlbedo {
-            base: [0.80, 0.66, 0.30],
-            amplitude: 0.05,
-            cells: 12,
-            seed: params.seed ^ STREAM_SPONGE,
-        }),
-        brdf: Brdf::Lambert,
-    }
+    let seed = params.seed ^ STREAM_SPONGE;
+    noise_material([0.80, 0.66, 0.30], 0.05, 12, seed, Brdf::Lambert)
 }

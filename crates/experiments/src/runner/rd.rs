@@ -28,17 +28,17 @@ use super::model_spec::{MeasuredModel, ModelSpec};
 use super::rd_inputs::{self, Data};
 use super::rows::{Row, Setting};
 use super::schema::{CodecSpec, Plan, Representation, Target};
-use super::setup::{exact_reference, setup};
+use super::setup::{ModelSetup, exact_reference, setup};
 use super::slice_metrics::{self, SlicePair, SliceScores};
 use super::{Experiment, Job, JobContext, JobPoint, base_cost};
 use anyhow::{Context, Result};
 use btf_codec::{DynCodec, EncodeInput, view_len};
 use btf_core::{Btf, BtfShape, Direction, Image, Rgb};
-use btf_synth::flat_pipeline::{ParallaxConfig, TileInput, prepare};
+use btf_synth::flat_pipeline::{ParallaxConfig, Prepared, TileInput, prepare};
 use btf_synth::parallax::ParallaxMode;
 use btf_synth::pipeline::{ViewError, compare_lab};
 use btf_synth::reference::reference_view;
-use btf_synth::vdim::VdimParams;
+use btf_synth::vdim::{VdimParams, vdim_view};
 use btf_synth::vdim_store;
 use indicatif::ProgressBar;
 use std::collections::BTreeMap;
@@ -62,6 +62,14 @@ pub struct Rd {
     /// `sampled` parallax: the sampling the VDIM is stored at (`vdim_views`, default: the
     /// experiment's views; otherwise the decoder interpolates it at them, report §3.4).
     pub vdim_views: Option<btf_core::Sampling>,
+    /// `parallax = "estimated"`: the heights estimated from the reference BTF alone
+    /// (photometric stereo of the top view, Frankot–Chellappa, the constant and a refinement
+    /// from the oblique views; `btf_synth::from_data`), coded as a height map, and the
+    /// Flat-BTF looked up in the BTF through them: the preconditioning without geometry.
+    /// Height-field tiles with a θ = 0 view only. Not serialized when false, so that plans
+    /// without it keep their fingerprints.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub heights_from_data: bool,
     /// Slices scored with ΔE2000, SSIM and ꟻLIP per point (`image_slices`, default 64; 0:
     /// none, the three metrics are NaN).
     pub image_slices: usize,
@@ -155,6 +163,10 @@ fn build(cfg: &Rd, plan: &Plan, job: &Job, bar: &ProgressBar) -> Result<Data> {
         bar.inc(1);
     }
     rows.push(stage_row(plan, job, "btf", "reference", clock));
+    if cfg.heights_from_data {
+        let prepared = prepare_estimated(cfg, plan, job, &s, (&btf, &views, &lights), rows, bar)?;
+        return Ok(Data::new((views, lights), btf, Some(prepared), build_rows));
+    }
     bar.set_message("Flat-BTF and parallax side information");
     let clock = Instant::now();
     let tile = TileInput {
@@ -174,6 +186,63 @@ fn build(cfg: &Rd, plan: &Plan, job: &Job, bar: &ProgressBar) -> Result<Data> {
     let prepared = prepare(tile, &views, &lights, vparams, &config)?;
     rows.push(stage_row(plan, job, "fbtf-vdim", "flat_btf", clock));
     Ok(Data::new((views, lights), btf, Some(prepared), build_rows))
+}
+
+/// `parallax = "estimated"`: the Flat-BTF + VDIM from the reference BTF and heights
+/// estimated from it; the true tile only gives the exact VDIMs the error is measured against
+/// and the true heights (row `height_rms`, tile units).
+fn prepare_estimated(
+    cfg: &Rd,
+    plan: &Plan,
+    job: &Job,
+    s: &ModelSetup,
+    (btf, views, lights): (&Btf, &[Direction], &[Direction]),
+    rows: &mut Vec<Row>,
+    bar: &ProgressBar,
+) -> Result<Prepared> {
+    use btf_synth::from_data::{
+        EstimateParams, FromBtfParams, HeightMap, RefineParams, estimate_heights, prepare_from_btf,
+    };
+    bar.set_message("heights from the BTF");
+    let clock = Instant::now();
+    let params = EstimateParams {
+        refine: Some(RefineParams::default()),
+        ..EstimateParams::default()
+    };
+    let est = estimate_heights(btf, views, lights, &params).with_context(|| {
+        format!(
+            "{}: heights from the BTF (parallax = \"estimated\")",
+            job.model
+        )
+    })?;
+    rows.push(stage_row(plan, job, "fbtf-vdim", "estimate_heights", clock));
+    let truth = HeightMap::of_scene(&s.scene, plan.resolution)?;
+    let (rms, _) = truth.rms_difference(&est.heights)?;
+    let setting = Setting::of("parallax", "estimated");
+    rows.push(row(plan, job, "fbtf-vdim", "", setting, "height_rms", rms));
+    bar.set_message("Flat-BTF from the BTF");
+    let clock = Instant::now();
+    let vparams = VdimParams {
+        resolution: plan.resolution,
+        samples_per_axis: cfg.vdim_spp,
+    };
+    let exact = views
+        .iter()
+        .map(|&v| vdim_view(&s.scene, &s.param.uv, v, &vparams))
+        .collect::<Result<Vec<_>, _>>()?;
+    let from = FromBtfParams {
+        flat_resolution: plan.flat_resolution,
+        vdim_samples: cfg.vdim_spp,
+        parameterization: plan
+            .parameterization
+            .method()
+            .unwrap_or(btf_param::ParamMethod::Mvc),
+        storage: cfg.vdim,
+        ..FromBtfParams::default()
+    };
+    let prepared = prepare_from_btf(btf, views, lights, &est.heights, &from, Some(&exact))?;
+    rows.push(stage_row(plan, job, "fbtf-vdim", "flat_btf", clock));
+    Ok(prepared)
 }
 
 fn row(
@@ -380,7 +449,11 @@ impl Rd {
             return Ok(rows);
         };
         // The parallax side information: one row per metric, setting = the mode chosen.
-        let mode = Setting::of("parallax", p.side.mode());
+        let mode = if self.heights_from_data {
+            Setting::of("parallax", "estimated")
+        } else {
+            Setting::of("parallax", p.side.mode())
+        };
         for (metric, value) in [
             ("side_bytes", p.side.bytes() as f64),
             ("vdim_err_mean", p.vdim_error.0),
@@ -1149,6 +1222,70 @@ mod tests {
         .to_string();
         assert!(e.contains("only experiment 'rd'"), "{e}");
         assert!(text.contains("tiny.btf"));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn estimated_parallax_codes_heights_found_in_the_btf() {
+        use crate::runner::{RunOptions, run_file, schema::Scale};
+        let dir = std::env::temp_dir().join(format!("flatbtf-rd-estimated-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("estimated.toml");
+        std::fs::write(
+            &file,
+            "experiment = 'rd'\nmodels = ['pulli']\nparallax = 'estimated'\n\
+             [[codecs]]\nname = 'raw'\nsweep = { precision = ['f16'] }\n",
+        )
+        .unwrap();
+        let options = RunOptions {
+            out: dir.join("out"),
+            resume: false,
+            scale: Scale::Quick,
+            print_report: false,
+            shard: None,
+        };
+        let (plan, rows) = run_file(&file, &options, &crate::codecs::registry()).unwrap();
+        let side = |metric: &str| {
+            value(
+                &rows,
+                "pulli",
+                "fbtf-vdim",
+                "",
+                "parallax=estimated",
+                metric,
+            )
+            .unwrap_or_else(|| panic!("no row {metric}"))
+        };
+        // Quick scale (16², 3 × 6 views and lights): heights within a few hundredths of the
+        // tile, the VDIM within a few texels, the side information a height map.
+        let rms = side("height_rms");
+        assert!(rms.is_finite() && rms < 0.05, "{rms}");
+        let (mean, p99) = (side("vdim_err_mean"), side("vdim_err_p99"));
+        assert!(
+            mean.is_finite() && mean < 3.0 && p99 >= mean,
+            "{mean} {p99}"
+        );
+        assert!(side("side_bytes") > 0.0);
+        let f16 = value(
+            &rows,
+            "pulli",
+            "fbtf-vdim",
+            "raw",
+            "precision=f16",
+            "de_mean",
+        )
+        .unwrap();
+        assert!(f16.is_finite() && f16 < 40.0, "{f16}");
+        // The canonical plan names the mode; a plan without it keeps its old canonical text.
+        assert!(plan.canonical().contains("heights_from_data"));
+        let plain = crate::runner::schema::load(
+            &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments/rd.toml"),
+            Scale::Quick,
+            &crate::codecs::registry(),
+        )
+        .unwrap();
+        assert!(!plain.canonical().contains("heights_from_data"));
         let _ = std::fs::remove_dir_all(&dir);
     }
 

@@ -899,11 +899,18 @@ fn rd_config(
             "experiment 'rd' has no [[codecs]] entry (expected at least one, e.g. [[codecs]] name = \"pca-view\")".into(),
         ));
     }
+    let heights_from_data = raw
+        .parallax
+        .as_ref()
+        .is_some_and(|v| v.get_ref() == "estimated");
     let parallax = match &raw.parallax {
-        Some(v) => v
-            .get_ref()
-            .parse::<ParallaxMode>()
-            .map_err(|e| ctx.err(&v.span(), format!("key 'parallax': {e}")))?,
+        _ if heights_from_data => ParallaxMode::HeightMap,
+        Some(v) => v.get_ref().parse::<ParallaxMode>().map_err(|e| {
+            ctx.err(
+                &v.span(),
+                format!("key 'parallax': {e}, or \"estimated\" (heights from the BTF alone)"),
+            )
+        })?,
         None => ParallaxMode::Auto,
     };
     let vdim_views = match &raw.vdim_views {
@@ -920,6 +927,7 @@ fn rd_config(
         codecs,
         parallax,
         vdim_views,
+        heights_from_data,
         image_slices,
     })
 }
