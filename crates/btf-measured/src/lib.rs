@@ -107,8 +107,8 @@ pub use plan::{
 };
 pub use ubo2014::{ColorModel, Model, Ubo2014};
 pub use write::{
-    FactorOptions, OUTPUT_FORMATS, OutputFormat, encode_dfmf, encode_fmf, factor_memory_bytes,
-    write_as, write_dfmf, write_fmf, write_utia_exr,
+    FactorOptions, OUTPUT_FORMATS, OutputFormat, encode_dfmf, encode_fmf, encode_fmf_with_heights,
+    factor_memory_bytes, write_as, write_dfmf, write_fmf, write_utia_exr,
 };
 
 use std::path::Path;
@@ -184,6 +184,17 @@ pub fn open_family(family: &str, path: impl AsRef<Path>) -> Result<Box<dyn Measu
         ));
     }
     open_as(path, format)
+}
+
+/// The height map of an FMF file of header version ≥ 2: `(width, height, codes)`, row-major
+/// in the file's texel order (index r · W + c: the project's row r, column c; units not
+/// documented by the format); `None` for every other file or folder.
+pub fn height_map(path: impl AsRef<Path>) -> Result<Option<(usize, usize, Vec<u16>)>> {
+    let path = path.as_ref();
+    match detect(path)? {
+        Format::Ubo2014Fmf => Ok(Ubo2014::open(path)?.body().height_map.clone()),
+        _ => Ok(None),
+    }
 }
 
 /// Opens `path`, plans `opts` (refusing a plan above its memory limit before reading any

@@ -297,7 +297,29 @@ pub fn encode_fmf(
     lights: &[Direction],
     opts: &FactorOptions,
 ) -> Result<Vec<u8>> {
+    encode_fmf_with_heights(values, views, lights, opts, None)
+}
+
+/// [`encode_fmf`] with a height map (FMF header version 2): `(width, height, codes)`,
+/// row-major in the file's texel order (index r · W + c, the project's row r), which
+/// [`crate::height_map`] reads back.
+pub fn encode_fmf_with_heights(
+    values: &Btf,
+    views: &[Direction],
+    lights: &[Direction],
+    opts: &FactorOptions,
+    heights: Option<(usize, usize, &[u16])>,
+) -> Result<Vec<u8>> {
     check_input(values, views, lights, opts.components)?;
+    if let Some((w, h, codes)) = heights
+        && codes.len() != w * h
+    {
+        return Err(MeasuredError::invalid(
+            "height map",
+            format!("{} codes for {w} x {h}", codes.len()),
+            "width · height codes",
+        ));
+    }
     let s = values.shape();
     let (lv, cols) = (s.views * s.lights, s.slice_texels());
     let rows = 3 * lv;
@@ -314,8 +336,13 @@ pub fn encode_fmf(
     let fit = factorize(&m, rows, cols, opts.components, opts.par, "factors")?;
     let mut out = Vec::new();
     write_common(&mut out, Body::Fmf1, s, views, lights);
-    out.push(1); // FMF header version
+    out.push(if heights.is_some() { 2 } else { 1 }); // FMF header version
     put_u32(&mut out, 0); // no dynamic range reduction
+    if let Some((w, h, codes)) = heights {
+        put_u32(&mut out, w as u32);
+        put_u32(&mut out, h as u32);
+        out.extend(codes.iter().flat_map(|c| c.to_le_bytes()));
+    }
     put_u32(&mut out, fit.k as u32);
     put_factors(&mut out, &fit, rows, cols);
     Ok(out)

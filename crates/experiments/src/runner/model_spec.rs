@@ -61,6 +61,9 @@ pub struct MeasuredModel {
     /// FNV-1a 64 of the file's size and first and last MiB (a folder: of its entries' names
     /// and sizes), part of the plan's fingerprint.
     pub checksum: u64,
+    /// `height_scale` (tile units per height code) when the file holds a height map (FMF of
+    /// header version ≥ 2): the crop's codes, read when the plan loads.
+    pub heights: Option<(f64, Vec<u16>)>,
 }
 
 impl MeasuredModel {
@@ -75,6 +78,14 @@ impl MeasuredModel {
     /// N of the N × N texels read.
     pub fn resolution(&self) -> usize {
         self.plan.region.rows()
+    }
+
+    /// The crop's heights in tile units, the lowest on z = 0 (`None` without a height map).
+    pub fn height_map(&self) -> Option<btf_synth::from_data::HeightMap> {
+        let (scale, codes) = self.heights.as_ref()?;
+        let low = codes.iter().copied().min().unwrap_or(0);
+        let heights = codes.iter().map(|&c| f64::from(c - low) * scale).collect();
+        btf_synth::from_data::HeightMap::new(self.resolution(), heights).ok()
     }
 
     /// Reads the values (f16, as rd's references) with a line on stderr.
@@ -110,6 +121,8 @@ pub struct EntryOptions {
     pub crop: Option<[usize; 4]>,
     /// The sampling whose nearest file directions are read, for views and lights.
     pub directions: Option<Sampling>,
+    /// Tile units per height code of the file's height map (the formats do not say).
+    pub height_scale: Option<f64>,
 }
 
 impl ModelSpec {
@@ -131,7 +144,7 @@ impl ModelSpec {
         }
         if *options != EntryOptions::default() {
             return Err(format!(
-                "{spec}: 'crop' and 'directions' apply to measured models only (expected \
+                "{spec}: 'crop', 'directions' and 'height_scale' apply to measured models only (expected \
                  ubo2014:PATH, ubo2003:PATH or utia:PATH)"
             ));
         }
@@ -256,6 +269,15 @@ fn measured(
         ..LoadOptions::default()
     };
     let plan = btf_measured::plan(info, &load).map_err(|e| format!("{spec}: {e}"))?;
+    let heights = match options.height_scale {
+        None => None,
+        Some(scale) if !(scale.is_finite() && scale > 0.0) => {
+            return Err(format!(
+                "{spec}: height_scale {scale} (expected tile units per height code, > 0)"
+            ));
+        }
+        Some(scale) => Some((scale, crop_heights(spec, path, info, &region)?)),
+    };
     let name = path
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
@@ -269,7 +291,34 @@ fn measured(
         plan,
         checksum: content_checksum(path)
             .map_err(|e| format!("{spec}: cannot read {}: {e}", path.display()))?,
+        heights,
     })
+}
+
+/// The codes of the file's height map inside `region` (row-major, the project's frame).
+fn crop_heights(
+    spec: &str,
+    path: &Path,
+    info: &btf_measured::Info,
+    region: &Region,
+) -> Result<Vec<u16>, String> {
+    let map = btf_measured::height_map(path).map_err(|e| format!("{spec}: {e}"))?;
+    let Some((w, h, codes)) = map else {
+        return Err(format!(
+            "{spec}: height_scale given, but the file holds no height map (expected an FMF \
+             file of header version 2)"
+        ));
+    };
+    if (w, h) != (info.width, info.height) {
+        return Err(format!(
+            "{spec}: a {w} x {h} height map for {} x {} images (expected the same size)",
+            info.width, info.height
+        ));
+    }
+    Ok((0..region.rows())
+        .flat_map(|r| (0..region.cols()).map(move |c| (region.row(r), region.col(c))))
+        .map(|(r, c)| codes[r * w + c])
+        .collect())
 }
 
 /// FNV-1a 64 over what identifies a measured input cheaply: a file's size, first and last
@@ -324,19 +373,17 @@ impl serde::Serialize for ModelSpec {
             }
             ModelSpec::Measured(m) => {
                 let r = &m.plan.region;
+                let directions = match &m.load.views {
+                    Selection::Nearest(sampling) => sampling.to_string(),
+                    _ => "all".to_string(),
+                };
+                let heights = m
+                    .heights
+                    .as_ref()
+                    .map_or(String::new(), |(scale, _)| format!(":h{scale}"));
                 s.serialize_str(&format!(
-                    "{}:{}#{:016x}@{},{},{},{}:{}",
-                    m.family,
-                    m.name,
-                    m.checksum,
-                    r.x,
-                    r.y,
-                    r.width,
-                    r.height,
-                    match &m.load.views {
-                        Selection::Nearest(sampling) => sampling.to_string(),
-                        _ => "all".to_string(),
-                    }
+                    "{}:{}#{:016x}@{},{},{},{}:{directions}{heights}",
+                    m.family, m.name, m.checksum, r.x, r.y, r.width, r.height
                 ))
             }
         }

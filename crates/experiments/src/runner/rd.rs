@@ -129,18 +129,46 @@ fn directions(plan: &Plan, model: &ModelSpec) -> (Vec<Direction>, Vec<Direction>
     }
 }
 
-/// A measured model's inputs: its values (BTF input only; no meso-geometry, no Flat-BTF).
-fn build_measured(plan: &Plan, job: &Job, m: &MeasuredModel, bar: &ProgressBar) -> Result<Data> {
+/// A measured model's inputs: its values, and with a height map (`height_scale`) the
+/// Flat-BTF looked up in them through its heights (not periodic: texels whose lookup leaves
+/// the crop are masked; the side information is the sampled VDIM with that mask).
+fn build_measured(
+    cfg: &Rd,
+    plan: &Plan,
+    job: &Job,
+    m: &MeasuredModel,
+    bar: &ProgressBar,
+) -> Result<Data> {
     bar.set_message(format!("reading {}", m.spec));
     let clock = Instant::now();
     let btf = m.read().map_err(anyhow::Error::msg)?;
-    let read = stage_row(plan, job, "btf", "read", clock);
-    Ok(Data::new(m.directions(), btf, None, vec![read]))
+    let mut rows = vec![stage_row(plan, job, "btf", "read", clock)];
+    let (views, lights) = m.directions();
+    let prepared = match m.height_map() {
+        None => None,
+        Some(heights) => {
+            bar.set_message("Flat-BTF from the measured heights");
+            let clock = Instant::now();
+            let params = btf_synth::from_data::FromBtfParams {
+                vdim_samples: cfg.vdim_spp,
+                periodic: false,
+                storage: cfg.vdim,
+                ..Default::default()
+            };
+            let p = btf_synth::from_data::prepare_from_btf(
+                &btf, &views, &lights, &heights, &params, None,
+            )
+            .with_context(|| format!("{}: the Flat-BTF from its height map", m.spec))?;
+            rows.push(stage_row(plan, job, "fbtf-vdim", "flat_btf", clock));
+            Some(p)
+        }
+    };
+    Ok(Data::new((views, lights), btf, prepared, rows))
 }
 
 fn build(cfg: &Rd, plan: &Plan, job: &Job, bar: &ProgressBar) -> Result<Data> {
     if let Some(m) = job.model.measured() {
-        return build_measured(plan, job, m, bar);
+        return build_measured(cfg, plan, job, m, bar);
     }
     let mut build_rows = Vec::new();
     let rows = &mut build_rows;
@@ -635,8 +663,8 @@ impl Experiment for Rd {
             });
             for (ci, spec) in self.codecs.iter().enumerate() {
                 for (si, setting) in spec.settings.iter().enumerate() {
-                    // A measured BTF has no Flat-BTF input.
-                    let measured = m.measured().is_some();
+                    // A measured BTF without a height map has no Flat-BTF input.
+                    let measured = m.measured().is_some_and(|m| m.heights.is_none());
                     for &rep in spec
                         .representations
                         .iter()
@@ -1174,6 +1202,76 @@ mod tests {
             rows.iter().all(|r| r.representation != "fbtf-vdim"),
             "fbtf rows"
         );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_measured_height_map_gives_the_flat_btf_input() {
+        use crate::runner::{RunOptions, run_file, schema::Scale};
+        let dir = std::env::temp_dir().join(format!("flatbtf-rd-heights-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        // The DFMF fixture's values, written again as an FMF file with a flat height map.
+        let file = measured_fixture(
+            &dir,
+            "{ model = 'ubo2014:heights.btf', height_scale = 1e-4 }",
+        );
+        let src = crate::runner::model_spec::ModelSpec::parse("ubo2014:tiny.btf", &dir).unwrap();
+        let m = src.measured().unwrap();
+        let btf = m.read().unwrap();
+        let (views, lights) = m.directions();
+        let opts = btf_measured::FactorOptions {
+            components: 60,
+            color_model: btf_measured::ColorModel::Rgb,
+            ..Default::default()
+        };
+        let codes = vec![1000u16; 64];
+        let bytes = btf_measured::encode_fmf_with_heights(
+            &btf,
+            &views,
+            &lights,
+            &opts,
+            Some((8, 8, &codes)),
+        )
+        .unwrap();
+        std::fs::write(dir.join("heights.btf"), bytes).unwrap();
+        assert_eq!(
+            btf_measured::height_map(dir.join("heights.btf")).unwrap(),
+            Some((8, 8, codes.clone()))
+        );
+        let options = RunOptions {
+            out: dir.join("out"),
+            resume: false,
+            scale: Scale::Paper,
+            print_report: false,
+            shard: None,
+        };
+        let (_, rows) = run_file(&file, &options, &crate::codecs::registry()).unwrap();
+        let floor = value(&rows, "heights", "fbtf-vdim", "none", "", "de_mean").unwrap();
+        // Flat heights: the VDIM is the identity and every lookup hits a texel centre, so the
+        // preconditioning alone is exact up to f16 (the crop's border is masked and refilled).
+        assert!(floor < 0.05, "{floor}");
+        let raw = value(
+            &rows,
+            "heights",
+            "fbtf-vdim",
+            "raw",
+            "precision=f16",
+            "de_mean",
+        )
+        .unwrap();
+        assert!(raw < 0.05, "{raw}");
+        let side = rows
+            .iter()
+            .find(|r| r.model == "heights" && r.metric == "side_bytes")
+            .unwrap();
+        assert!(side.value > 0.0 && side.setting.to_string() == "parallax=sampled");
+        // A height scale on a file without a height map is refused when the plan loads.
+        let bad = measured_fixture(&dir, "{ model = 'ubo2014:tiny.btf', height_scale = 1e-4 }");
+        let e = crate::runner::schema::load(&bad, Scale::Paper, &crate::codecs::registry())
+            .map(|_| ())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("no height map"), "{e}");
         let _ = std::fs::remove_dir_all(&dir);
     }
 

@@ -99,6 +99,7 @@ struct RawModelEntry {
     model: String,
     crop: Option<[i64; 4]>,
     directions: Option<String>,
+    height_scale: Option<f64>,
 }
 
 /// One `[[codecs]]` entry of a rate–distortion experiment, as written.
@@ -473,7 +474,11 @@ impl Ctx<'_> {
                             })?),
                             None => None,
                         };
-                        let options = EntryOptions { crop, directions };
+                        let options = EntryOptions {
+                            crop,
+                            directions,
+                            height_scale: e.height_scale,
+                        };
                         ModelSpec::parse_entry(&e.model, &options, &self.base).map_err(err)
                     }
                 }
