@@ -457,7 +457,11 @@ def test_ctrl_c_interrupts_a_long_synthesis():
     import sys
     import time
 
-    code = ("import flatbtf, sys\n"
+    # A parent started in the background without job control passes SIGINT on as ignored,
+    # and Python then installs no handler: restore the default one so the test does not
+    # depend on how it was launched.
+    code = ("import flatbtf, signal, sys\n"
+            "signal.signal(signal.SIGINT, signal.default_int_handler)\n"
             "print('start', flush=True)\n"
             "try:\n"
             "    flatbtf.synthesize('isba', 128, views='ubo81', lights='ubo81')\n"
