@@ -1132,6 +1132,18 @@ mod tests {
         std::fs::remove_dir_all(&dir).ok();
     }
 
+    /// Runs `file` at `scale` into `dir/out`: its plan and rows.
+    fn run_into(file: &Path, dir: &Path, scale: crate::runner::schema::Scale) -> (Plan, Vec<Row>) {
+        let options = crate::runner::RunOptions {
+            out: dir.join("out"),
+            resume: false,
+            scale,
+            print_report: false,
+            shard: None,
+        };
+        crate::runner::run_file(file, &options, &crate::codecs::registry()).unwrap()
+    }
+
     /// A small DFMF file (full rank: exact up to f16) of 4 views × 5 lights × 8 × 8 texels,
     /// and an rd file that reads a 6 × 6 crop of it.
     fn measured_fixture(dir: &Path, model: &str) -> PathBuf {
@@ -1166,18 +1178,11 @@ mod tests {
 
     #[test]
     fn a_measured_btf_runs_every_codec_on_btf_input() {
-        use crate::runner::{RunOptions, run_file, schema::Scale};
+        use crate::runner::schema::Scale;
         let dir = std::env::temp_dir().join(format!("flatbtf-rd-measured-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         let file = measured_fixture(&dir, "{ model = 'ubo2014:tiny.btf', crop = [1, 2, 6, 6] }");
-        let options = RunOptions {
-            out: dir.join("out"),
-            resume: false,
-            scale: Scale::Paper,
-            print_report: false,
-            shard: None,
-        };
-        let (_, rows) = run_file(&file, &options, &crate::codecs::registry()).unwrap();
+        let (_, rows) = run_into(&file, &dir, Scale::Paper);
         let get = |codec: &str, setting: &str, metric: &str| {
             value(&rows, "tiny", "btf", codec, setting, metric)
                 .unwrap_or_else(|| panic!("no row {codec} {setting} {metric}"))
@@ -1207,7 +1212,7 @@ mod tests {
 
     #[test]
     fn a_measured_height_map_gives_the_flat_btf_input() {
-        use crate::runner::{RunOptions, run_file, schema::Scale};
+        use crate::runner::schema::Scale;
         let dir = std::env::temp_dir().join(format!("flatbtf-rd-heights-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         // The DFMF fixture's values, written again as an FMF file with a flat height map.
@@ -1238,14 +1243,7 @@ mod tests {
             btf_measured::height_map(dir.join("heights.btf")).unwrap(),
             Some((8, 8, codes.clone()))
         );
-        let options = RunOptions {
-            out: dir.join("out"),
-            resume: false,
-            scale: Scale::Paper,
-            print_report: false,
-            shard: None,
-        };
-        let (_, rows) = run_file(&file, &options, &crate::codecs::registry()).unwrap();
+        let (_, rows) = run_into(&file, &dir, Scale::Paper);
         let floor = value(&rows, "heights", "fbtf-vdim", "none", "", "de_mean").unwrap();
         // Flat heights: the VDIM is the identity and every lookup hits a texel centre, so the
         // preconditioning alone is exact up to f16 (the crop's border is masked and refilled).
@@ -1325,7 +1323,7 @@ mod tests {
 
     #[test]
     fn estimated_parallax_codes_heights_found_in_the_btf() {
-        use crate::runner::{RunOptions, run_file, schema::Scale};
+        use crate::runner::schema::Scale;
         let dir = std::env::temp_dir().join(format!("flatbtf-rd-estimated-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
@@ -1336,14 +1334,7 @@ mod tests {
              [[codecs]]\nname = 'raw'\nsweep = { precision = ['f16'] }\n",
         )
         .unwrap();
-        let options = RunOptions {
-            out: dir.join("out"),
-            resume: false,
-            scale: Scale::Quick,
-            print_report: false,
-            shard: None,
-        };
-        let (plan, rows) = run_file(&file, &options, &crate::codecs::registry()).unwrap();
+        let (plan, rows) = run_into(&file, &dir, Scale::Quick);
         let side = |metric: &str| {
             value(
                 &rows,
