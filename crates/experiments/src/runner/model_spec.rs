@@ -81,11 +81,15 @@ impl MeasuredModel {
     }
 
     /// The crop's heights in tile units, the lowest on z = 0 (`None` without a height map).
-    pub fn height_map(&self) -> Option<btf_synth::from_data::HeightMap> {
-        let (scale, codes) = self.heights.as_ref()?;
+    pub fn height_map(
+        &self,
+    ) -> Result<Option<btf_synth::from_data::HeightMap>, btf_synth::SynthError> {
+        let Some((scale, codes)) = self.heights.as_ref() else {
+            return Ok(None);
+        };
         let low = codes.iter().copied().min().unwrap_or(0);
         let heights = codes.iter().map(|&c| f64::from(c - low) * scale).collect();
-        btf_synth::from_data::HeightMap::new(self.resolution(), heights).ok()
+        btf_synth::from_data::HeightMap::new(self.resolution(), heights).map(Some)
     }
 
     /// Reads the values (f16, as rd's references) with a line on stderr.

@@ -144,7 +144,7 @@ fn build_measured(
     let btf = m.read().map_err(anyhow::Error::msg)?;
     let mut rows = vec![stage_row(plan, job, "btf", "read", clock)];
     let (views, lights) = m.directions();
-    let prepared = match m.height_map() {
+    let prepared = match m.height_map()? {
         None => None,
         Some(heights) => {
             bar.set_message("Flat-BTF from the measured heights");

@@ -362,6 +362,8 @@ fn load(
     if i.r.read(&mut rest)? != 0 {
         bail!("bytes after the checksum");
     }
+    // The decoder is opened (for geometric modes: the tile rebuilt) only from checked bytes.
+    let prepared = prepared.map(FlatSections::open).transpose()?;
     Ok(Some(Data::new(
         (views.to_vec(), lights.to_vec()),
         btf,
@@ -370,8 +372,34 @@ fn load(
     )))
 }
 
-/// The sections [`save_flat`] writes.
-fn load_flat<R: Read>(i: &mut In<R>, views: &[Direction]) -> Result<Prepared> {
+/// The sections [`save_flat`] writes, read but not yet opened.
+struct FlatSections {
+    fbtf: Btf,
+    mask: btf_core::Mask,
+    side: SideInfo,
+    vdim_error: (f64, f64),
+    side_decode_seconds: f64,
+    notes: Vec<String>,
+}
+
+impl FlatSections {
+    /// Opens the decoder from the side information.
+    fn open(self) -> Result<Prepared> {
+        let decoder = FlatDecoder::open(&self.side)?;
+        Ok(Prepared {
+            fbtf: self.fbtf,
+            mask: self.mask,
+            side: self.side,
+            decoder,
+            vdim_error: self.vdim_error,
+            side_decode_seconds: self.side_decode_seconds,
+            notes: self.notes,
+        })
+    }
+}
+
+/// Reads the sections [`save_flat`] writes.
+fn load_flat<R: Read>(i: &mut In<R>, views: &[Direction]) -> Result<FlatSections> {
     let text = |b: Vec<u8>| String::from_utf8(b).context("text that is not UTF-8");
     let fbtf = i.btf()?;
     let mask = vdim_store::load_mask(&i.block()?)?;
@@ -406,12 +434,10 @@ fn load_flat<R: Read>(i: &mut In<R>, views: &[Direction]) -> Result<Prepared> {
     let vdim_error = (i.f64()?, i.f64()?);
     let side_decode_seconds = i.f64()?;
     let notes_text = text(i.block()?)?;
-    let decoder = FlatDecoder::open(&side)?;
-    Ok(Prepared {
+    Ok(FlatSections {
         fbtf,
         mask,
         side,
-        decoder,
         vdim_error,
         side_decode_seconds,
         notes: notes_text
