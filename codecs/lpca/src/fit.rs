@@ -101,14 +101,7 @@ fn view_rows(input: &EncodeInput<'_>, v: usize, order: &[u32], x: &mut Vec<f32>)
     let base = v * d * n;
     // Every entry is written below: only grow the buffer.
     x.resize(order.len() * d, 0.0);
-    fn fill<T: Copy>(
-        x: &mut [f32],
-        view: &[T],
-        order: &[u32],
-        n: usize,
-        d: usize,
-        conv: impl Fn(T) -> f32,
-    ) {
+    let fill = |x: &mut [f32], view: &[f32]| {
         for i0 in (0..order.len()).step_by(TRANSPOSE_BLOCK) {
             let i1 = (i0 + TRANSPOSE_BLOCK).min(order.len());
             for l in 0..d / 3 {
@@ -117,16 +110,18 @@ fn view_rows(input: &EncodeInput<'_>, v: usize, order: &[u32], x: &mut Vec<f32>)
                     let t = order[i] as usize;
                     let row = &mut x[i * d + 3 * l..i * d + 3 * l + 3];
                     for ch in 0..3 {
-                        let y = conv(src[3 * t + ch]);
+                        let y = src[3 * t + ch];
                         row[ch] = if y.is_finite() { y } else { 0.0 };
                     }
                 }
             }
         }
-    }
+    };
     match input.values.storage() {
-        Storage::F32(data) => fill(x, &data[base..base + n * d], order, n, d, |y| y),
-        Storage::F16(data) => fill(x, &data[base..base + n * d], order, n, d, |y| y.to_f32()),
+        Storage::F32(data) => fill(x, &data[base..base + n * d]),
+        // The view converted in bulk (F16C) first: `order` visits the texels in cluster order,
+        // and the per-value `to_f32` dispatches on the CPU at every call.
+        Storage::F16(_) => fill(x, &input.values.view_f32(v)),
     }
 }
 

@@ -33,6 +33,7 @@
 //! result is deterministic for a seed whatever the number of threads.
 
 use btf_codec::EncodeInput;
+use btf_codec::layout::{deinterleave_rgb, deinterleave_rgb_f16};
 use btf_core::Storage;
 use btf_core::rng::SplitMix64;
 use codec_pca_view::MaskMode;
@@ -210,26 +211,11 @@ impl Data<'_> {
         let base = v * d * n;
         let keep = self.holes.map(|h| &h.defined[v][t0..t0 + rows]);
         let out = &mut buf[..rows * d];
+        let r = base..base + n * d;
+        // f16 is converted in bulk per light (F16C) inside `deinterleave_rgb_f16`.
         match self.input.values.storage() {
-            Storage::F32(data) => transpose_chunk(
-                &data[base..base + n * d],
-                n,
-                t0,
-                m,
-                keep,
-                out,
-                deinterleave_f32,
-            ),
-            // Converted per light in bulk (F16C), then the f32 de-interleave: the per-value
-            // `to_f32` was most of a pass over f16 input (perf, rd_paper at 128²).
-            Storage::F16(data) => {
-                transpose_chunk(&data[base..base + n * d], n, t0, m, keep, out, |s, c, m| {
-                    let mut tmp = [0.0f32; 3 * CHUNK];
-                    let tmp = &mut tmp[..s.len()];
-                    btf_core::f16_to_f32(s, tmp);
-                    deinterleave_f32(tmp, c, m)
-                })
-            }
+            Storage::F32(x) => transpose_chunk(&x[r], n, t0, m, keep, out, deinterleave_rgb),
+            Storage::F16(x) => transpose_chunk(&x[r], n, t0, m, keep, out, deinterleave_rgb_f16),
         }
     }
 
@@ -399,95 +385,6 @@ fn transpose_chunk<T: Copy>(
             }
         }
     }
-}
-
-/// `c[ch][i] = src[3 i + ch] − m[ch]`, non-finite values read as 0 (the reference of
-/// [`deinterleave_f32`]).
-fn deinterleave_scalar<T: Copy>(
-    src: &[T],
-    [c0, c1, c2]: [&mut [f32]; 3],
-    [m0, m1, m2]: [f32; 3],
-    conv: impl Fn(T) -> f32,
-) {
-    let f = |y: f32| if y.is_finite() { y } else { 0.0 };
-    for (s, (a, (b, c))) in src
-        .chunks_exact(3)
-        .zip(c0.iter_mut().zip(c1.iter_mut().zip(c2.iter_mut())))
-    {
-        *a = f(conv(s[0])) - m0;
-        *b = f(conv(s[1])) - m1;
-        *c = f(conv(s[2])) - m2;
-    }
-}
-
-/// [`deinterleave_scalar`] of f32 values, 8 texels at a time with AVX2 blends and permutes
-/// where the processor has them (pulp's safe intrinsics, through faer); bit-identical.
-fn deinterleave_f32(src: &[f32], cols: [&mut [f32]; 3], m: [f32; 3]) {
-    #[cfg(target_arch = "x86_64")]
-    if let Some(simd) = faer::traits::pulp::x86::V3::try_new() {
-        return simd.vectorize(
-            #[inline(always)]
-            || deinterleave_v3(simd, src, cols, m),
-        );
-    }
-    deinterleave_scalar(src, cols, m, |y| y)
-}
-
-/// The AVX2 body of [`deinterleave_f32`].
-#[cfg(target_arch = "x86_64")]
-#[inline(always)]
-fn deinterleave_v3(
-    simd: faer::traits::pulp::x86::V3,
-    src: &[f32],
-    [c0, c1, c2]: [&mut [f32]; 3],
-    m: [f32; 3],
-) {
-    use core::arch::x86_64::{__m256, __m256i, _CMP_EQ_OQ};
-    use faer::traits::pulp::cast;
-    let (avx, avx2) = (simd.avx, simd.avx2);
-    // Texels 8 i .. 8 i + 8 are the 24 values x0 | x1 | x2, channel ch of texel j at 3 j + ch:
-    // two blends gather a channel's 8 values (each at its position in x0, x1 or x2), one
-    // permute puts them in texel order.
-    let idx: [__m256i; 3] = [
-        cast([0i32, 3, 6, 1, 4, 7, 2, 5]),
-        cast([1i32, 4, 7, 2, 5, 0, 3, 6]),
-        cast([2i32, 5, 0, 3, 6, 1, 4, 7]),
-    ];
-    let mean: [__m256; 3] = m.map(|x| cast([x; 8]));
-    let zero: __m256 = cast([0.0f32; 8]);
-    let whole = c0.len() / 8 * 8;
-    let store = |out: &mut [f32], y: __m256, k: usize| {
-        let y = avx2._mm256_permutevar8x32_ps(y, idx[k]);
-        // y − y is 0 exactly when y is finite (inf − inf and NaN give NaN).
-        let finite = avx._mm256_cmp_ps::<_CMP_EQ_OQ>(avx._mm256_sub_ps(y, y), zero);
-        let y = avx._mm256_sub_ps(avx._mm256_and_ps(y, finite), mean[k]);
-        out.copy_from_slice(&cast::<__m256, [f32; 8]>(y));
-    };
-    for (s, (a, (b, c))) in src[..3 * whole].chunks_exact(24).zip(
-        c0[..whole].chunks_exact_mut(8).zip(
-            c1[..whole]
-                .chunks_exact_mut(8)
-                .zip(c2[..whole].chunks_exact_mut(8)),
-        ),
-    ) {
-        let load = |i: usize| -> __m256 {
-            let part: [f32; 8] = s[8 * i..8 * i + 8].try_into().expect("8 values");
-            cast(part)
-        };
-        let (x0, x1, x2) = (load(0), load(1), load(2));
-        let r = avx._mm256_blend_ps::<0b0010_0100>(avx._mm256_blend_ps::<0b1001_0010>(x0, x1), x2);
-        let g = avx._mm256_blend_ps::<0b0100_1001>(avx._mm256_blend_ps::<0b0010_0100>(x0, x1), x2);
-        let bl = avx._mm256_blend_ps::<0b1001_0010>(avx._mm256_blend_ps::<0b0100_1001>(x0, x1), x2);
-        store(a, r, 0);
-        store(b, g, 1);
-        store(c, bl, 2);
-    }
-    deinterleave_scalar(
-        &src[3 * whole..],
-        [&mut c0[whole..], &mut c1[whole..], &mut c2[whole..]],
-        m,
-        |y| y,
-    );
 }
 
 fn add_f64(acc: &mut Mat<f64>, part: &Mat<f32>) {
@@ -1235,37 +1132,6 @@ mod tests {
 
     fn to64(m: &Mat<f32>) -> Mat<f64> {
         Mat::<f64>::from_fn(m.nrows(), m.ncols(), |i, j| f64::from(m[(i, j)]))
-    }
-
-    #[test]
-    fn simd_deinterleave_is_the_scalar_one_bit_for_bit() {
-        for rows in [0, 5, 8, 29, 256] {
-            let src: Vec<f32> = (0..3 * rows)
-                .map(|i| match i % 17 {
-                    3 => f32::NAN,
-                    7 => f32::INFINITY,
-                    11 => f32::NEG_INFINITY,
-                    _ => (i as f32 * 0.37).sin() * 1e3,
-                })
-                .collect();
-            let m = [0.25f32, -1.5, 3.0];
-            let (mut a, mut b) = (vec![9.0f32; 3 * rows], vec![9.0f32; 3 * rows]);
-            fn split(x: &mut [f32], rows: usize) -> [&mut [f32]; 3] {
-                let (c0, rest) = x.split_at_mut(rows);
-                let (c1, c2) = rest.split_at_mut(rows);
-                [c0, c1, c2]
-            }
-            deinterleave_f32(&src, split(&mut a, rows), m);
-            deinterleave_scalar(&src, split(&mut b, rows), m, |y| y);
-            assert!(
-                a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()),
-                "{rows}"
-            );
-            assert!(a.iter().all(|x| x.is_finite()));
-            if rows > 0 {
-                assert_eq!(a[rows], src[1] - m[1]); // texel 0, green
-            }
-        }
     }
 
     #[test]

@@ -52,40 +52,46 @@ pub fn centered_view_rows(
     let base = v * d * n;
     let kept: Vec<bool> = (0..n).map(&keep).collect();
     match input.values.storage() {
-        Storage::F32(data) => fill_rows(&mut x, &data[base..base + n * d], &m, &kept, |y| y),
-        Storage::F16(data) => {
-            fill_rows(&mut x, &data[base..base + n * d], &m, &kept, |y| y.to_f32())
-        }
+        Storage::F32(data) => fill_rows(&mut x, &data[base..base + n * d], &m, &kept, |s, f| f(s)),
+        // Converted a block at a time in bulk (F16C): the per-value `to_f32` dispatches on the
+        // CPU at every call.
+        Storage::F16(data) => fill_rows(&mut x, &data[base..base + n * d], &m, &kept, |s, f| {
+            let mut tmp = [0.0f32; 3 * TRANSPOSE_BLOCK];
+            let tmp = &mut tmp[..s.len()];
+            btf_core::f16_to_f32(s, tmp);
+            f(tmp)
+        }),
     }
     x
 }
 
-/// The blocked transposition of [`centered_view_rows`], generic over the stored number type.
+/// The blocked transposition of [`centered_view_rows`], generic over the stored number type:
+/// `with_f32(block, f)` calls `f` with the block's values as f32.
 fn fill_rows<T: Copy>(
     x: &mut [f32],
     view: &[T],
     m: &[f32],
     kept: &[bool],
-    conv: impl Fn(T) -> f32,
+    with_f32: impl Fn(&[T], &mut dyn FnMut(&[f32])),
 ) {
     let (n, d) = (kept.len(), m.len());
     let lights = d / 3;
     for t0 in (0..n).step_by(TRANSPOSE_BLOCK) {
         let t1 = (t0 + TRANSPOSE_BLOCK).min(n);
         for l in 0..lights {
-            let src = &view[3 * l * n + 3 * t0..3 * l * n + 3 * t1];
             let ml = &m[3 * l..3 * l + 3];
-            for (i, s) in src.chunks_exact(3).enumerate() {
-                let t = t0 + i;
-                if !kept[t] {
-                    continue;
+            with_f32(&view[3 * l * n + 3 * t0..3 * l * n + 3 * t1], &mut |src| {
+                for (i, s) in src.chunks_exact(3).enumerate() {
+                    let t = t0 + i;
+                    if !kept[t] {
+                        continue;
+                    }
+                    let row = &mut x[t * d + 3 * l..t * d + 3 * l + 3];
+                    for ch in 0..3 {
+                        row[ch] = if s[ch].is_finite() { s[ch] } else { 0.0 } - ml[ch];
+                    }
                 }
-                let row = &mut x[t * d + 3 * l..t * d + 3 * l + 3];
-                for ch in 0..3 {
-                    let y = conv(s[ch]);
-                    row[ch] = if y.is_finite() { y } else { 0.0 } - ml[ch];
-                }
-            }
+            });
         }
     }
 }
@@ -101,26 +107,22 @@ pub fn view_mean(input: &EncodeInput<'_>, v: usize, keep: impl Fn(usize) -> bool
         return mean;
     }
     let base = v * 3 * lights * n;
-    let sum = |get: &dyn Fn(usize) -> f32, mean: &mut [f64]| {
-        for l in 0..lights {
-            let src = base + 3 * l * n;
-            let mut acc = [0.0f64; 3];
-            for &t in &kept {
-                for (ch, a) in acc.iter_mut().enumerate() {
-                    let y = get(src + 3 * t + ch);
-                    if y.is_finite() {
-                        *a += f64::from(y);
-                    }
+    // One light's row at a time, as f32 (converted in bulk for f16 storage).
+    let mut row = vec![0.0f32; 3 * n];
+    for l in 0..lights {
+        input.values.read_f32(base + 3 * l * n, &mut row);
+        let mut acc = [0.0f64; 3];
+        for &t in &kept {
+            for (ch, a) in acc.iter_mut().enumerate() {
+                let y = row[3 * t + ch];
+                if y.is_finite() {
+                    *a += f64::from(y);
                 }
             }
-            for ch in 0..3 {
-                mean[3 * l + ch] = acc[ch] / kept.len() as f64;
-            }
         }
-    };
-    match input.values.storage() {
-        Storage::F32(data) => sum(&|i| data[i], &mut mean),
-        Storage::F16(data) => sum(&|i| data[i].to_f32(), &mut mean),
+        for ch in 0..3 {
+            mean[3 * l + ch] = acc[ch] / kept.len() as f64;
+        }
     }
     mean
 }

@@ -1,9 +1,9 @@
 //! Encode time of `tucker` at paper scale and the decode time of one view.
 //!
 //! `cargo run --release -p codec-tucker --example tucker_paper_scale -- [VIEWS LIGHTS ROWS COLS]
-//! [TEXELS VIEW_RANK LIGHT_RANK COLOUR_RANK ITERATIONS] [--f16] [--holes]` (defaults 81 81 256 256, the
+//! [TEXELS VIEW_RANK LIGHT_RANK COLOUR_RANK ITERATIONS] [--f16] [--holes] [--texel-em]` (defaults 81 81 256 256, the
 //! default ranks 32 8 16 3 and 1 HOOI sweep; `--f16` stores the input as f16, half the memory; `--holes` adds a
-//! Flat-BTF-like mask, encoded with EM).
+//! Flat-BTF-like mask, encoded with EM; `--texel-em`: EM with `em_refit = "texels"`).
 //!
 //! The input is cheap to build straight into the storage (views in parallel) and of low
 //! multilinear rank: btf-codec's smooth BTF without its highlight (albedo × light and view
@@ -15,7 +15,7 @@ use btf_codec::fixtures::{albedo, directions};
 use btf_codec::{Codec, EncodeInput, view_len};
 use btf_core::rng::SplitMix64;
 use btf_core::{Btf, BtfShape, Mask, Storage};
-use codec_tucker::{Tucker, TuckerParams};
+use codec_tucker::{EmRefit, Tucker, TuckerParams};
 use rayon::prelude::*;
 use std::time::Instant;
 
@@ -93,6 +93,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         lights: args.number(2, d.lights)?,
         colours: args.number(3, d.colours)?,
         iterations: args.number(4, d.iterations)?,
+        em_refit: if args.flag("texel-em") {
+            EmRefit::Texels
+        } else {
+            EmRefit::All
+        },
         ..d
     };
     let f16 = args.flag("f16");

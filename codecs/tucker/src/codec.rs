@@ -51,6 +51,7 @@ impl Tucker {
             iterations: self.0.iterations,
             em_iterations: self.0.em_iterations,
             em_tolerance: self.0.em_tolerance,
+            em_refit: self.0.em_refit,
         })
     }
 }

@@ -32,9 +32,18 @@
 //!   lowered it by at most `em_tolerance` of its previous value, and a round that raised it
 //!   (possible with a truncated HOSVD, which is not the best projection) is discarded and ends
 //!   EM.
+//! - **EM of the texel mode alone** ([`EmRefit::Texels`]): the small factors of the first fit
+//!   are kept; one pass projects the defined values on them (undefined texel-views as zero),
+//!   and every round adds the projection of the imputation, computed from the model
+//!   (`imputed_projection`: `r_t + r_v` multiply-adds per undefined texel-view and core column, no
+//!   read of the data), then refits the texel mode. One pass for all rounds instead of 2 per
+//!   round; 256², 18.7 % holes, f16: fit 41 s against 116–124 s, at a lower error
+//!   (BENCHMARKS.md, "tucker's masked encode").
 
 use crate::linalg::{LinalgError, orthonormal_columns, top_eigen};
+use crate::params::EmRefit;
 use btf_codec::EncodeInput;
+use btf_codec::layout::{deinterleave_rgb, deinterleave_rgb_f16};
 use btf_core::Storage;
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatMut, MatRef, Par};
@@ -82,6 +91,8 @@ pub struct FitSettings {
     pub em_iterations: usize,
     /// EM tolerance (fraction of the previous completed residual).
     pub em_tolerance: f64,
+    /// Which factors an EM round refits.
+    pub em_refit: EmRefit,
 }
 
 /// A Tucker model: `X[t, v, l, ch] ≈ Σ W[t, q] core[q, (a r_l + j) r_c + c] U_V[v, a]
@@ -219,6 +230,8 @@ impl TuckerModel {
 enum Fill {
     /// No mask (nothing undefined).
     None,
+    /// Zero (the defined values alone, for [`EmRefit::Texels`]).
+    Zero,
     /// The mean of each (view, light, colour) over its defined texels (`(v L + l) 3 + ch`).
     Mean(Vec<f32>),
     /// The current model: weights and the expansion of every view.
@@ -234,19 +247,6 @@ struct Source<'a> {
     /// Undefined texels of each view, increasing.
     undefined: Vec<Vec<usize>>,
     fill: Fill,
-}
-
-fn deinterleave<T: Copy>(src: &[T], c: [&mut [f32]; 3], conv: impl Fn(T) -> f32) {
-    let [c0, c1, c2] = c;
-    let f = |y: f32| if y.is_finite() { y } else { 0.0 };
-    for (s, (a, (b, d))) in src
-        .chunks_exact(3)
-        .zip(c0.iter_mut().zip(c1.iter_mut().zip(c2.iter_mut())))
-    {
-        *a = f(conv(s[0]));
-        *b = f(conv(s[1]));
-        *d = f(conv(s[2]));
-    }
 }
 
 impl Source<'_> {
@@ -272,9 +272,11 @@ impl Source<'_> {
                 let (c0, rest) = dst.split_at_mut(len);
                 let (c1, c2) = rest.split_at_mut(len);
                 match self.input.values.storage() {
-                    Storage::F32(d) => deinterleave(&d[base..base + 3 * len], [c0, c1, c2], |x| x),
+                    Storage::F32(d) => {
+                        deinterleave_rgb(&d[base..base + 3 * len], [c0, c1, c2], [0.0; 3])
+                    }
                     Storage::F16(d) => {
-                        deinterleave(&d[base..base + 3 * len], [c0, c1, c2], |x| x.to_f32())
+                        deinterleave_rgb_f16(&d[base..base + 3 * len], [c0, c1, c2], [0.0; 3])
                     }
                 }
             }
@@ -287,6 +289,14 @@ impl Source<'_> {
             }
             match &self.fill {
                 Fill::None => {}
+                Fill::Zero => {
+                    for k in 0..lights * 3 {
+                        let row = &mut buf[(v * lights * 3 + k) * len..][..len];
+                        for &t in holes {
+                            row[t - t0] = 0.0;
+                        }
+                    }
+                }
                 Fill::Mean(m) => {
                     for &t in holes {
                         for k in 0..lights * 3 {
@@ -807,7 +817,9 @@ pub fn fit(
     let masked = !matches!(src.fill, Fill::None);
     let (mut model, mut resid) = fit_once(&src, &st, None, &mut report)?;
     report.residuals.push(resid);
-    if masked {
+    if masked && st.em_refit == EmRefit::Texels && st.em_iterations > 0 {
+        model = texel_em(&mut src, &st, model, resid, &mut report)?;
+    } else if masked {
         for _ in 0..st.em_iterations {
             let expand = (0..src.dims().0).map(|v| model.expand_view(v)).collect();
             src.fill = Fill::Model {
@@ -832,4 +844,159 @@ pub fn fit(
         }
     }
     Ok((model, report))
+}
+
+/// EM with [`EmRefit::Texels`]: the view, light and colour factors of `model` are kept; one
+/// pass projects the defined values on them (`Y_def`, undefined texel-views as zero), and each
+/// round refits the texel mode from `Y_def` plus the projection of the current imputation
+/// ([`imputed_projection`], no pass over the data). Each round is the best texel mode for its
+/// completed tensor, so the completed residual never rises (EM for the model with those
+/// factors); rounds stop as in [`fit`].
+fn texel_em(
+    src: &mut Source<'_>,
+    st: &FitSettings,
+    mut model: TuckerModel,
+    mut resid: f64,
+    report: &mut FitReport,
+) -> Result<TuckerModel, LinalgError> {
+    let t = Instant::now();
+    src.fill = Fill::Zero;
+    let (y_def, e_def) = src.projection_pass(
+        model.views.as_ref(),
+        model.lights.as_ref(),
+        model.colours.as_ref(),
+    );
+    report.passes += 1;
+    for _ in 0..st.em_iterations {
+        let (mut y, e_imp) = imputed_projection(&model, &src.undefined);
+        for j in 0..y.ncols() {
+            for (a, &b) in y.col_as_slice_mut(j).iter_mut().zip(y_def.col_as_slice(j)) {
+                *a += b;
+            }
+        }
+        let (w, core, kept) = texel_step(&y, st.ranks.texels)?;
+        drop(y);
+        let r = (e_def + e_imp - kept).max(0.0);
+        report.em_rounds += 1;
+        report.residuals.push(r);
+        report.energy = e_def + e_imp;
+        if r > resid {
+            break;
+        }
+        model = TuckerModel {
+            core,
+            weights: w,
+            ..model
+        };
+        if !model.all_finite() {
+            return Err(LinalgError::NonFinite {
+                what: "Tucker model",
+            });
+        }
+        let stop = resid - r <= st.em_tolerance * resid;
+        resid = r;
+        if stop {
+            break;
+        }
+    }
+    report.seconds[1] += t.elapsed().as_secs_f64();
+    Ok(model)
+}
+
+/// The projection `P(I) = I ×_V U_Vᵀ ×_L U_Lᵀ ×_C U_Cᵀ` (`texels × r_v r_l r_c`, zero at
+/// defined texel-views) of the imputation `I[t, v] = W_t E_v` of the undefined texel-views,
+/// and `‖I‖²`, from the model alone: per view `T_v = E_v (U_L ⊗ U_C)` (`r_t × r_l r_c`) and
+/// `Q_v = W_U T_v`, then `P(I)[t, (a r_l + j) r_c + c] = Σ_v U_V[v, a] Q_v[t, j r_c + c]`;
+/// `‖I‖² = Σ_v Σ_{t ∈ U_v} w_t (E_v E_vᵀ) w_tᵀ`. Views in parallel, their parts added in view
+/// order per column, so the result does not depend on the number of threads.
+fn imputed_projection(model: &TuckerModel, undefined: &[Vec<usize>]) -> (Mat<f32>, f64) {
+    let r = model.ranks();
+    let (n, lights) = (model.weights.nrows(), model.lights.nrows());
+    let (jc, cols) = (r.lights * r.colours, r.core_columns());
+    // K[3 l + ch, j r_c + c] = U_L[l, j] U_C[ch, c].
+    let k = Mat::<f32>::from_fn(3 * lights, jc, |i, q| {
+        model.lights[(i / 3, q / r.colours)] * model.colours[(i % 3, q % r.colours)]
+    });
+    let parts: Vec<(Mat<f32>, f64)> = undefined
+        .par_iter()
+        .enumerate()
+        .map(|(v, holes)| {
+            if holes.is_empty() {
+                return (Mat::<f32>::zeros(0, jc), 0.0);
+            }
+            let e = model.expand_view(v);
+            let wu =
+                Mat::<f32>::from_fn(holes.len(), r.texels, |i, q| model.weights[(holes[i], q)]);
+            let mut tv = Mat::<f32>::zeros(r.texels, jc);
+            matmul(
+                tv.as_mut(),
+                Accum::Replace,
+                e.as_ref(),
+                k.as_ref(),
+                1.0f32,
+                Par::Seq,
+            );
+            let mut q = Mat::<f32>::zeros(holes.len(), jc);
+            matmul(
+                q.as_mut(),
+                Accum::Replace,
+                wu.as_ref(),
+                tv.as_ref(),
+                1.0f32,
+                Par::Seq,
+            );
+            // ‖W_U E_v‖² through the Gram E_v E_vᵀ (r_t × r_t).
+            let mut g = Mat::<f32>::zeros(r.texels, r.texels);
+            matmul(
+                g.as_mut(),
+                Accum::Replace,
+                e.as_ref(),
+                e.as_ref().transpose(),
+                1.0f32,
+                Par::Seq,
+            );
+            let mut wg = Mat::<f32>::zeros(holes.len(), r.texels);
+            matmul(
+                wg.as_mut(),
+                Accum::Replace,
+                wu.as_ref(),
+                g.as_ref(),
+                1.0f32,
+                Par::Seq,
+            );
+            let energy: f64 = (0..r.texels)
+                .map(|q| {
+                    let dot: f32 = wu
+                        .col_as_slice(q)
+                        .iter()
+                        .zip(wg.col_as_slice(q))
+                        .map(|(a, b)| a * b)
+                        .sum();
+                    f64::from(dot)
+                })
+                .sum();
+            (q, energy)
+        })
+        .collect();
+    let energy = parts.iter().map(|p| p.1).sum();
+    let mut y = Mat::<f32>::zeros(n, cols);
+    let uv = &model.views;
+    let columns: Vec<(usize, Vec<f32>)> = (0..cols)
+        .into_par_iter()
+        .map(|col| {
+            let (a, q) = (col / jc, col % jc);
+            let mut out = vec![0.0f32; n];
+            for (v, (holes, (qv, _))) in undefined.iter().zip(&parts).enumerate() {
+                let w = uv[(v, a)];
+                for (&t, &x) in holes.iter().zip(qv.col_as_slice(q)) {
+                    out[t] += w * x;
+                }
+            }
+            (col, out)
+        })
+        .collect();
+    for (col, out) in columns {
+        y.col_as_slice_mut(col).copy_from_slice(&out);
+    }
+    (y, energy)
 }

@@ -38,6 +38,7 @@
 //! | `iterations` | integer | 1 | 0..=16 | HOOI sweeps after the truncated HOSVD (0: truncated HOSVD); each costs 2 passes over the data |
 //! | `em_iterations` | integer | 8 | 0..=32 | most EM rounds with a mask: undefined texel-views re-imputed by the current model and the decomposition refitted: `iterations` HOOI sweeps warm started from the current model (a new HOSVD when `iterations = 0`), 2 passes over the data per sweep; no effect without a mask |
 //! | `em_tolerance` | number | 0.001 | 0..=1 | EM stops after a round that lowered the residual `‖Z − Ẑ‖²` of the completed tensor by at most this fraction of its previous value (0: until a round no longer lowers it); a round that raised it is discarded |
+//! | `em_refit` | `"all"` \| `"texels"` | `"all"` | — | which factors an EM round refits: `all` (`iterations` HOOI sweeps of the completed tensor, 2 passes over the data per sweep) or `texels` (the view, light and colour factors of the first fit kept; the texel mode and core refitted from one projection of the defined values plus the imputation's projection, computed from the model: 1 pass over the data for all rounds) |
 //!
 //! Ranks larger than their mode are **clamped** (so one setting fits any sampling); a clamped
 //! product `r_v · r_l · r_c` above [`params::MAX_CORE_COLUMNS`] (4096) is rejected at encode
@@ -86,4 +87,4 @@ pub mod params;
 
 pub use codec::{FORMAT, Tucker};
 pub use fit::{FitReport, FitSettings, Ranks, TuckerModel, mode_spectra};
-pub use params::{Precision, TuckerParams};
+pub use params::{EmRefit, Precision, TuckerParams};

@@ -27,6 +27,31 @@ pub struct TuckerParams {
     /// EM stops after a round that lowered the residual of the completed tensor by less than
     /// this fraction, `0..=1` (default 0.001; 0: until a round no longer lowers it).
     pub em_tolerance: f64,
+    /// Which factors an EM round refits (default `all`). Not written into settings when it is
+    /// the default, so the settings (and plan fingerprints) of earlier runs stay as they were.
+    #[serde(skip_serializing_if = "EmRefit::is_all")]
+    pub em_refit: EmRefit,
+}
+
+/// Which factors an EM round refits.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum EmRefit {
+    /// All four: `iterations` HOOI sweeps over the completed tensor (2 passes over the data
+    /// each), or a new truncated HOSVD with `iterations = 0`.
+    #[default]
+    All,
+    /// The texel mode and the core only: the view, light and colour factors of the first fit
+    /// are kept, the defined values are projected on them once (1 pass), and each round adds
+    /// the projection of the imputation, computed from the model without reading the data.
+    Texels,
+}
+
+impl EmRefit {
+    /// Whether this is [`EmRefit::All`] (the default).
+    pub fn is_all(&self) -> bool {
+        *self == EmRefit::All
+    }
 }
 
 impl Default for TuckerParams {
@@ -40,6 +65,7 @@ impl Default for TuckerParams {
             iterations: 1,
             em_iterations: 8,
             em_tolerance: 1e-3,
+            em_refit: EmRefit::All,
         }
     }
 }

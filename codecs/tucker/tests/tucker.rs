@@ -7,7 +7,7 @@ use btf_core::rng::SplitMix64;
 use btf_core::{Btf, BtfShape, Mask};
 use codec_tucker::fit::{FitSettings, Ranks, fit};
 use codec_tucker::linalg::orthonormal_columns;
-use codec_tucker::{Precision, Tucker, TuckerParams};
+use codec_tucker::{EmRefit, Precision, Tucker, TuckerParams};
 use faer::{Mat, Par};
 
 fn params(t: usize, v: usize, l: usize, c: usize, iterations: usize) -> TuckerParams {
@@ -205,6 +205,7 @@ fn em_rounds_lower_the_residual_and_tolerance_stops_them() {
             iterations,
             em_iterations: 12,
             em_tolerance: 0.0,
+            em_refit: EmRefit::All,
         };
         let (_, rep) = fit(&input, st).unwrap();
         println!("iterations {iterations}: residuals {:?}", rep.residuals);
@@ -293,9 +294,17 @@ fn streams_do_not_depend_on_the_thread_count() {
     let mut f = fixtures::smooth(shape);
     let plain = f.clone();
     mask_random(&mut f, 0.2, 3);
-    for fx in [&plain, &f] {
+    for (fx, em_refit) in [
+        (&plain, EmRefit::All),
+        (&f, EmRefit::All),
+        (&f, EmRefit::Texels),
+    ] {
         let input: EncodeInput<'_> = fx.input().unwrap();
-        let codec = Tucker::new(params(7, 3, 4, 2, 2)).unwrap();
+        let p = TuckerParams {
+            em_refit,
+            ..params(7, 3, 4, 2, 2)
+        };
+        let codec = Tucker::new(p).unwrap();
         let run = |threads: usize| {
             rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
@@ -325,6 +334,7 @@ fn hooi_is_never_worse_than_the_hosvd() {
             iterations: it,
             em_iterations: 0,
             em_tolerance: 0.0,
+            em_refit: EmRefit::All,
         };
         let (_, rep) = fit(&input, st).unwrap();
         let r = rep.residuals[0];
@@ -335,4 +345,72 @@ fn hooi_is_never_worse_than_the_hosvd() {
         assert!(r <= last * (1.0 + 1e-6), "{r} after {last}");
         last = r;
     }
+}
+
+#[test]
+fn texel_em_needs_one_pass_lowers_the_residual_and_fills_the_holes() {
+    let shape = BtfShape::new(8, 9, 10, 10).unwrap();
+    let r = Ranks {
+        texels: 4,
+        views: 2,
+        lights: 3,
+        colours: 2,
+    };
+    let clean = tucker_fixture(shape, r, 5);
+    let mut f = clean.clone();
+    mask_random(&mut f, 0.2, 6);
+    let input = f.input().unwrap();
+    let st = |em_iterations, em_refit| FitSettings {
+        ranks: r,
+        iterations: 1,
+        em_iterations,
+        em_tolerance: 0.0,
+        em_refit,
+    };
+    let (_, first) = fit(&input, st(0, EmRefit::Texels)).unwrap();
+    let (_, rep) = fit(&input, st(16, EmRefit::Texels)).unwrap();
+    println!(
+        "texels: passes {} → {}, residuals {:?}",
+        first.passes, rep.passes, rep.residuals
+    );
+    // One pass for every round together: the projection of the defined values.
+    assert_eq!(rep.passes, first.passes + 1);
+    assert!(rep.em_rounds >= 2, "{}", rep.em_rounds);
+    let res = &rep.residuals;
+    for w in res[..res.len() - 1].windows(2) {
+        assert!(w[1] <= w[0] * (1.0 + 1e-6), "{res:?}");
+    }
+    assert!(res[res.len() - 1] < 0.5 * res[0], "{res:?}");
+    // The same rounds through the codec: the holes are predicted far better than by the means
+    // of the first fit, if less well than by refitting every factor.
+    let error = |em_iterations, em_refit| {
+        let p = TuckerParams {
+            em_iterations,
+            em_tolerance: 0.0,
+            em_refit,
+            ..params(r.texels, r.views, r.lights, r.colours, 1)
+        };
+        let stream = Tucker::new(p).unwrap().encode(&input).unwrap();
+        let decoded = Tucker::decode(&stream).unwrap();
+        compare(&clean.values, &decoded, None).rmse
+    };
+    let (none, texels, all) = (
+        error(0, EmRefit::Texels),
+        error(16, EmRefit::Texels),
+        error(16, EmRefit::All),
+    );
+    println!("rmse against the clean tensor: no EM {none:.3e}, texels {texels:.3e}, all {all:.3e}");
+    assert!(texels < 0.5 * none, "{texels} vs {none}");
+    assert!(all <= texels * (1.0 + 1e-3), "{all} vs {texels}");
+}
+
+#[test]
+fn em_refit_is_left_out_of_default_settings_and_parsed() {
+    let d = btf_codec::params_to_toml::<Tucker>(&TuckerParams::default());
+    assert!(!d.contains_key("em_refit"), "{d}");
+    let p: TuckerParams = toml::from_str("em_refit = \"texels\"").unwrap();
+    assert_eq!(p.em_refit, EmRefit::Texels);
+    let t = btf_codec::params_to_toml::<Tucker>(&p);
+    assert_eq!(t["em_refit"].as_str(), Some("texels"), "{t}");
+    assert!(toml::from_str::<TuckerParams>("em_refit = \"views\"").is_err());
 }

@@ -557,7 +557,7 @@ pub fn assert_rank_k_exact<C: Codec>(
     }
 }
 
-/// Asserts that `codec` refuses [`fixtures::f32_overflow`](crate::fixtures::f32_overflow)
+/// Asserts that `codec` refuses [`fixtures::f32_overflow`]
 /// with an error naming the codec and a non-finite value (instead of writing an arbitrary
 /// model); returns the error.
 pub fn assert_f32_overflow_refused<C: Codec>(codec: &C) -> crate::CodecError {

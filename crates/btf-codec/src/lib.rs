@@ -86,6 +86,7 @@ mod erased;
 mod error;
 pub mod fixtures;
 mod input;
+pub mod layout;
 mod metrics;
 pub mod stream;
 

@@ -1,0 +1,168 @@
+//! Layout kernels shared by the codecs' passes over the data: the tensor stores a slice's texels
+//! with interleaved RGB (`3 · texel + channel`), and the factorizations want one contiguous
+//! column per channel.
+//!
+//! [`deinterleave_rgb`] is the one de-interleave of the hot loops (`pca-global`'s chunks,
+//! `tucker`'s chunks): 8 texels at a time with AVX2 blends and permutes where the processor
+//! has them (pulp's safe intrinsics, through faer), bit-identical to the scalar reference.
+//! f16 storage is converted first, in bulk ([`btf_core::f16_to_f32`]): `half`'s per-value
+//! `to_f32` dispatches on the CPU at every call, and that dispatch was most of a pass (perf of
+//! `pca-global` and `tucker` on f16 input).
+
+/// `cols[ch][i] = src[3 i + ch] − mean[ch]`, non-finite values read as 0. `src` holds
+/// `3 · cols[0].len()` values; the three columns have the same length. Panics otherwise.
+pub fn deinterleave_rgb(src: &[f32], cols: [&mut [f32]; 3], mean: [f32; 3]) {
+    let rows = cols[0].len();
+    assert!(
+        src.len() == 3 * rows && cols[1].len() == rows && cols[2].len() == rows,
+        "deinterleave_rgb: {} values for columns of {}, {}, {}",
+        src.len(),
+        rows,
+        cols[1].len(),
+        cols[2].len()
+    );
+    #[cfg(target_arch = "x86_64")]
+    if let Some(simd) = faer::traits::pulp::x86::V3::try_new() {
+        return simd.vectorize(
+            #[inline(always)]
+            || deinterleave_v3(simd, src, cols, mean),
+        );
+    }
+    deinterleave_scalar(src, cols, mean)
+}
+
+/// [`deinterleave_rgb`] of f16 values: converted to f32 in blocks of 768 values on the stack
+/// (F16C where the processor has it), then de-interleaved.
+pub fn deinterleave_rgb_f16(src: &[half::f16], cols: [&mut [f32]; 3], mean: [f32; 3]) {
+    const TEXELS: usize = 256;
+    let [c0, c1, c2] = cols;
+    let mut tmp = [0.0f32; 3 * TEXELS];
+    for (i, s) in src.chunks(3 * TEXELS).enumerate() {
+        let (a, b) = (i * TEXELS, i * TEXELS + s.len() / 3);
+        let t = &mut tmp[..s.len()];
+        btf_core::f16_to_f32(s, t);
+        deinterleave_rgb(t, [&mut c0[a..b], &mut c1[a..b], &mut c2[a..b]], mean);
+    }
+}
+
+/// The scalar reference of [`deinterleave_rgb`].
+fn deinterleave_scalar(src: &[f32], [c0, c1, c2]: [&mut [f32]; 3], [m0, m1, m2]: [f32; 3]) {
+    let f = |y: f32| if y.is_finite() { y } else { 0.0 };
+    for (s, (a, (b, c))) in src
+        .chunks_exact(3)
+        .zip(c0.iter_mut().zip(c1.iter_mut().zip(c2.iter_mut())))
+    {
+        *a = f(s[0]) - m0;
+        *b = f(s[1]) - m1;
+        *c = f(s[2]) - m2;
+    }
+}
+
+/// The AVX2 body of [`deinterleave_rgb`].
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn deinterleave_v3(
+    simd: faer::traits::pulp::x86::V3,
+    src: &[f32],
+    [c0, c1, c2]: [&mut [f32]; 3],
+    m: [f32; 3],
+) {
+    use core::arch::x86_64::{__m256, __m256i, _CMP_EQ_OQ};
+    use faer::traits::pulp::cast;
+    let (avx, avx2) = (simd.avx, simd.avx2);
+    // Texels 8 i .. 8 i + 8 are the 24 values x0 | x1 | x2, channel ch of texel j at 3 j + ch:
+    // two blends gather a channel's 8 values (each at its position in x0, x1 or x2), one
+    // permute puts them in texel order.
+    let idx: [__m256i; 3] = [
+        cast([0i32, 3, 6, 1, 4, 7, 2, 5]),
+        cast([1i32, 4, 7, 2, 5, 0, 3, 6]),
+        cast([2i32, 5, 0, 3, 6, 1, 4, 7]),
+    ];
+    let mean: [__m256; 3] = m.map(|x| cast([x; 8]));
+    let zero: __m256 = cast([0.0f32; 8]);
+    let whole = c0.len() / 8 * 8;
+    let store = |out: &mut [f32], y: __m256, k: usize| {
+        let y = avx2._mm256_permutevar8x32_ps(y, idx[k]);
+        // y − y is 0 exactly when y is finite (inf − inf and NaN give NaN).
+        let finite = avx._mm256_cmp_ps::<_CMP_EQ_OQ>(avx._mm256_sub_ps(y, y), zero);
+        let y = avx._mm256_sub_ps(avx._mm256_and_ps(y, finite), mean[k]);
+        out.copy_from_slice(&cast::<__m256, [f32; 8]>(y));
+    };
+    for (s, (a, (b, c))) in src[..3 * whole].chunks_exact(24).zip(
+        c0[..whole].chunks_exact_mut(8).zip(
+            c1[..whole]
+                .chunks_exact_mut(8)
+                .zip(c2[..whole].chunks_exact_mut(8)),
+        ),
+    ) {
+        let load = |i: usize| -> __m256 {
+            let part: [f32; 8] = s[8 * i..8 * i + 8].try_into().expect("8 values");
+            cast(part)
+        };
+        let (x0, x1, x2) = (load(0), load(1), load(2));
+        let r = avx._mm256_blend_ps::<0b0010_0100>(avx._mm256_blend_ps::<0b1001_0010>(x0, x1), x2);
+        let g = avx._mm256_blend_ps::<0b0100_1001>(avx._mm256_blend_ps::<0b0010_0100>(x0, x1), x2);
+        let bl = avx._mm256_blend_ps::<0b1001_0010>(avx._mm256_blend_ps::<0b0100_1001>(x0, x1), x2);
+        store(a, r, 0);
+        store(b, g, 1);
+        store(c, bl, 2);
+    }
+    deinterleave_scalar(
+        &src[3 * whole..],
+        [&mut c0[whole..], &mut c1[whole..], &mut c2[whole..]],
+        m,
+    );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn split(x: &mut [f32], rows: usize) -> [&mut [f32]; 3] {
+        let (c0, rest) = x.split_at_mut(rows);
+        let (c1, c2) = rest.split_at_mut(rows);
+        [c0, c1, c2]
+    }
+
+    #[test]
+    fn simd_deinterleave_is_the_scalar_one_bit_for_bit() {
+        for rows in [0, 5, 8, 29, 256] {
+            let src: Vec<f32> = (0..3 * rows)
+                .map(|i| match i % 17 {
+                    3 => f32::NAN,
+                    7 => f32::INFINITY,
+                    11 => f32::NEG_INFINITY,
+                    _ => (i as f32 * 0.37).sin() * 1e3,
+                })
+                .collect();
+            let m = [0.25f32, -1.5, 3.0];
+            let (mut a, mut b) = (vec![9.0f32; 3 * rows], vec![9.0f32; 3 * rows]);
+            deinterleave_rgb(&src, split(&mut a, rows), m);
+            deinterleave_scalar(&src, split(&mut b, rows), m);
+            assert!(
+                a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()),
+                "{rows}"
+            );
+            assert!(a.iter().all(|x| x.is_finite()));
+            if rows > 0 {
+                assert_eq!(a[rows], src[1] - m[1]); // texel 0, green
+            }
+        }
+    }
+
+    #[test]
+    fn f16_input_is_converted_exactly() {
+        // 600 texels: two full stack blocks and a partial one.
+        let rows = 600;
+        let src: Vec<half::f16> = (0..3 * rows)
+            .map(|i| half::f16::from_f32(((i as f32) * 0.013).cos() * 4.0))
+            .collect();
+        let wide: Vec<f32> = src.iter().map(|x| x.to_f32()).collect();
+        let m = [0.5f32, 0.0, -2.0];
+        let (mut a, mut b) = (vec![0.0f32; 3 * rows], vec![0.0f32; 3 * rows]);
+        deinterleave_rgb_f16(&src, split(&mut a, rows), m);
+        deinterleave_scalar(&wide, split(&mut b, rows), m);
+        assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()));
+        assert_eq!(a[2 * rows + 599], wide[3 * 599 + 2] + 2.0);
+    }
+}
