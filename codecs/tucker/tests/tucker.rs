@@ -148,8 +148,9 @@ fn mask_random(f: &mut fixtures::Fixture, fraction: f64, seed: u64) {
     f.mask_out(|v, r, c| holes[v * s.slice_texels() + r * s.cols + c], 1e3);
 }
 
-#[test]
-fn em_fills_masked_texel_views_of_a_low_rank_tensor() {
+/// A rank-(4, 2, 3, 2) Tucker fixture of 8 views × 9 lights × 10² texels, clean and with 20 %
+/// of its texel-views masked out.
+fn masked_low_rank() -> (BtfShape, Ranks, fixtures::Fixture, fixtures::Fixture) {
     let shape = BtfShape::new(8, 9, 10, 10).unwrap();
     let r = Ranks {
         texels: 4,
@@ -160,6 +161,12 @@ fn em_fills_masked_texel_views_of_a_low_rank_tensor() {
     let clean = tucker_fixture(shape, r, 5);
     let mut f = clean.clone();
     mask_random(&mut f, 0.2, 6);
+    (shape, r, clean, f)
+}
+
+#[test]
+fn em_fills_masked_texel_views_of_a_low_rank_tensor() {
+    let (shape, r, clean, f) = masked_low_rank();
     let rms = compare(&clean.values, &Btf::zeros_f32(shape).unwrap(), None).rmse;
     let mut errors = Vec::new();
     for em in [0, 4, 32] {
@@ -349,16 +356,7 @@ fn hooi_is_never_worse_than_the_hosvd() {
 
 #[test]
 fn texel_em_needs_one_pass_lowers_the_residual_and_fills_the_holes() {
-    let shape = BtfShape::new(8, 9, 10, 10).unwrap();
-    let r = Ranks {
-        texels: 4,
-        views: 2,
-        lights: 3,
-        colours: 2,
-    };
-    let clean = tucker_fixture(shape, r, 5);
-    let mut f = clean.clone();
-    mask_random(&mut f, 0.2, 6);
+    let (_, r, clean, f) = masked_low_rank();
     let input = f.input().unwrap();
     let st = |em_iterations, em_refit| FitSettings {
         ranks: r,
