@@ -286,7 +286,7 @@ def ratios_generic(c, m, codec):
 def jobs():
     files = [("table1.toml (M = 512)", "table1"), ("table1_flat256.toml (M = 256)",
              "table1_flat256"), ("table2.toml", "table2"), ("table3.toml", "table3"),
-             ("fig10.toml", "fig10"), ("rd.toml", "rd")]
+             ("fig10.toml", "fig10"), ("rd.toml", "rd"), ("rd_paper.toml", "rd_paper")]
     order = ["button", "isba", "pulli", "sponge"]
     out = ["| file | " + " | ".join(order) + " |", "| --- |" + " ---: |" * len(order)]
     for label, name in files:
@@ -294,6 +294,14 @@ def jobs():
         if name == "rd":
             n = sum(1 for r in rows if r["model"] == "button" and r["metric"] == "bytes")
             label = f"rd.toml (64², {n} points a model)"
+        if name == "rd_paper":
+            # Its model job and every point's job (one job a point, run one after another).
+            n = sum(1 for r in rows if r["model"] == "button" and r["metric"] == "bytes")
+            total = {m: sum(float(r["value"]) for r in rows if r["model"] == m
+                            and r["setting"].startswith("stage=job")) for m in order}
+            out.append(f"| rd_paper.toml (256², {n} points a model, all jobs) | "
+                       + " | ".join(f"{total[m]:.0f} s" for m in order) + " |")
+            continue
         out.append(f"| {label} | "
                    + " | ".join(f"{job_seconds(rows, m):.0f} s" for m in order) + " |")
     return out
