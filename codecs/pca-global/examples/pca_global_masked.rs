@@ -1,8 +1,8 @@
 //! `pca-global` encode time and error on masked against unmasked input of the same size.
 //!
-//! `cargo run --release -p codec-pca-global --example pca_global_masked -- [VIEWS LIGHTS ROWS COLS] [KS [LO HI [EM]]] [--masked-only|--unmasked-only] [--f32] [--profile]`
+//! `cargo run --release -p codec-pca-global --example pca_global_masked -- [VIEWS LIGHTS ROWS COLS] [KS [LO HI [EM]]] [--masked-only|--unmasked-only] [--f32] [--f16-input] [--profile]`
 //! (default 81 81 64 64, KS = `1,8,32`, holes LO = 0.1 of the texels at the zenith view to
-//! HI = 0.3 at 75°, EM = the default `em_iterations`).
+//! HI = 0.3 at 75°, EM = the default `em_iterations`; `--f16-input` stores the input as f16).
 //!
 //! The input (examples/common): btf-codec's smooth BTF plus 12 decaying random texture factors
 //! and noise σ = 0.002, f32; the masked input is the same values with holes (garbage 0.5
@@ -63,7 +63,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
     for (name, holes) in cases {
         let t = Instant::now();
-        let input = common::build(shape, holes, 7);
+        let mut input = common::build(shape, holes, 7);
+        if args.flag("f16-input") {
+            // Stored as f16, as rd stores its BTFs and Flat-BTFs: half the bytes per pass.
+            input.values = input.values.to_f16();
+        }
         let build_s = t.elapsed().as_secs_f64();
         let undefined = input.mask.as_ref().map_or(0.0, |m| {
             1.0 - m.count_defined() as f64 / (shape.views * shape.slice_texels()) as f64
