@@ -577,7 +577,7 @@ fn mode_gram(t: &[f64], dims: [usize; 4], mode: usize) -> Mat<f64> {
 }
 
 /// Factors the texel mode of `y` at rank `rt`: (weights, core, ‖Ŷ‖²).
-fn texel_step(y: &Mat<f32>, rt: usize) -> Result<(Mat<f32>, Mat<f32>, f64), LinalgError> {
+fn texel_step(y: MatRef<'_, f32>, rt: usize) -> Result<(Mat<f32>, Mat<f32>, f64), LinalgError> {
     let (n, cols) = y.shape();
     let blocks: Vec<usize> = (0..n).step_by(ROW_BLOCK).collect();
     if cols <= n {
@@ -585,7 +585,7 @@ fn texel_step(y: &Mat<f32>, rt: usize) -> Result<(Mat<f32>, Mat<f32>, f64), Lina
         let parts: Vec<Mat<f32>> = blocks
             .par_iter()
             .map(|&t0| {
-                let b = y.as_ref().subrows(t0, ROW_BLOCK.min(n - t0));
+                let b = y.subrows(t0, ROW_BLOCK.min(n - t0));
                 let mut g = Mat::<f32>::zeros(cols, cols);
                 matmul(
                     g.as_mut(),
@@ -607,7 +607,7 @@ fn texel_step(y: &Mat<f32>, rt: usize) -> Result<(Mat<f32>, Mat<f32>, f64), Lina
         let parts: Vec<Mat<f32>> = blocks
             .par_iter()
             .map(|&t0| {
-                let b = y.as_ref().subrows(t0, ROW_BLOCK.min(n - t0));
+                let b = y.subrows(t0, ROW_BLOCK.min(n - t0));
                 let mut w = Mat::<f32>::zeros(b.nrows(), rt);
                 matmul(w.as_mut(), Accum::Replace, b, vr.as_ref(), 1.0f32, Par::Seq);
                 w
@@ -625,8 +625,8 @@ fn texel_step(y: &Mat<f32>, rt: usize) -> Result<(Mat<f32>, Mat<f32>, f64), Lina
         matmul(
             g32.as_mut(),
             Accum::Replace,
-            y.as_ref(),
-            y.as_ref().transpose(),
+            y,
+            y.transpose(),
             1.0f32,
             Par::Seq,
         );
@@ -638,7 +638,7 @@ fn texel_step(y: &Mat<f32>, rt: usize) -> Result<(Mat<f32>, Mat<f32>, f64), Lina
             core.as_mut(),
             Accum::Replace,
             ur.as_ref().transpose(),
-            y.as_ref(),
+            y,
             1.0f32,
             Par::Seq,
         );
@@ -743,7 +743,7 @@ fn fit_once(
             let (y, e) = src.projection_pass(uv.as_ref(), ul.as_ref(), uc.as_ref());
             report.passes += 1;
             energy = e;
-            (w, core, kept) = texel_step(&y, r.texels)?;
+            (w, core, kept) = texel_step(y.as_ref(), r.texels)?;
             drop(y);
             report.seconds[1] += t.elapsed().as_secs_f64();
         }
@@ -788,7 +788,7 @@ fn fit_once(
         let (y, e) = src.projection_pass(uv.as_ref(), ul.as_ref(), uc.as_ref());
         report.passes += 1;
         energy = e;
-        (w, core, kept) = texel_step(&y, r.texels)?;
+        (w, core, kept) = texel_step(y.as_ref(), r.texels)?;
         report.seconds[1] += t.elapsed().as_secs_f64();
     }
     report.energy = energy;
@@ -868,14 +868,9 @@ fn texel_em(
     );
     report.passes += 1;
     for _ in 0..st.em_iterations {
-        let (mut y, e_imp) = imputed_projection(&model, &src.undefined);
-        for j in 0..y.ncols() {
-            for (a, &b) in y.col_as_slice_mut(j).iter_mut().zip(y_def.col_as_slice(j)) {
-                *a += b;
-            }
-        }
-        let (w, core, kept) = texel_step(&y, st.ranks.texels)?;
-        drop(y);
+        let (y, e_imp) = imputed_projection(&model, &src.undefined, &y_def);
+        let y = MatRef::from_column_major_slice(&y, y_def.nrows(), y_def.ncols());
+        let (w, core, kept) = texel_step(y, st.ranks.texels)?;
         let r = (e_def + e_imp - kept).max(0.0);
         report.em_rounds += 1;
         report.residuals.push(r);
@@ -905,11 +900,15 @@ fn texel_em(
 
 /// The projection `P(I) = I ×_V U_Vᵀ ×_L U_Lᵀ ×_C U_Cᵀ` (`texels × r_v r_l r_c`, zero at
 /// defined texel-views) of the imputation `I[t, v] = W_t E_v` of the undefined texel-views,
-/// and `‖I‖²`, from the model alone: per view `T_v = E_v (U_L ⊗ U_C)` (`r_t × r_l r_c`) and
+/// plus `y_def`, column-major, and `‖I‖²`, from the model alone: per view `T_v = E_v (U_L ⊗ U_C)` (`r_t × r_l r_c`) and
 /// `Q_v = W_U T_v`, then `P(I)[t, (a r_l + j) r_c + c] = Σ_v U_V[v, a] Q_v[t, j r_c + c]`;
 /// `‖I‖² = Σ_v Σ_{t ∈ U_v} w_t (E_v E_vᵀ) w_tᵀ`. Views in parallel, their parts added in view
 /// order per column, so the result does not depend on the number of threads.
-fn imputed_projection(model: &TuckerModel, undefined: &[Vec<usize>]) -> (Mat<f32>, f64) {
+fn imputed_projection(
+    model: &TuckerModel,
+    undefined: &[Vec<usize>],
+    y_def: &Mat<f32>,
+) -> (Vec<f32>, f64) {
     let r = model.ranks();
     let (n, lights) = (model.weights.nrows(), model.lights.nrows());
     let (jc, cols) = (r.lights * r.colours, r.core_columns());
@@ -979,24 +978,23 @@ fn imputed_projection(model: &TuckerModel, undefined: &[Vec<usize>]) -> (Mat<f32
         })
         .collect();
     let energy = parts.iter().map(|p| p.1).sum();
-    let mut y = Mat::<f32>::zeros(n, cols);
     let uv = &model.views;
-    let columns: Vec<(usize, Vec<f32>)> = (0..cols)
-        .into_par_iter()
-        .map(|col| {
+    // Column by column (in parallel), written straight into the column-major result: the
+    // imputation's part summed in view order, then `Y_def` added.
+    let mut y = vec![0.0f32; n * cols];
+    y.par_chunks_mut(n.max(1))
+        .enumerate()
+        .for_each(|(col, out)| {
             let (a, q) = (col / jc, col % jc);
-            let mut out = vec![0.0f32; n];
             for (v, (holes, (qv, _))) in undefined.iter().zip(&parts).enumerate() {
                 let w = uv[(v, a)];
                 for (&t, &x) in holes.iter().zip(qv.col_as_slice(q)) {
                     out[t] += w * x;
                 }
             }
-            (col, out)
-        })
-        .collect();
-    for (col, out) in columns {
-        y.col_as_slice_mut(col).copy_from_slice(&out);
-    }
+            for (o, &d) in out.iter_mut().zip(y_def.col_as_slice(col)) {
+                *o += d;
+            }
+        });
     (y, energy)
 }
