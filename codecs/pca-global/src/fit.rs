@@ -29,8 +29,10 @@
 //! run: masked 32.3 s → 3.8 s, unmasked 2.1 s → 1.2 s, at a lower masked error (BENCHMARKS.md,
 //! "pca-global on masked input and randomized_svd anchor").
 //!
-//! Views are processed in fixed batches of [`BATCH`] in parallel and summed in view order, so the
-//! result is deterministic for a seed whatever the number of threads.
+//! `X R` runs in parallel over spans of [`SPAN`] texels (each span's rows summed over the views
+//! in view order), `Xᵀ Q` over the views (each view's chunks summed in chunk order), so the
+//! result is deterministic for a seed whatever the number of threads. Each pass converts and
+//! transposes the stored values once ([`btf_codec::layout`], f16 converted in registers).
 
 use btf_codec::EncodeInput;
 use btf_codec::layout::{deinterleave_rgb, deinterleave_rgb_f16};
@@ -43,13 +45,18 @@ use faer::{Accum, Mat, MatMut, MatRef, Par};
 use rayon::prelude::*;
 use std::time::Instant;
 
-/// Views multiplied in parallel per batch (bounds memory to BATCH per-view products of
-/// `texels × (k + p)` f32).
+/// Views of an EM round's imputed-rows update handled in parallel per batch (bounds memory to
+/// BATCH per-view products of `undefined texels × (k + p)` f32).
 pub const BATCH: usize = 4;
 
-/// Texels per chunk of a view block (`CHUNK × lights · 3` f32: 249 kB at 81 lights, so a chunk
-/// stays in L2 between its transposition and its product).
+/// Texels per chunk of a view block: the unit of every product and partial sum (`CHUNK × lights
+/// · 3` f32: 249 kB at 81 lights).
 pub const CHUNK: usize = 256;
+
+/// Texels transposed at once ([`CHUNK`]s of a span multiplied one by one): per light a run of
+/// `3 · SPAN` contiguous values, long enough for the hardware prefetchers (at 256 texels the
+/// passes stalled on the first loads of each light's run: perf at 256², 81 × 81).
+pub const SPAN: usize = 4 * CHUNK;
 
 /// A fitted global PCA.
 #[derive(Debug, Clone)]
@@ -117,23 +124,6 @@ fn for_views<T: Send>(
         consume(start, out);
         start = end;
     }
-}
-
-/// Adds the parts (in order) into the column-major `acc` (`rows × m`) in f64, columns in
-/// parallel (each entry is summed in the same order whatever the number of threads).
-fn add_parts(acc: &mut [f64], rows: usize, parts: &[Mat<f32>]) {
-    acc.par_chunks_mut(rows.max(1))
-        .enumerate()
-        .for_each(|(j, col)| {
-            let cols: Vec<&[f32]> = parts.iter().map(|p| p.col_as_slice(j)).collect();
-            for (i, a) in col.iter_mut().enumerate() {
-                let mut sum = *a;
-                for c in &cols {
-                    sum += f64::from(c[i]);
-                }
-                *a = sum;
-            }
-        });
 }
 
 /// The undefined texels of each view (weighted mode with a mask), and per view which are
@@ -212,7 +202,7 @@ impl Data<'_> {
         let keep = self.holes.map(|h| &h.defined[v][t0..t0 + rows]);
         let out = &mut buf[..rows * d];
         let r = base..base + n * d;
-        // f16 is converted in bulk per light (F16C) inside `deinterleave_rgb_f16`.
+        // f16 is converted per light inside `deinterleave_rgb_f16` (in registers on AVX2).
         match self.input.values.storage() {
             Storage::F32(x) => transpose_chunk(&x[r], n, t0, m, keep, out, deinterleave_rgb),
             Storage::F16(x) => transpose_chunk(&x[r], n, t0, m, keep, out, deinterleave_rgb_f16),
@@ -227,6 +217,11 @@ impl Data<'_> {
 
     /// [`Data::times`], and with `sums` the sum and sum of squares of every column of each
     /// view over its kept texels (of the chunks as multiplied: meant for zero means).
+    ///
+    /// Parallel over chunks of [`CHUNK`] texels: a chunk's rows of the product are summed over
+    /// the views in view order (f32 products added in f64), so no texels × m product per view
+    /// is held and no threads wait on a batch. The per-view sums are summed over the chunks in
+    /// chunk order. Both orders are fixed: the result does not depend on the threads.
     fn times_and_sums(
         &self,
         r: MatRef<'_, f32>,
@@ -235,118 +230,149 @@ impl Data<'_> {
     ) -> (Mat<f64>, Vec<ViewSums>) {
         let (views, n, d) = self.dims();
         let m = r.ncols();
-        let mut y = vec![0.0f64; n * m];
-        let mut all_sums = Vec::new();
-        for_views(
-            views,
-            |v| {
-                let rv = r.subrows(v * d, d);
-                let mut p = Mat::<f32>::zeros(n, m);
-                let mut buf = vec![0.0f32; CHUNK * d];
-                let mut s = ViewSums {
-                    sum: vec![0.0; if sums { d } else { 0 }],
-                    squares: vec![0.0; if sums { d } else { 0 }],
-                    count: self.holes.map_or(n, |h| n - h.undefined[v].len()),
-                };
-                for t0 in (0..n).step_by(CHUNK) {
-                    let rows = CHUNK.min(n - t0);
+        let imputed: Option<Vec<ImputedRows>> = match (&self.imputed, self.holes, defined_only) {
+            (Some(imp), Some(h), false) => Some(
+                (0..views)
+                    .into_par_iter()
+                    .map(|v| impute_times(imp, &h.undefined[v], (v, d), r.subrows(v * d, d)))
+                    .collect(),
+            ),
+            _ => None,
+        };
+        // Per span: its rows of the product, and per chunk of it the per-view column sums.
+        let parts: Vec<(Vec<f64>, Vec<ChunkSums>)> = (0..n.div_ceil(SPAN))
+            .into_par_iter()
+            .map(|c| {
+                let (t0, rows) = (c * SPAN, SPAN.min(n - c * SPAN));
+                let mut acc = vec![0.0f64; rows * m];
+                let mut part = Mat::<f32>::zeros(CHUNK, m);
+                let mut buf = vec![0.0f32; rows * d];
+                let blocks = rows.div_ceil(CHUNK);
+                let mut span_sums = vec![Vec::with_capacity(if sums { views } else { 0 }); blocks];
+                for v in 0..views {
                     self.chunk(v, t0, rows, &mut buf);
-                    if sums {
-                        column_sums(&buf[..rows * d], rows, &mut s);
+                    let x = MatRef::from_column_major_slice(&buf, rows, d);
+                    let rv = r.subrows(v * d, d);
+                    for (b, block_sums) in span_sums.iter_mut().enumerate() {
+                        let (b0, rb) = (b * CHUNK, CHUNK.min(rows - b * CHUNK));
+                        let xb = x.subrows(b0, rb);
+                        if sums {
+                            block_sums.push(column_sums(xb));
+                        }
+                        let mut pb = part.as_mut().subrows_mut(0, rb);
+                        matmul(pb.as_mut(), Accum::Replace, xb, rv, 1.0f32, Par::Seq);
+                        if let (Some(rows_v), Some(h)) = (&imputed, self.holes) {
+                            rows_v[v].overwrite(&h.undefined[v], t0 + b0, pb.as_mut());
+                        }
+                        for j in 0..m {
+                            let col = &mut acc[j * rows + b0..j * rows + b0 + rb];
+                            for (a, &p) in col.iter_mut().zip(pb.as_ref().col(j).iter()) {
+                                *a += f64::from(p);
+                            }
+                        }
                     }
-                    let x = MatRef::from_column_major_slice(&buf[..rows * d], rows, d);
-                    matmul(
-                        p.as_mut().subrows_mut(t0, rows),
-                        Accum::Replace,
-                        x,
-                        rv,
-                        1.0f32,
-                        Par::Seq,
-                    );
                 }
-                if let (Some(imp), Some(h), false) = (&self.imputed, self.holes, defined_only) {
-                    impute_times(imp, &h.undefined[v], (v, d), rv, p.as_mut());
+                (acc, span_sums)
+            })
+            .collect();
+        let mut y = Mat::<f64>::zeros(n, m);
+        let mut all_sums: Vec<ViewSums> = (0..if sums { views } else { 0 })
+            .map(|v| ViewSums {
+                sum: vec![0.0; d],
+                squares: vec![0.0; d],
+                count: self.holes.map_or(n, |h| n - h.undefined[v].len()),
+            })
+            .collect();
+        for (c, (acc, span_sums)) in parts.iter().enumerate() {
+            let (t0, rows) = (c * SPAN, SPAN.min(n - c * SPAN));
+            for j in 0..m {
+                y.col_as_slice_mut(j)[t0..t0 + rows]
+                    .copy_from_slice(&acc[j * rows..(j + 1) * rows]);
+            }
+            for block_sums in span_sums {
+                for (s, part) in all_sums.iter_mut().zip(block_sums) {
+                    for (j, &[sum, sq]) in part.iter().enumerate() {
+                        s.sum[j] += sum;
+                        s.squares[j] += sq;
+                    }
                 }
-                (p, s)
-            },
-            |_, parts| {
-                let (ps, ss): (Vec<Mat<f32>>, Vec<ViewSums>) = parts.into_iter().unzip();
-                add_parts(&mut y, n, &ps);
-                all_sums.extend(ss);
-            },
-        );
-        (
-            MatRef::from_column_major_slice(&y, n, m).to_owned(),
-            all_sums,
-        )
+            }
+        }
+        (y, all_sums)
     }
 
     /// `Σ_v C_vᵀ Q` stacked by view (`cols × m`, f64) for `q` (`n × m`).
     fn transpose_times(&self, q: MatRef<'_, f32>) -> Mat<f64> {
         let (views, n, d) = self.dims();
         let m = q.ncols();
-        let mut z = Mat::<f64>::zeros(views * d, m);
-        for_views(
-            views,
-            |v| {
+        let parts: Vec<Mat<f64>> = (0..views)
+            .into_par_iter()
+            .map(|v| {
                 let mut acc = Mat::<f64>::zeros(d, m);
                 let mut part = Mat::<f32>::zeros(d, m);
-                let mut buf = vec![0.0f32; CHUNK * d];
-                for t0 in (0..n).step_by(CHUNK) {
-                    let rows = CHUNK.min(n - t0);
+                let mut buf = vec![0.0f32; SPAN.min(n) * d];
+                for t0 in (0..n).step_by(SPAN) {
+                    let rows = SPAN.min(n - t0);
                     self.chunk(v, t0, rows, &mut buf);
                     let x = MatRef::from_column_major_slice(&buf[..rows * d], rows, d);
-                    matmul(
-                        part.as_mut(),
-                        Accum::Replace,
-                        x.transpose(),
-                        q.subrows(t0, rows),
-                        1.0f32,
-                        Par::Seq,
-                    );
-                    // Chunk sums added in f64: the rounding does not grow with the texels.
-                    add_f64(&mut acc, &part);
+                    for b0 in (0..rows).step_by(CHUNK) {
+                        let rb = CHUNK.min(rows - b0);
+                        matmul(
+                            part.as_mut(),
+                            Accum::Replace,
+                            x.subrows(b0, rb).transpose(),
+                            q.subrows(t0 + b0, rb),
+                            1.0f32,
+                            Par::Seq,
+                        );
+                        // Chunk sums added in f64: the rounding does not grow with the texels.
+                        add_f64(&mut acc, &part);
+                    }
                 }
                 if let (Some(imp), Some(h)) = (&self.imputed, self.holes) {
                     impute_transpose_times(imp, &h.undefined[v], (v, d), q, &mut acc);
                 }
                 acc
-            },
-            |start, parts| {
-                for (i, p) in parts.iter().enumerate() {
-                    z.as_mut()
-                        .subrows_mut((start + i) * d, d)
-                        .copy_from(p.as_ref());
-                }
-            },
-        );
+            })
+            .collect();
+        let mut z = Mat::<f64>::zeros(views * d, m);
+        for (v, p) in parts.iter().enumerate() {
+            z.as_mut().subrows_mut(v * d, d).copy_from(p.as_ref());
+        }
         z
     }
 }
 
-/// Adds the sum and the sum of squares of every column of the column-major `rows × d` chunk
-/// `buf` to `s` (f32 partial sums over 8 lanes, added in f64).
-fn column_sums(buf: &[f32], rows: usize, s: &mut ViewSums) {
+/// The sum and the sum of squares of each column of the chunk `x` (column-major): f32 partial
+/// sums over 8 lanes, added in f64.
+fn column_sums(x: MatRef<'_, f32>) -> Vec<[f64; 2]> {
     faer::traits::pulp::Arch::new().dispatch(
         #[inline(always)]
         || {
-            for (j, col) in buf.chunks_exact(rows.max(1)).enumerate() {
-                let (mut sum, mut sq) = ([0.0f32; 8], [0.0f32; 8]);
-                let lanes = col.chunks_exact(8);
-                let tail = lanes.remainder();
-                for c in lanes {
-                    for i in 0..8 {
-                        sum[i] += c[i];
-                        sq[i] += c[i] * c[i];
+            (0..x.ncols())
+                .map(|j| {
+                    let col = x
+                        .col(j)
+                        .try_as_col_major()
+                        .expect("column-major chunk")
+                        .as_slice();
+                    let (mut sum, mut sq) = ([0.0f32; 8], [0.0f32; 8]);
+                    let lanes = col.chunks_exact(8);
+                    let tail = lanes.remainder();
+                    for c in lanes {
+                        for i in 0..8 {
+                            sum[i] += c[i];
+                            sq[i] += c[i] * c[i];
+                        }
                     }
-                }
-                for (i, &x) in tail.iter().enumerate() {
-                    sum[i] += x;
-                    sq[i] += x * x;
-                }
-                s.sum[j] += sum.iter().map(|&x| f64::from(x)).sum::<f64>();
-                s.squares[j] += sq.iter().map(|&x| f64::from(x)).sum::<f64>();
-            }
+                    for (i, &x) in tail.iter().enumerate() {
+                        sum[i] += x;
+                        sq[i] += x * x;
+                    }
+                    let total = |a: [f32; 8]| a.iter().map(|&x| f64::from(x)).sum::<f64>();
+                    [total(sum), total(sq)]
+                })
+                .collect()
         },
     )
 }
@@ -400,19 +426,18 @@ fn gather_rows(a: MatRef<'_, f32>, idx: &[usize]) -> Mat<f32> {
     Mat::<f32>::from_fn(idx.len(), a.ncols(), |i, j| a[(idx[i], j)])
 }
 
-/// Overwrites the (zero) rows `u` of `p = C_v R_v` by the imputed entries' product:
-/// `shift_vᵀ R_v + W_U (B_v R_v)` (view `v` of `d` columns).
+/// The imputed entries' rows of `C_v R_v` for the undefined texels `u` of view `v` (of `d`
+/// columns): `shift_vᵀ R_v + W_U (B_v R_v)`, one row per texel of `u`.
 fn impute_times(
     imp: &Imputation<'_>,
     u: &[usize],
     (v, d): (usize, usize),
     rv: MatRef<'_, f32>,
-    mut p: MatMut<'_, f32>,
-) {
-    if u.is_empty() {
-        return;
-    }
+) -> ImputedRows {
     let m = rv.ncols();
+    if u.is_empty() {
+        return ImputedRows(Mat::zeros(0, m));
+    }
     let bv = imp.basis.as_ref().subcols(v * d, d);
     let mut br = Mat::<f32>::zeros(bv.nrows(), m);
     matmul(br.as_mut(), Accum::Replace, bv, rv, 1.0f32, Par::Seq);
@@ -430,8 +455,30 @@ fn impute_times(
         Par::Seq,
     );
     for j in 0..m {
-        for (i, &t) in u.iter().enumerate() {
-            p[(t, j)] = out[(i, j)] + sr[(0, j)];
+        for x in out.col_as_slice_mut(j) {
+            *x += sr[(0, j)];
+        }
+    }
+    ImputedRows(out)
+}
+
+/// One view's imputed rows of a product ([`impute_times`]), row i for its i-th undefined texel.
+struct ImputedRows(Mat<f32>);
+
+impl ImputedRows {
+    /// Overwrites the rows of `part` (the product's rows `t0 ..`) that belong to the undefined
+    /// texels `u` (increasing) by their imputed rows.
+    fn overwrite(&self, u: &[usize], t0: usize, mut part: MatMut<'_, f32>) {
+        let rows = part.nrows();
+        let (a, b) = (
+            u.partition_point(|&t| t < t0),
+            u.partition_point(|&t| t < t0 + rows),
+        );
+        for j in 0..part.ncols() {
+            let col = self.0.col_as_slice(j);
+            for i in a..b {
+                part[(u[i] - t0, j)] = col[i];
+            }
         }
     }
 }
@@ -477,6 +524,9 @@ fn impute_transpose_times(
         }
     }
 }
+
+/// One chunk's `[sum, sum of squares]` of every column, per view (in view order).
+type ChunkSums = Vec<Vec<[f64; 2]>>;
 
 /// Column sums of one view over its defined texels.
 struct ViewSums {

@@ -33,12 +33,14 @@
 //!
 //! # Invariants
 //!
-//! - Architecture invariant: no pass holds a view block, only [`fit::BATCH`] per-view products
-//!   and chunks; the memory of an encode is
-//!   `O(BATCH · (texels · (k + p) + CHUNK · lights · 3) + texels · (k + p) + views · lights · 3 · (k + p))`,
-//!   plus one flag per texel and view and the undefined texels' indices with a weighted mask.
+//! - Architecture invariant: no pass holds a view block, only per-thread spans of
+//!   [`fit::SPAN`] texels transposed (multiplied [`fit::CHUNK`] texels at a time); the memory of
+//!   an encode is `O(threads · SPAN · lights · 3 + texels · (k + p) + views · lights · 3 · (k + p))`,
+//!   plus one flag per texel and view, the undefined texels' indices and, in an EM round, their
+//!   imputed rows (`k + p` f32 each) with a weighted mask.
 //! - Architecture invariant: for one seed the stream is byte-identical on any thread count
-//!   (views are summed in view order; tested with 1 and 3 threads, masked and not).
+//!   (views are summed in view order, chunks in chunk order; tested with 1 and 3 threads, masked
+//!   and not).
 //! - Architecture invariant: the basis rows are orthonormal and finite (a non-finite sketch or a
 //!   failed SVD is an encode error); the decoder checks the payload length before allocating.
 //!

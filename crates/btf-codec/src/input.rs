@@ -2,7 +2,7 @@
 //! directions of its views and lights).
 
 use crate::error::{CodecError, Result};
-use btf_core::{Btf, BtfShape, Direction, Mask};
+use btf_core::{Btf, BtfShape, Direction, Mask, Storage};
 
 /// The input of [`crate::Codec::encode`]. Architecture invariant (checked by [`EncodeInput::new`]
 /// and [`EncodeInput::with_mask`]): `views.len() == shape.views`, `lights.len() ==
@@ -120,15 +120,33 @@ impl<'a> EncodeInput<'a> {
             }
             Ok(())
         };
-        // In parallel chunks, each through its own buffer (no copy of the tensor, f16 converted
-        // on the way); the error is the first bad value's, whatever the number of threads.
+        // In parallel chunks; the error is the first bad value's, whatever the number of threads.
+        // A chunk is first tested on its bits (exponent all ones: an OR-reduction that
+        // vectorizes, no f16 conversion); only a chunk with a non-finite value is read as f32,
+        // through its own buffer, to find which and whether it is defined.
         use rayon::prelude::*;
         const PART: usize = 1 << 16;
         let total = s.values();
+        let all_finite = |start: usize, end: usize| match self.values.storage() {
+            Storage::F32(x) => {
+                x[start..end].iter().fold(0u32, |a, v| {
+                    a | u32::from(v.to_bits() & 0x7f80_0000 == 0x7f80_0000)
+                }) == 0
+            }
+            Storage::F16(x) => {
+                x[start..end]
+                    .iter()
+                    .fold(0u16, |a, v| a | u16::from(v.to_bits() & 0x7c00 == 0x7c00))
+                    == 0
+            }
+        };
         match (0..total.div_ceil(PART))
             .into_par_iter()
             .find_map_first(|c| {
                 let start = c * PART;
+                if all_finite(start, (start + PART).min(total)) {
+                    return None;
+                }
                 let mut buf = vec![0.0f32; (total - start).min(PART)];
                 self.values.read_f32(start, &mut buf);
                 buf.iter()
@@ -178,5 +196,60 @@ impl<'a> EncodeInput<'a> {
             }
         }
         (out, defined)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fixtures::directions;
+
+    /// 3 views × 2 lights × 120 × 120 texels (259 200 values: 4 parts of validate's 65 536).
+    fn tensor() -> Btf {
+        let mut b = Btf::zeros_f32(BtfShape::new(3, 2, 120, 120).expect("shape")).expect("btf");
+        b.set(0, 0, 0, 0, [0.5, 0.25, 1.0]);
+        b
+    }
+
+    fn check(b: &Btf, mask: Option<&Mask>) -> Result<()> {
+        let (views, lights) = (directions(3), directions(2));
+        EncodeInput {
+            values: b,
+            mask,
+            views: &views,
+            lights: &lights,
+            seed: 0,
+        }
+        .validate()
+    }
+
+    #[test]
+    fn non_finite_defined_values_are_found_in_f32_and_f16() {
+        for (v, l, r, c, bad) in [
+            (2, 1, 119, 117, f32::NAN),
+            (1, 0, 60, 7, f32::INFINITY),
+            (0, 1, 3, 4, f32::NEG_INFINITY),
+        ] {
+            let mut b = tensor();
+            b.set(v, l, r, c, [0.0, bad, 0.0]);
+            // A second bad value later in the tensor: the error names the first.
+            b.set(2, 1, 119, 118, [f32::NAN; 3]);
+            let index = 3 * b.shape().index(v, l, r, c) + 1;
+            for t in [b.clone(), b.to_f16()] {
+                let e = check(&t, None).expect_err("non-finite value accepted");
+                let msg = e.to_string();
+                assert!(msg.contains(&format!("at value index {index}")), "{msg}");
+            }
+            // Undefined there: accepted (unless the second bad value is defined).
+            let mut m = Mask::new(3, 120, 120, true).expect("mask");
+            m.set(v, r, c, false);
+            m.set(2, 119, 118, false);
+            for t in [b.clone(), b.to_f16()] {
+                let r = check(&t, Some(&m));
+                assert!(r.is_ok(), "{r:?}");
+            }
+        }
+        assert!(check(&tensor(), None).is_ok());
+        assert!(check(&tensor().to_f16(), None).is_ok());
     }
 }

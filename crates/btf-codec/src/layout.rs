@@ -5,9 +5,12 @@
 //! [`deinterleave_rgb`] is the one de-interleave of the hot loops (`pca-global`'s chunks,
 //! `tucker`'s chunks): 8 texels at a time with AVX2 blends and permutes where the processor
 //! has them (pulp's safe intrinsics, through faer), bit-identical to the scalar reference.
-//! f16 storage is converted first, in bulk ([`btf_core::f16_to_f32`]): `half`'s per-value
-//! `to_f32` dispatches on the CPU at every call, and that dispatch was most of a pass (perf of
-//! `pca-global` and `tucker` on f16 input).
+//! f16 storage is converted inside the same loop on AVX2 ([`deinterleave_rgb_f16`]: integer
+//! ops, exact, no F16C call per 8 values; `half`'s slice conversion calls a non-inlined F16C
+//! function per 8 values, which was 12 % of a 256² `pca-global` encode in perf), or first in
+//! bulk ([`btf_core::f16_to_f32`]) elsewhere: `half`'s per-value `to_f32` dispatches on the
+//! CPU at every call, and that dispatch was most of a pass (perf of `pca-global` and `tucker`
+//! on f16 input).
 
 /// `cols[ch][i] = src[3 i + ch] − mean[ch]`, non-finite values read as 0. `src` holds
 /// `3 · cols[0].len()` values; the three columns have the same length. Panics otherwise.
@@ -31,17 +34,35 @@ pub fn deinterleave_rgb(src: &[f32], cols: [&mut [f32]; 3], mean: [f32; 3]) {
     deinterleave_scalar(src, cols, mean)
 }
 
-/// [`deinterleave_rgb`] of f16 values: converted to f32 in blocks of 768 values on the stack
-/// (F16C where the processor has it), then de-interleaved.
+/// [`deinterleave_rgb`] of f16 values, bit-identical to converting them first: on AVX2 the
+/// conversion is fused into the de-interleave (integer ops, exact for every finite value;
+/// infinities and NaNs stay non-finite, so they read as 0); elsewhere values are converted in
+/// blocks of 768 on the stack (F16C where the processor has it), then de-interleaved.
 pub fn deinterleave_rgb_f16(src: &[half::f16], cols: [&mut [f32]; 3], mean: [f32; 3]) {
     const TEXELS: usize = 256;
+    let rows = cols[0].len();
+    assert!(
+        src.len() == 3 * rows && cols[1].len() == rows && cols[2].len() == rows,
+        "deinterleave_rgb_f16: {} values for columns of {}, {}, {}",
+        src.len(),
+        rows,
+        cols[1].len(),
+        cols[2].len()
+    );
+    #[cfg(target_arch = "x86_64")]
+    if let Some(simd) = faer::traits::pulp::x86::V3::try_new() {
+        return simd.vectorize(
+            #[inline(always)]
+            || deinterleave_f16_v3(simd, src, cols, mean),
+        );
+    }
     let [c0, c1, c2] = cols;
     let mut tmp = [0.0f32; 3 * TEXELS];
     for (i, s) in src.chunks(3 * TEXELS).enumerate() {
         let (a, b) = (i * TEXELS, i * TEXELS + s.len() / 3);
         let t = &mut tmp[..s.len()];
         btf_core::f16_to_f32(s, t);
-        deinterleave_rgb(t, [&mut c0[a..b], &mut c1[a..b], &mut c2[a..b]], mean);
+        deinterleave_scalar(t, [&mut c0[a..b], &mut c1[a..b], &mut c2[a..b]], mean);
     }
 }
 
@@ -64,8 +85,106 @@ fn deinterleave_scalar(src: &[f32], [c0, c1, c2]: [&mut [f32]; 3], [m0, m1, m2]:
 fn deinterleave_v3(
     simd: faer::traits::pulp::x86::V3,
     src: &[f32],
-    [c0, c1, c2]: [&mut [f32]; 3],
+    cols: [&mut [f32]; 3],
     m: [f32; 3],
+) {
+    use faer::traits::pulp::cast;
+    let whole = cols[0].len() / 8 * 8;
+    let [c0, c1, c2] = cols;
+    deinterleave_v3_by(
+        simd,
+        [c0, c1, c2],
+        whole,
+        m,
+        #[inline(always)]
+        |g, i| {
+            let part: [f32; 8] = src[24 * g + 8 * i..24 * g + 8 * i + 8]
+                .try_into()
+                .expect("8 values");
+            cast(part)
+        },
+    );
+    deinterleave_scalar(
+        &src[3 * whole..],
+        [&mut c0[whole..], &mut c1[whole..], &mut c2[whole..]],
+        m,
+    );
+}
+
+/// The AVX2 body of [`deinterleave_rgb_f16`]: whole groups of 8 texels converted in registers,
+/// the rest through [`btf_core::f16_to_f32`].
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn deinterleave_f16_v3(
+    simd: faer::traits::pulp::x86::V3,
+    src: &[half::f16],
+    cols: [&mut [f32]; 3],
+    m: [f32; 3],
+) {
+    let whole = cols[0].len() / 8 * 8;
+    let [c0, c1, c2] = cols;
+    deinterleave_v3_by(
+        simd,
+        [c0, c1, c2],
+        whole,
+        m,
+        #[inline(always)]
+        |g, i| {
+            let s = &src[24 * g + 8 * i..24 * g + 8 * i + 8];
+            f16x8_to_f32(simd, core::array::from_fn(|j| s[j].to_bits()))
+        },
+    );
+    let rest = &src[3 * whole..];
+    let mut tmp = [0.0f32; 21];
+    btf_core::f16_to_f32(rest, &mut tmp[..rest.len()]);
+    deinterleave_scalar(
+        &tmp[..rest.len()],
+        [&mut c0[whole..], &mut c1[whole..], &mut c2[whole..]],
+        m,
+    );
+}
+
+/// 8 f16 values (their bits) as f32, exactly for every finite value; infinities and NaNs give
+/// non-finite values (exponent 255). Integer ops only: the exponent rebiased by 112, zeros and
+/// subnormals renormalized by one exact subtraction, the sign put back.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn f16x8_to_f32(simd: faer::traits::pulp::x86::V3, bits: [u16; 8]) -> core::arch::x86_64::__m256 {
+    use core::arch::x86_64::{__m256, __m256i};
+    use faer::traits::pulp::cast;
+    let (avx, avx2) = (simd.avx, simd.avx2);
+    let splat = |x: u32| -> __m256i { cast([x; 8]) };
+    let h = avx2._mm256_cvtepu16_epi32(cast(bits));
+    let shifted = avx2._mm256_slli_epi32::<13>(avx2._mm256_and_si256(h, splat(0x7fff)));
+    let exp = avx2._mm256_and_si256(shifted, splat(0x7c00 << 13));
+    let normal = avx2._mm256_add_epi32(shifted, splat((127 - 15) << 23));
+    // Infinity and NaN (exponent 31): exponent 255.
+    let special = avx2._mm256_cmpeq_epi32(exp, splat(0x7c00 << 13));
+    let normal = avx2._mm256_add_epi32(
+        normal,
+        avx2._mm256_and_si256(special, splat((128 - 16) << 23)),
+    );
+    // Zero and subnormals (exponent 0): 2^-14 · (1 + m / 1024) − 2^-14, exact.
+    let tiny = avx2._mm256_cmpeq_epi32(exp, splat(0));
+    let renormed = avx._mm256_sub_ps(
+        cast(avx2._mm256_add_epi32(normal, splat(1 << 23))),
+        cast::<__m256i, __m256>(splat(113 << 23)),
+    );
+    let magnitude = avx._mm256_blendv_ps(cast(normal), renormed, cast(tiny));
+    let sign = avx2._mm256_slli_epi32::<16>(avx2._mm256_and_si256(h, splat(0x8000)));
+    avx._mm256_or_ps(magnitude, cast(sign))
+}
+
+/// The de-interleave of the first `whole` texels (a multiple of 8), group `g`'s i-th 8 values
+/// (`3 g · 8 + 8 i ..`) given by `load(g, i)`.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn deinterleave_v3_by(
+    simd: faer::traits::pulp::x86::V3,
+    [c0, c1, c2]: [&mut [f32]; 3],
+    whole: usize,
+    m: [f32; 3],
+    load: impl Fn(usize, usize) -> core::arch::x86_64::__m256,
 ) {
     use core::arch::x86_64::{__m256, __m256i, _CMP_EQ_OQ};
     use faer::traits::pulp::cast;
@@ -80,7 +199,6 @@ fn deinterleave_v3(
     ];
     let mean: [__m256; 3] = m.map(|x| cast([x; 8]));
     let zero: __m256 = cast([0.0f32; 8]);
-    let whole = c0.len() / 8 * 8;
     let store = |out: &mut [f32], y: __m256, k: usize| {
         let y = avx2._mm256_permutevar8x32_ps(y, idx[k]);
         // y − y is 0 exactly when y is finite (inf − inf and NaN give NaN).
@@ -88,18 +206,16 @@ fn deinterleave_v3(
         let y = avx._mm256_sub_ps(avx._mm256_and_ps(y, finite), mean[k]);
         out.copy_from_slice(&cast::<__m256, [f32; 8]>(y));
     };
-    for (s, (a, (b, c))) in src[..3 * whole].chunks_exact(24).zip(
-        c0[..whole].chunks_exact_mut(8).zip(
+    for (g, (a, (b, c))) in c0[..whole]
+        .chunks_exact_mut(8)
+        .zip(
             c1[..whole]
                 .chunks_exact_mut(8)
                 .zip(c2[..whole].chunks_exact_mut(8)),
-        ),
-    ) {
-        let load = |i: usize| -> __m256 {
-            let part: [f32; 8] = s[8 * i..8 * i + 8].try_into().expect("8 values");
-            cast(part)
-        };
-        let (x0, x1, x2) = (load(0), load(1), load(2));
+        )
+        .enumerate()
+    {
+        let (x0, x1, x2) = (load(g, 0), load(g, 1), load(g, 2));
         let r = avx._mm256_blend_ps::<0b0010_0100>(avx._mm256_blend_ps::<0b1001_0010>(x0, x1), x2);
         let g = avx._mm256_blend_ps::<0b0100_1001>(avx._mm256_blend_ps::<0b0010_0100>(x0, x1), x2);
         let bl = avx._mm256_blend_ps::<0b1001_0010>(avx._mm256_blend_ps::<0b0100_1001>(x0, x1), x2);
@@ -107,11 +223,6 @@ fn deinterleave_v3(
         store(b, g, 1);
         store(c, bl, 2);
     }
-    deinterleave_scalar(
-        &src[3 * whole..],
-        [&mut c0[whole..], &mut c1[whole..], &mut c2[whole..]],
-        m,
-    );
 }
 
 #[cfg(test)]
@@ -148,6 +259,27 @@ mod tests {
                 assert_eq!(a[rows], src[1] - m[1]); // texel 0, green
             }
         }
+    }
+
+    #[test]
+    fn every_f16_bit_pattern_converts_like_half() {
+        // All 65536 patterns (zeros, subnormals, normals, infinities, NaNs), 8-texel groups plus
+        // a tail: finite values bit-identical to `half`'s conversion, the rest 0.
+        let src: Vec<half::f16> = (0..=u16::MAX).map(half::f16::from_bits).collect();
+        let src = &src[..src.len() / 3 * 3];
+        let rows = src.len() / 3;
+        let wide: Vec<f32> = src.iter().map(|x| x.to_f32()).collect();
+        let (mut a, mut b) = (vec![9.0f32; 3 * rows], vec![9.0f32; 3 * rows]);
+        deinterleave_rgb_f16(src, split(&mut a, rows), [0.0; 3]);
+        deinterleave_scalar(&wide, split(&mut b, rows), [0.0; 3]);
+        for (i, (x, y)) in a.iter().zip(&b).enumerate() {
+            assert_eq!(x.to_bits(), y.to_bits(), "value {i}: {x} against {y}");
+        }
+        // One subnormal and one negative normal where they land.
+        assert_eq!(a[0], 0.0);
+        assert_eq!(a[rows], half::f16::from_bits(1).to_f32()); // texel 0, green: 2^-24
+        assert!(a.iter().all(|x| x.is_finite()));
+        assert!(wide.iter().any(|x| !x.is_finite()));
     }
 
     #[test]
