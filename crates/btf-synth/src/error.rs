@@ -124,3 +124,53 @@ pub(crate) fn check_direction(what: &'static str, d: btf_core::Direction) -> Res
         })
     }
 }
+
+/// `Ok` where `ok` holds, else a [`SynthError::Parameter`] naming the parameter, the value
+/// given and the allowed range.
+pub(crate) fn check_param(
+    ok: bool,
+    name: &'static str,
+    value: impl std::fmt::Display,
+    expected: &'static str,
+) -> Result<()> {
+    if ok {
+        Ok(())
+    } else {
+        Err(SynthError::Parameter {
+            name,
+            value: value.to_string(),
+            expected,
+        })
+    }
+}
+
+/// Checks a parameter that must be a finite number > 0.
+pub(crate) fn check_positive(name: &'static str, x: f64) -> Result<()> {
+    check_param(x > 0.0 && x.is_finite(), name, x, "a finite number > 0")
+}
+
+/// Checks that an array has the required length ([`SynthError::Length`] naming it if not).
+pub(crate) fn check_len(what: &'static str, found: usize, expected: usize) -> Result<()> {
+    if found == expected {
+        Ok(())
+    } else {
+        Err(SynthError::Length {
+            what,
+            found,
+            expected,
+        })
+    }
+}
+
+/// Checks that `values` holds whole images of `nn` values each, at least one (one per light,
+/// lights × N × N), and returns how many.
+pub(crate) fn check_light_images<T>(what: &'static str, values: &[T], nn: usize) -> Result<usize> {
+    if values.is_empty() || !values.len().is_multiple_of(nn) {
+        return Err(SynthError::Length {
+            what,
+            found: values.len(),
+            expected: nn * values.len().div_ceil(nn).max(1),
+        });
+    }
+    Ok(values.len() / nn)
+}

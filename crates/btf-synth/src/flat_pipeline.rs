@@ -19,7 +19,7 @@
 use btf_core::{Btf, BtfShape, Direction, FillError, Image, Mask, PushPull, Rgb};
 use btf_param::{GeometryImage, ParamMethod};
 
-use crate::error::{Result, SynthError};
+use crate::error::{Result, SynthError, check_len, check_light_images};
 use crate::fill_view::PushPullPlan;
 use crate::flat::{FlatBtfBuilder, FlatViewData};
 use crate::parallax::{self, ParallaxMode};
@@ -325,13 +325,7 @@ impl FlatDecoder {
                 let encoding = vdim_store::load(vdim)?;
                 let mask = vdim_store::load_mask(mask)?;
                 if let Some(views) = at {
-                    if mask.views() != views.len() {
-                        return Err(SynthError::Length {
-                            what: "stored mask views",
-                            found: mask.views(),
-                            expected: views.len(),
-                        });
-                    }
+                    check_len("stored mask views", mask.views(), views.len())?;
                     let coords = views.iter().map(|&d| encoding.evaluate_view(d)).collect();
                     let defined = (0..views.len()).map(|v| mask.view_bools(v)).collect();
                     return Ok(Self::from_parts(
@@ -401,6 +395,25 @@ impl FlatDecoder {
         &self.coords[v]
     }
 
+    /// The error of the VDIMs of the first `views` views against `exact`
+    /// ([`parallax::vdim_error`]).
+    pub(crate) fn vdim_error(&self, exact: &[VdimView], views: usize) -> (f64, f64) {
+        let rebuilt: Vec<&[[f64; 2]]> = (0..views).map(|v| self.coords(v)).collect();
+        parallax::vdim_error(exact, &rebuilt)
+    }
+
+    /// Checks the encoder's mask of view `v` against this decoder's, bit for bit.
+    pub(crate) fn check_mask(&self, v: usize, encoder: &[bool]) -> Result<()> {
+        if encoder == self.defined(v) {
+            return Ok(());
+        }
+        Err(SynthError::Corrupt {
+            what: "decoder mask",
+            found: format!("a mask of view {v} unlike the encoder's"),
+            expected: "the encoder's mask, bit for bit".into(),
+        })
+    }
+
     fn check_view(&self, v: usize, values: &[Rgb]) -> Result<()> {
         if v >= self.views() {
             return Err(SynthError::Length {
@@ -409,14 +422,7 @@ impl FlatDecoder {
                 expected: self.views(),
             });
         }
-        let mm = self.m * self.m;
-        if values.is_empty() || !values.len().is_multiple_of(mm) {
-            return Err(SynthError::Length {
-                what: "decoded Flat-BTF view",
-                found: values.len(),
-                expected: mm * values.len().div_ceil(mm).max(1),
-            });
-        }
+        check_light_images("decoded Flat-BTF view", values, self.m * self.m)?;
         Ok(())
     }
 
@@ -626,8 +632,7 @@ pub fn prepare(
         let clock = std::time::Instant::now();
         let decoder = FlatDecoder::open(&side)?;
         let side_decode_seconds = clock.elapsed().as_secs_f64();
-        let rebuilt: Vec<&[[f64; 2]]> = (0..views.len()).map(|v| decoder.coords(v)).collect();
-        let vdim_error = parallax::vdim_error(&exact, &rebuilt);
+        let vdim_error = decoder.vdim_error(&exact, views.len());
         let meets = vdim_error.0 <= config.tolerance_mean && vdim_error.1 <= config.tolerance_p99;
         if config.mode == ParallaxMode::Auto && !meets && k < last {
             notes.push(format!(
@@ -659,12 +664,8 @@ pub fn prepare(
         for v in 0..views.len() {
             if side.mode() == ParallaxMode::Identity {
                 mask.set_view_bools(v, decoder.defined(v))?;
-            } else if mask.view_bools(v) != decoder.defined(v) {
-                return Err(SynthError::Corrupt {
-                    what: "decoder mask",
-                    found: format!("a mask of view {v} unlike the encoder's"),
-                    expected: "the encoder's mask, bit for bit".into(),
-                });
+            } else {
+                decoder.check_mask(v, &mask.view_bools(v))?;
             }
         }
         return Ok(Prepared {

@@ -17,7 +17,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use crate::brdf;
-use crate::error::{Result, SynthError};
+use crate::error::{Result, check_param};
 use crate::parallel::ParallelCaster;
 use crate::shadow_map::ShadowMap;
 use crate::trace::{Hit, PeriodicTracer};
@@ -105,20 +105,10 @@ impl Scene {
 
     /// Sets the indirect-illumination settings (`samples` must be >= 1 when `bounces` > 0).
     pub fn with_indirect(mut self, indirect: Indirect) -> Result<Self> {
-        if indirect.bounces > 0 && indirect.samples == 0 {
-            return Err(SynthError::Parameter {
-                name: "indirect samples",
-                value: "0".into(),
-                expected: ">= 1 when bounces > 0",
-            });
-        }
-        if indirect.bounces > 16 {
-            return Err(SynthError::Parameter {
-                name: "indirect bounces",
-                value: indirect.bounces.to_string(),
-                expected: "0..=16",
-            });
-        }
+        let (bounces, samples) = (indirect.bounces, indirect.samples);
+        let ok = bounces == 0 || samples > 0;
+        check_param(ok, "indirect samples", samples, ">= 1 when bounces > 0")?;
+        check_param(bounces <= 16, "indirect bounces", bounces, "0..=16")?;
         self.indirect = indirect;
         Ok(self)
     }

@@ -15,7 +15,7 @@ use btf_core::Direction;
 use glam::DVec3;
 use rayon::prelude::*;
 
-use crate::error::{Result, SynthError, check_direction};
+use crate::error::{Result, SynthError, check_direction, check_param};
 use crate::scene::Scene;
 
 /// Distances below this (parameter units) count as zero: `δ` falls back to `v̄`.
@@ -41,21 +41,9 @@ impl VdimParams {
 
     /// Checks the ranges: resolution 1..=8192, samples 1..=16 (the reference BTF's too).
     pub fn validate(&self) -> Result<()> {
-        if !(1..=8192).contains(&self.resolution) {
-            return Err(SynthError::Parameter {
-                name: "resolution",
-                value: self.resolution.to_string(),
-                expected: "1..=8192",
-            });
-        }
-        if !(1..=16).contains(&self.samples_per_axis) {
-            return Err(SynthError::Parameter {
-                name: "samples per axis",
-                value: self.samples_per_axis.to_string(),
-                expected: "1..=16",
-            });
-        }
-        Ok(())
+        let (n, s) = (self.resolution, self.samples_per_axis);
+        check_param((1..=8192).contains(&n), "resolution", n, "1..=8192")?;
+        check_param((1..=16).contains(&s), "samples per axis", s, "1..=16")
     }
 }
 

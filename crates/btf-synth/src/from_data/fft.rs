@@ -123,6 +123,18 @@ pub(super) fn fft2(a: &mut [C64], n: usize, inverse: bool) {
     }
 }
 
+/// The signed frequency of DFT bin `k` of `n` (cycles per `n` samples): `k` below `n / 2`,
+/// `k − n` above it, 0 at the Nyquist bin (no real derivative).
+pub(super) fn signed_frequency(k: usize, n: usize) -> f64 {
+    if 2 * k == n {
+        0.0
+    } else if 2 * k < n {
+        k as f64
+    } else {
+        k as f64 - n as f64
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -12,7 +12,9 @@ use super::estimate::height_map_bytes;
 use super::estimate_heights;
 use super::maps::HeightMap;
 use super::{Taps, check_btf, taps, view_values};
-use crate::error::{Result, SynthError, check_direction};
+use crate::error::{
+    Result, SynthError, check_direction, check_len, check_light_images, check_param,
+};
 use crate::fill_view::PushPullPlan;
 use crate::flat::{FlatBtfBuilder, FlatViewData};
 use crate::flat_pipeline::{FlatDecoder, Prepared, SideInfo};
@@ -59,6 +61,15 @@ impl<'a> FlatFromData<'a> {
         self.view_with_mask(v, &visible, images, n, periodic)
     }
 
+    /// Checks view `v`, its M × M visibility mask and the BTF's resolution N; returns M².
+    fn check_view(&self, v: Direction, visible: &[bool], n: usize) -> Result<usize> {
+        check_direction("view", v)?;
+        VdimParams::new(n, 1).validate()?;
+        let mm = self.m * self.m;
+        check_len("visibility mask (M x M)", visible.len(), mm)?;
+        Ok(mm)
+    }
+
     /// The bilinear taps in the N × N BTF image of every texel of view `v`, `None` where
     /// undefined (hidden by `visible`, or outside the image when not `periodic`).
     fn lookups(
@@ -68,16 +79,7 @@ impl<'a> FlatFromData<'a> {
         n: usize,
         periodic: bool,
     ) -> Result<Vec<Option<Taps>>> {
-        check_direction("view", v)?;
-        VdimParams::new(n, 1).validate()?;
-        let mm = self.m * self.m;
-        if visible.len() != mm {
-            return Err(SynthError::Length {
-                what: "visibility mask (M x M)",
-                found: visible.len(),
-                expected: mm,
-            });
-        }
+        let mm = self.check_view(v, visible, n)?;
         let d = v.to_vec();
         let (dx, dy) = (d[0] / d[2], d[1] / d[2]);
         Ok((0..mm)
@@ -101,25 +103,9 @@ impl<'a> FlatFromData<'a> {
         n: usize,
         periodic: bool,
     ) -> Result<FlatViewData> {
-        check_direction("view", v)?;
-        VdimParams::new(n, 1).validate()?;
-        let mm = self.m * self.m;
-        if visible.len() != mm {
-            return Err(SynthError::Length {
-                what: "visibility mask (M x M)",
-                found: visible.len(),
-                expected: mm,
-            });
-        }
+        let mm = self.check_view(v, visible, n)?;
         let nn = n * n;
-        if images.is_empty() || !images.len().is_multiple_of(nn) {
-            return Err(SynthError::Length {
-                what: "BTF view values (lights x N x N)",
-                found: images.len(),
-                expected: nn * images.len().div_ceil(nn).max(1),
-            });
-        }
-        let nl = images.len() / nn;
+        let nl = check_light_images("BTF view values (lights x N x N)", images, nn)?;
         let lookups = self.lookups(v, visible, n, periodic)?;
         let mut values = vec![[0.0f32; 3]; nl * mm];
         values.par_chunks_mut(mm).enumerate().for_each(|(l, out)| {
@@ -206,21 +192,14 @@ pub fn prepare_from_btf(
     };
     let vdim = VdimParams::new(n, params.vdim_samples);
     vdim.validate()?;
-    if !(1..=8192).contains(&m) {
-        return Err(SynthError::Parameter {
-            name: "Flat-BTF resolution",
-            value: m.to_string(),
-            expected: "1..=8192",
-        });
-    }
+    check_param(
+        (1..=8192).contains(&m),
+        "Flat-BTF resolution",
+        m,
+        "1..=8192",
+    )?;
     if let Some(e) = exact {
-        if e.len() != views.len() {
-            return Err(SynthError::Length {
-                what: "exact VDIMs",
-                found: e.len(),
-                expected: views.len(),
-            });
-        }
+        check_len("exact VDIMs", e.len(), views.len())?;
         if let Some(bad) = e
             .iter()
             .find(|x| x.resolution != n || x.coords.len() != n * n)
@@ -292,13 +271,7 @@ pub fn prepare_from_btf(
         let images = view_values(btf, vi, &all);
         let mut flat = data.view_with_mask(v, decoder.defined(vi), &images, n, params.periodic)?;
         drop(images);
-        if flat.mask != decoder.defined(vi) {
-            return Err(SynthError::Corrupt {
-                what: "decoder mask",
-                found: format!("a mask of view {vi} unlike the encoder's"),
-                expected: "the encoder's mask, bit for bit".into(),
-            });
-        }
+        decoder.check_mask(vi, &flat.mask)?;
         match PushPullPlan::new(&filler, m, m, &flat.mask) {
             Ok(plan) => plan.fill_slices(&mut flat.values),
             Err(FillError::NoDefinedTexel { .. }) => Ok(()),
@@ -312,10 +285,7 @@ pub fn prepare_from_btf(
         mask.set_view_bools(vi, &flat.mask)?;
     }
     let vdim_error = match exact {
-        Some(e) => {
-            let rebuilt: Vec<&[[f64; 2]]> = (0..views.len()).map(|v| decoder.coords(v)).collect();
-            parallax::vdim_error(e, &rebuilt)
-        }
+        Some(e) => decoder.vdim_error(e, views.len()),
         None => {
             notes.push("vdim_error: no exact VDIM given (NaN)".into());
             (f64::NAN, f64::NAN)

@@ -6,8 +6,8 @@ use btf_meso::Mesh;
 use glam::DVec3;
 use rayon::prelude::*;
 
-use super::fft::{C64, fft2};
-use crate::error::{Result, SynthError, check_direction};
+use super::fft::{C64, fft2, signed_frequency};
+use crate::error::{Result, SynthError, check_direction, check_param, check_positive};
 use crate::parallel::ParallelCaster;
 use crate::scene::Scene;
 use crate::vdim::VdimParams;
@@ -225,35 +225,25 @@ impl Default for PhotometricParams {
 impl PhotometricParams {
     /// Checks the ranges.
     pub fn validate(&self) -> Result<()> {
-        if !(0.0..1.0).contains(&self.shadow_threshold) {
-            return Err(SynthError::Parameter {
-                name: "shadow threshold",
-                value: self.shadow_threshold.to_string(),
-                expected: "0 <= threshold < 1",
-            });
-        }
-        if !(0.0..=1.0).contains(&self.shadow_ratio) {
-            return Err(SynthError::Parameter {
-                name: "shadow ratio",
-                value: self.shadow_ratio.to_string(),
-                expected: "0 <= ratio <= 1",
-            });
-        }
-        if self.iterations > 100 {
-            return Err(SynthError::Parameter {
-                name: "photometric iterations",
-                value: self.iterations.to_string(),
-                expected: "0..=100",
-            });
-        }
-        if !(self.max_slope > 0.0 && self.max_slope.is_finite()) {
-            return Err(SynthError::Parameter {
-                name: "max slope",
-                value: self.max_slope.to_string(),
-                expected: "a finite number > 0",
-            });
-        }
-        Ok(())
+        check_param(
+            (0.0..1.0).contains(&self.shadow_threshold),
+            "shadow threshold",
+            self.shadow_threshold,
+            "0 <= threshold < 1",
+        )?;
+        check_param(
+            (0.0..=1.0).contains(&self.shadow_ratio),
+            "shadow ratio",
+            self.shadow_ratio,
+            "0 <= ratio <= 1",
+        )?;
+        check_param(
+            self.iterations <= 100,
+            "photometric iterations",
+            self.iterations,
+            "0..=100",
+        )?;
+        check_positive("max slope", self.max_slope)
     }
 }
 
@@ -399,25 +389,10 @@ fn fit_texel(ls: &[[f64; 3]], g: &[f64], params: &PhotometricParams) -> ([f64; 3
     ([b[0] / len, b[1] / len, b[2] / len], len, used.len() as u32)
 }
 
-/// Frankot–Chellappa: the periodic height field (texel centres, tile units) whose gradient
-/// best fits (least squares) the normals' `(−n_x/n_z, −n_y/n_z)`, slopes clamped to
-/// `max_slope`; the constant puts the lowest height at 0.
-pub fn integrate_normals(normals: &NormalMap, max_slope: f64) -> Result<HeightMap> {
+/// The 2D spectra of the normals' gradient `(−n_x/n_z, −n_y/n_z)` (slopes clamped to
+/// `max_slope`, non-finite ones 0), x then y.
+pub(super) fn gradient_spectrum(normals: &NormalMap, max_slope: f64) -> (Vec<C64>, Vec<C64>) {
     let n = normals.resolution;
-    if normals.normals.len() != n * n || n == 0 {
-        return Err(SynthError::Length {
-            what: "normal map",
-            found: normals.normals.len(),
-            expected: n * n,
-        });
-    }
-    if !(max_slope > 0.0 && max_slope.is_finite()) {
-        return Err(SynthError::Parameter {
-            name: "max slope",
-            value: max_slope.to_string(),
-            expected: "a finite number > 0",
-        });
-    }
     let mut p = vec![C64::default(); n * n];
     let mut q = vec![C64::default(); n * n];
     for (k, nv) in normals.normals.iter().enumerate() {
@@ -434,15 +409,24 @@ pub fn integrate_normals(normals: &NormalMap, max_slope: f64) -> Result<HeightMa
     }
     fft2(&mut p, n, false);
     fft2(&mut q, n, false);
-    let freq = |k: usize| -> f64 {
-        if 2 * k == n {
-            0.0 // Nyquist: no real derivative
-        } else if 2 * k < n {
-            k as f64
-        } else {
-            k as f64 - n as f64
-        }
-    };
+    (p, q)
+}
+
+/// Frankot–Chellappa: the periodic height field (texel centres, tile units) whose gradient
+/// best fits (least squares) the normals' `(−n_x/n_z, −n_y/n_z)`, slopes clamped to
+/// `max_slope`; the constant puts the lowest height at 0.
+pub fn integrate_normals(normals: &NormalMap, max_slope: f64) -> Result<HeightMap> {
+    let n = normals.resolution;
+    if normals.normals.len() != n * n || n == 0 {
+        return Err(SynthError::Length {
+            what: "normal map",
+            found: normals.normals.len(),
+            expected: n * n,
+        });
+    }
+    check_positive("max slope", max_slope)?;
+    let (p, q) = gradient_spectrum(normals, max_slope);
+    let freq = |k: usize| signed_frequency(k, n);
     let two_pi = 2.0 * std::f64::consts::PI;
     let mut h = vec![C64::default(); n * n];
     for r in 0..n {

@@ -4,10 +4,12 @@
 use btf_core::{Direction, Rgb};
 use rayon::prelude::*;
 
-use super::fft::{C64, fft2};
-use super::maps::{HeightMap, NormalMap};
+use super::fft::{C64, fft2, signed_frequency};
+use super::maps::{HeightMap, NormalMap, gradient_spectrum};
 use super::{TOP_VIEW_THETA, taps};
-use crate::error::{Result, SynthError, check_direction};
+use crate::error::{
+    Result, SynthError, check_direction, check_len, check_light_images, check_positive,
+};
 
 /// Parameters of [`estimate_offset`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -53,6 +55,32 @@ fn grey(values: &[Rgb]) -> Vec<f32> {
     values.iter().map(|v| (v[0] + v[1] + v[2]) / 3.0).collect()
 }
 
+/// What the top view's values are called in errors.
+const TOP_VALUES: &str = "top view values (lights x N x N)";
+
+/// The views of θ > 0 (checked, each with as many values as the top view): for each the
+/// tangent of θ, the displacement `(v_x / v_z, v_y / v_z)` per unit height and the grey
+/// values.
+fn oblique_views(
+    top: &[Rgb],
+    views: &[(Direction, &[Rgb])],
+) -> Result<Vec<(f64, [f64; 2], Vec<f32>)>> {
+    views
+        .iter()
+        .filter(|(d, _)| d.theta >= TOP_VIEW_THETA)
+        .map(|&(d, vals)| {
+            check_direction("view", d)?;
+            check_len(
+                "oblique view values (lights x N x N, as the top view)",
+                vals.len(),
+                top.len(),
+            )?;
+            let v = d.to_vec();
+            Ok((d.theta.tan(), [v[0] / v[2], v[1] / v[2]], grey(vals)))
+        })
+        .collect()
+}
+
 /// Measures the height `c >= 0` of the lowest point of `relative` (heights defined up to a
 /// constant, texel centres of the top view) above z = 0 from oblique views.
 ///
@@ -72,37 +100,9 @@ pub fn estimate_offset(
 ) -> Result<f64> {
     let n = relative.resolution;
     let nn = n * n;
-    if top.is_empty() || !top.len().is_multiple_of(nn) {
-        return Err(SynthError::Length {
-            what: "top view values (lights x N x N)",
-            found: top.len(),
-            expected: nn * top.len().div_ceil(nn).max(1),
-        });
-    }
-    if !(params.max_offset > 0.0 && params.max_offset.is_finite()) {
-        return Err(SynthError::Parameter {
-            name: "max offset",
-            value: params.max_offset.to_string(),
-            expected: "a finite number > 0",
-        });
-    }
-    let nl = top.len() / nn;
-    let oblique: Vec<(f64, [f64; 2], Vec<f32>)> = views
-        .iter()
-        .filter(|(d, _)| d.theta >= TOP_VIEW_THETA)
-        .map(|&(d, vals)| {
-            check_direction("view", d)?;
-            if vals.len() != top.len() {
-                return Err(SynthError::Length {
-                    what: "oblique view values (lights x N x N, as the top view)",
-                    found: vals.len(),
-                    expected: top.len(),
-                });
-            }
-            let v = d.to_vec();
-            Ok((d.theta.tan(), [v[0] / v[2], v[1] / v[2]], grey(vals)))
-        })
-        .collect::<Result<_>>()?;
+    let nl = check_light_images(TOP_VALUES, top, nn)?;
+    check_positive("max offset", params.max_offset)?;
+    let oblique = oblique_views(top, views)?;
     if oblique.is_empty() {
         return Err(SynthError::Parameter {
             name: "views",
@@ -246,64 +246,13 @@ pub fn refine_with_parallax(
             expected: n,
         });
     }
-    if top.is_empty() || !top.len().is_multiple_of(nn) {
-        return Err(SynthError::Length {
-            what: "top view values (lights x N x N)",
-            found: top.len(),
-            expected: nn * top.len().div_ceil(nn).max(1),
-        });
-    }
-    if !(params.crossover > 0.0 && params.crossover.is_finite()) {
-        return Err(SynthError::Parameter {
-            name: "crossover",
-            value: params.crossover.to_string(),
-            expected: "a finite number > 0",
-        });
-    }
-    let nl = top.len() / nn;
-    let mut oblique: Vec<(f64, [f64; 2], Vec<f32>)> = Vec::new();
-    for &(d, vals) in views {
-        if d.theta < TOP_VIEW_THETA {
-            continue;
-        }
-        check_direction("view", d)?;
-        if vals.len() != top.len() {
-            return Err(SynthError::Length {
-                what: "oblique view values (lights x N x N, as the top view)",
-                found: vals.len(),
-                expected: top.len(),
-            });
-        }
-        let v = d.to_vec();
-        oblique.push((d.theta.tan(), [v[0] / v[2], v[1] / v[2]], grey(vals)));
-    }
+    let nl = check_light_images(TOP_VALUES, top, nn)?;
+    check_positive("crossover", params.crossover)?;
+    let oblique = oblique_views(top, views)?;
     let top_grey = grey(top);
     // The normals' gradient spectrum, once.
-    let mut gp = vec![C64::default(); nn];
-    let mut gq = vec![C64::default(); nn];
-    for (k, nv) in normals.normals.iter().enumerate() {
-        let z = nv[2].max(1e-9);
-        let (mut gx, mut gy) = (-nv[0] / z, -nv[1] / z);
-        let s = (gx * gx + gy * gy).sqrt();
-        if !s.is_finite() {
-            (gx, gy) = (0.0, 0.0);
-        } else if s > max_slope {
-            (gx, gy) = (gx * max_slope / s, gy * max_slope / s);
-        }
-        gp[k] = C64::new(gx, 0.0);
-        gq[k] = C64::new(gy, 0.0);
-    }
-    fft2(&mut gp, n, false);
-    fft2(&mut gq, n, false);
-    let freq = |k: usize| -> f64 {
-        if 2 * k == n {
-            0.0
-        } else if 2 * k < n {
-            k as f64
-        } else {
-            k as f64 - n as f64
-        }
-    };
+    let (gp, gq) = gradient_spectrum(normals, max_slope);
+    let freq = |k: usize| signed_frequency(k, n);
     let two_pi = 2.0 * std::f64::consts::PI;
     let alpha = (two_pi * params.crossover.min(n as f64 / 4.0)).powi(2);
     let mut h = heights.heights.clone();
