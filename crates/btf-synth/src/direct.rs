@@ -64,26 +64,41 @@ impl Sample {
 /// applied to it.
 const BLOCK_SAMPLES: usize = 1024;
 
+/// Runs `f(light, row, out_row)` in parallel over the rows of the light-major `n × n` images
+/// in `values` (lights × n × n): one task per row of one light image, enough work per task
+/// and many tasks.
+pub(crate) fn for_each_light_row<T: Send>(
+    values: &mut [T],
+    n: usize,
+    f: impl Fn(usize, usize, &mut [T]) + Sync + Send,
+) {
+    values
+        .par_chunks_mut(n)
+        .enumerate()
+        .for_each(|(chunk, out_row)| f(chunk / n, chunk % n, out_row));
+}
+
+/// One block of samples, for one light, as [`BlockVisibility::lit_block`] reads it.
+pub(crate) struct Block<'a> {
+    /// Global index of `samples[0]`.
+    pub first: usize,
+    /// The samples.
+    pub samples: &'a [Sample],
+    /// The same samples as f32 arrays.
+    pub lanes: &'a LanesRef<'a>,
+    /// `n_g.l` of every sample where it faces the light, else `<= 0`.
+    pub gl: &'a [f32],
+}
+
 /// Per-light visibility of a block of samples in two steps, so that a lookup table (a shadow
 /// map) is gathered in one loop and tested inside the fused shading loop: `lit_block` writes
 /// a raw value per sample, [`BlockVisibility::lit`] turns it into the lit factor per lane.
 pub(crate) trait BlockVisibility: Sync {
-    /// Writes the raw visibility value of every sample `j` with `gl[j] > 0` (the sample
-    /// faces the light: `n_s.l > 0` and `n_g.l = gl[j] > 0`) of light `li` into `raw[j]`;
-    /// `samples[j]` has the global index `first + j` and `lanes` holds the same samples as
-    /// f32 arrays. Entries with `gl[j] <= 0` may hold anything finite. `scratch` is the
-    /// task's integer scratch buffer.
-    #[allow(clippy::too_many_arguments)]
-    fn lit_block(
-        &self,
-        li: usize,
-        first: usize,
-        samples: &[Sample],
-        lanes: &LanesRef<'_>,
-        gl: &[f32],
-        raw: &mut [f32],
-        scratch: &mut Vec<u32>,
-    );
+    /// Writes the raw visibility value of every sample `j` of `block` with `block.gl[j] > 0`
+    /// (the sample faces the light: `n_s.l > 0` and `n_g.l = gl[j] > 0`) of light `li` into
+    /// `raw[j]`. Entries with `gl[j] <= 0` may hold anything finite. `scratch` is the task's
+    /// integer scratch buffer.
+    fn lit_block(&self, li: usize, block: &Block<'_>, raw: &mut [f32], scratch: &mut Vec<u32>);
 
     /// Per-light constants of [`BlockVisibility::lit`].
     fn light_param(&self, _li: usize) -> [f32; 4] {
@@ -240,7 +255,13 @@ fn shade_with<V: BlockVisibility, B: LaneBrdf>(
             }
             for (li, part) in parts.iter_mut().enumerate() {
                 facing_lanes(&ln, l32[li], &mut sc.nl, &mut sc.gl);
-                vis.lit_block(li, s0, smp, &ln, &sc.gl, &mut sc.raw, &mut sc.idx);
+                let block = Block {
+                    first: s0,
+                    samples: smp,
+                    lanes: &ln,
+                    gl: &sc.gl,
+                };
+                vis.lit_block(li, &block, &mut sc.raw, &mut sc.idx);
                 lit_factors::<V>(&mut sc.raw, &sc.gl, ln.p[2], ln.ng[2], vis.light_param(li));
                 let [r, g, bl] = &mut sc.rgb;
                 brdf.shade_lanes(&ln, &sc.nl, lv[li], &sc.raw, &mut sc.brdf, [r, g, bl]);

@@ -15,10 +15,10 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use crate::brdf::Shader;
-use crate::direct::{self, BlockVisibility, Sample};
+use crate::direct::{self, Block, BlockVisibility, Sample};
 use crate::error::{Result, SynthError, check_direction};
 use crate::fill_view::PushPullPlan;
-use crate::lanes::{BrdfLanes, Lanes, LanesRef};
+use crate::lanes::{BrdfLanes, Lanes};
 use crate::parallel::ParallelCaster;
 use crate::scene::{Scene, SurfacePoint};
 
@@ -135,17 +135,8 @@ fn seen_mask(
 struct LitMasks<'a>(&'a [Vec<bool>]);
 
 impl BlockVisibility for LitMasks<'_> {
-    fn lit_block(
-        &self,
-        li: usize,
-        first: usize,
-        _: &[Sample],
-        _: &LanesRef<'_>,
-        _: &[f32],
-        vis: &mut [f32],
-        _: &mut Vec<u32>,
-    ) {
-        let n = vis.len();
+    fn lit_block(&self, li: usize, block: &Block<'_>, vis: &mut [f32], _: &mut Vec<u32>) {
+        let (first, n) = (block.first, vis.len());
         for (v, &lit) in vis.iter_mut().zip(&self.0[li][first..first + n]) {
             *v = f32::from(u8::from(lit));
         }
@@ -353,36 +344,30 @@ impl<'a> FlatBtfBuilder<'a> {
             .map(|p| p.as_ref().map_or(0.0, |p| p.shading_normal.dot(v)))
             .collect();
         let mut values = vec![[0.0f32; 3]; self.lights.len() * m * m];
-        // Tasks of one row of one light image: enough work per task, many tasks.
-        values
-            .par_chunks_mut(m)
-            .enumerate()
-            .for_each(|(chunk, out_row)| {
-                let li = chunk / m;
-                let row = chunk % m;
-                let l = self.lights[li];
-                let lv = l.dot(v);
-                let lit = &self.lit[li];
-                for (col, out) in out_row.iter_mut().enumerate() {
-                    let k = row * m + col;
-                    let (Some(p), true) = (&self.points[k], mask[k]) else {
-                        continue;
-                    };
-                    let mut d = if lit[k] {
-                        shader.value(p.albedo, p.shading_normal.dot(l), nv[k], lv)
-                    } else {
-                        [0.0; 3]
-                    };
-                    if indirect {
-                        let key = (vkey ^ ((li as u64) << 24)) ^ k as u64;
-                        let ind = scene.indirect_light(p, v, l, key);
-                        for c in 0..3 {
-                            d[c] += ind[c];
-                        }
+        direct::for_each_light_row(&mut values, m, |li, row, out_row| {
+            let l = self.lights[li];
+            let lv = l.dot(v);
+            let lit = &self.lit[li];
+            for (col, out) in out_row.iter_mut().enumerate() {
+                let k = row * m + col;
+                let (Some(p), true) = (&self.points[k], mask[k]) else {
+                    continue;
+                };
+                let mut d = if lit[k] {
+                    shader.value(p.albedo, p.shading_normal.dot(l), nv[k], lv)
+                } else {
+                    [0.0; 3]
+                };
+                if indirect {
+                    let key = (vkey ^ ((li as u64) << 24)) ^ k as u64;
+                    let ind = scene.indirect_light(p, v, l, key);
+                    for c in 0..3 {
+                        d[c] += ind[c];
                     }
-                    *out = d;
                 }
-            });
+                *out = d;
+            }
+        });
         FlatViewData {
             direction: view,
             values,

@@ -12,9 +12,9 @@ use rayon::prelude::*;
 use std::sync::Arc;
 
 use crate::brdf::Shader;
-use crate::direct::{self, BlockVisibility, Sample};
+use crate::direct::{self, Block, BlockVisibility, Sample};
 use crate::error::{Result, SynthError, check_direction};
-use crate::lanes::{BrdfLanes, Lanes, LanesRef};
+use crate::lanes::{BrdfLanes, Lanes};
 use crate::parallel::ParallelCaster;
 use crate::scene::{Scene, SurfacePoint};
 use crate::shadow_map::ShadowMap;
@@ -198,18 +198,9 @@ impl LightVisibility {
 struct ExactVisibility<'a>(&'a [Arc<ParallelCaster>]);
 
 impl BlockVisibility for ExactVisibility<'_> {
-    fn lit_block(
-        &self,
-        li: usize,
-        _: usize,
-        samples: &[Sample],
-        _: &LanesRef<'_>,
-        gl: &[f32],
-        raw: &mut [f32],
-        _: &mut Vec<u32>,
-    ) {
+    fn lit_block(&self, li: usize, block: &Block<'_>, raw: &mut [f32], _: &mut Vec<u32>) {
         let c = &self.0[li];
-        for ((s, g), out) in samples.iter().zip(gl).zip(raw) {
+        for ((s, g), out) in block.samples.iter().zip(block.gl).zip(raw) {
             if *g > 0.0 {
                 *out = f32::from(u8::from(c.sees_at(s.position, s.ng, s.triangle)));
             }
@@ -221,17 +212,8 @@ impl BlockVisibility for ExactVisibility<'_> {
 struct MapVisibility<'a>(&'a [Arc<ShadowMap>]);
 
 impl BlockVisibility for MapVisibility<'_> {
-    fn lit_block(
-        &self,
-        li: usize,
-        _: usize,
-        _: &[Sample],
-        lanes: &LanesRef<'_>,
-        _: &[f32],
-        raw: &mut [f32],
-        scratch: &mut Vec<u32>,
-    ) {
-        self.0[li].code_lanes(lanes, scratch, raw);
+    fn lit_block(&self, li: usize, block: &Block<'_>, raw: &mut [f32], scratch: &mut Vec<u32>) {
+        self.0[li].code_lanes(block.lanes, scratch, raw);
     }
 
     fn light_param(&self, li: usize) -> [f32; 4] {
@@ -291,7 +273,7 @@ pub fn reference_view_into(
 ) -> Result<()> {
     let lvec = check_inputs(params, &[view], lights)?;
     let vis = LightVisibility::new(scene, &lvec, params);
-    render_view_into(scene, view_key(view), view, &lvec, params, &vis, out);
+    render_view_into(scene, view, &lvec, params, &vis, out);
     Ok(())
 }
 
@@ -305,7 +287,6 @@ pub(crate) fn view_key(view: Direction) -> u64 {
 /// per-pair loop [`render_view`] when indirect light is on.
 fn render_view_into(
     scene: &Scene,
-    view_key: u64,
     view: Direction,
     lights: &[DVec3],
     params: &ReferenceParams,
@@ -313,7 +294,7 @@ fn render_view_into(
     out: &mut ReferenceData,
 ) {
     if scene.indirect().bounces > 0 {
-        *out = render_view(scene, view_key, view, lights, params, vis);
+        *out = render_view(scene, view, lights, params, vis);
         return;
     }
     let n = params.resolution;
@@ -344,12 +325,12 @@ fn render_view_into(
 /// oracle of the direct-light kernel in the tests).
 pub(crate) fn render_view(
     scene: &Scene,
-    view_key: u64,
     view: Direction,
     lights: &[DVec3],
     params: &ReferenceParams,
     vis: &LightVisibility,
 ) -> ReferenceData {
+    let view_key = view_key(view);
     let n = params.resolution;
     let s = params.samples_per_axis;
     let v = DVec3::from_array(view.to_vec());
@@ -366,42 +347,37 @@ pub(crate) fn render_view(
         .map(|p| p.as_ref().map_or(0.0, |p| p.shading_normal.dot(v)))
         .collect();
     let mut values = vec![[0.0f32; 3]; lights.len() * n * n];
-    values
-        .par_chunks_mut(n)
-        .enumerate()
-        .for_each(|(chunk_index, out_row)| {
-            let li = chunk_index / n;
-            let row = chunk_index % n;
-            let l = lights[li];
-            for (col, out) in out_row.iter_mut().enumerate() {
-                let texel = row * n + col;
-                let mut acc = [0.0f64; 3];
-                for k in 0..per_texel {
-                    let idx = texel * per_texel + k;
-                    let Some(p) = &prim[idx] else {
-                        continue;
-                    };
-                    // Early-out: a point facing away from the light gets no ray
-                    // (the test of `Scene::faces`).
-                    let nl = p.shading_normal.dot(l);
-                    let lit = nl > 0.0 && p.geometric_normal.dot(l) > 0.0 && vis.lit(li, p);
-                    if lit {
-                        let d = shader.value(p.albedo, nl, nv[idx], lv[li]);
-                        for c in 0..3 {
-                            acc[c] += f64::from(d[c]);
-                        }
-                    }
-                    if indirect {
-                        let key = (view_key ^ ((li as u64) << 24)) ^ (texel * per_texel + k) as u64;
-                        let ind = scene.indirect_light(p, v, l, key);
-                        for c in 0..3 {
-                            acc[c] += f64::from(ind[c]);
-                        }
+    direct::for_each_light_row(&mut values, n, |li, row, out_row| {
+        let l = lights[li];
+        for (col, out) in out_row.iter_mut().enumerate() {
+            let texel = row * n + col;
+            let mut acc = [0.0f64; 3];
+            for k in 0..per_texel {
+                let idx = texel * per_texel + k;
+                let Some(p) = &prim[idx] else {
+                    continue;
+                };
+                // Early-out: a point facing away from the light gets no ray
+                // (the test of `Scene::faces`).
+                let nl = p.shading_normal.dot(l);
+                let lit = nl > 0.0 && p.geometric_normal.dot(l) > 0.0 && vis.lit(li, p);
+                if lit {
+                    let d = shader.value(p.albedo, nl, nv[idx], lv[li]);
+                    for c in 0..3 {
+                        acc[c] += f64::from(d[c]);
                     }
                 }
-                *out = acc.map(|c| (c * inv) as f32);
+                if indirect {
+                    let key = (view_key ^ ((li as u64) << 24)) ^ (texel * per_texel + k) as u64;
+                    let ind = scene.indirect_light(p, v, l, key);
+                    for c in 0..3 {
+                        acc[c] += f64::from(ind[c]);
+                    }
+                }
             }
-        });
+            *out = acc.map(|c| (c * inv) as f32);
+        }
+    });
     ReferenceData {
         values,
         invisible_samples: invisible,
@@ -429,15 +405,7 @@ where
         invisible_samples: 0,
     };
     for (vi, view) in views.iter().enumerate() {
-        render_view_into(
-            scene,
-            view_key(*view),
-            *view,
-            &lvec,
-            params,
-            &vis,
-            &mut data,
-        );
+        render_view_into(scene, *view, &lvec, params, &vis, &mut data);
         let block = ReferenceView {
             view: vi,
             direction: *view,

@@ -101,7 +101,7 @@ fn reference_kernel_equals_the_per_pair_loop() {
                 };
                 for v in views() {
                     reference_view_into(scene, v, &lights, &params, &mut fast).unwrap();
-                    let old = render_view(scene, view_key(v), v, &lvec, &params, &vis);
+                    let old = render_view(scene, v, &lvec, &params, &vis);
                     // The f32 kernel against the f64 per-pair loop: f32 rounding, and with
                     // shadow maps a few f32 feet or depths on the other side of a texel edge
                     // or of the bias (this box scene has its edges on exact map texel
