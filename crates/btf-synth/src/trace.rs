@@ -112,13 +112,7 @@ impl PeriodicTracer {
 
     /// Closest hit of the ray `origin + t dir` (dir unit), `0 < t < t_max`.
     pub fn closest_hit(&self, origin: [f64; 3], dir: [f64; 3], t_max: f64) -> Option<Hit> {
-        self.walk(
-            DVec3::from_array(origin),
-            DVec3::from_array(dir),
-            t_max,
-            None,
-            true,
-        )
+        self.walk_from(origin, dir, t_max, None, true)
     }
 
     /// Whether the ray `origin + t dir`, `0 < t < t_max`, hits anything, ignoring triangle
@@ -130,14 +124,21 @@ impl PeriodicTracer {
         t_max: f64,
         ignore: Option<u32>,
     ) -> bool {
-        self.walk(
-            DVec3::from_array(origin),
-            DVec3::from_array(dir),
-            t_max,
-            ignore,
-            false,
-        )
-        .is_some()
+        self.walk_from(origin, dir, t_max, ignore, false).is_some()
+    }
+
+    /// [`PeriodicTracer::walk`] of the ray `origin + t dir` given as arrays.
+    #[inline]
+    fn walk_from(
+        &self,
+        origin: [f64; 3],
+        dir: [f64; 3],
+        t_max: f64,
+        ignore: Option<u32>,
+        closest: bool,
+    ) -> Option<Hit> {
+        let (o, d) = (DVec3::from_array(origin), DVec3::from_array(dir));
+        self.walk(o, d, t_max, ignore, closest)
     }
 
     /// The reference ray of DESIGN §3: the line through (x, y, 0) with direction -v, first hit
