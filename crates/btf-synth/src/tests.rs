@@ -273,12 +273,17 @@ fn flat_plane_identity_vdim_and_exact_reconstruction() {
     );
 }
 
+/// The white Lambertian plateau of height `h` (its UVs and scene) and the VDIM parameters of
+/// N = `n`, one ray per texel.
+fn plateau_vdim(h: f64, n: usize) -> (Vec<[f64; 2]>, Scene, VdimParams) {
+    let (_, uv, scene) = lambert_plateau(h, 1.0);
+    (uv, scene, VdimParams::new(n, 1))
+}
+
 #[test]
 fn plateau_vdim_matches_the_analytic_first_hit() {
-    let h = 0.1;
-    let (_, uv, scene) = lambert_plateau(h, 1.0);
-    let n = 32;
-    let params = VdimParams::new(n, 1);
+    let (h, n) = (0.1, 32);
+    let (uv, scene, params) = plateau_vdim(h, n);
     let zen = vdim_view(&scene, &uv, deg(0.0, 0.0), &params).unwrap();
     let mut on_top = 0;
     for v in [
@@ -423,10 +428,8 @@ fn grazing_views_and_lights_are_finite_and_masks_consistent() {
 
 #[test]
 fn vdim_interpolation_is_directional_over_azimuth() {
-    let h = 0.05;
-    let (_, uv, scene) = lambert_plateau(h, 1.0);
-    let n = 16;
-    let params = VdimParams::new(n, 1);
+    let (h, n) = (0.05, 16);
+    let (uv, scene, params) = plateau_vdim(h, n);
     // grid:4x8@60: rows 0, 20, 40, 60 degrees; the pole row repeated.
     let (p, a, tmax) = (4usize, 8usize, 60.0);
     let grid: Vec<Direction> = (0..p)

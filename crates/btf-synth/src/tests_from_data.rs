@@ -380,23 +380,36 @@ fn err_name(r: Result<impl std::fmt::Debug>) -> String {
     }
 }
 
-#[test]
-fn from_data_bad_inputs_are_typed_errors() {
-    let n = 4;
-    let views = vec![top(), Direction::from_degrees(30.0, 0.0)];
-    let lights = vec![
+/// The zenith and two lights at 45° (azimuths 0° and 90°): the fewest photometric stereo
+/// takes.
+fn three_lights() -> Vec<Direction> {
+    vec![
         Direction::from_degrees(0.0, 0.0),
         Direction::from_degrees(45.0, 0.0),
         Direction::from_degrees(45.0, 90.0),
-    ];
-    let btf = |v: usize, l: usize, r: usize, c: usize| {
-        Btf::from_f32(
-            BtfShape::new(v, l, r, c).unwrap(),
-            vec![0.5; v * l * r * c * 3],
-        )
-        .unwrap()
-    };
-    let ok = btf(2, 3, n, n);
+    ]
+}
+
+/// A BTF of views × lights × rows × cols, 0.5 everywhere.
+fn grey_btf(v: usize, l: usize, r: usize, c: usize) -> Btf {
+    Btf::from_f32(
+        BtfShape::new(v, l, r, c).unwrap(),
+        vec![0.5; v * l * r * c * 3],
+    )
+    .unwrap()
+}
+
+/// The top view and one at θ = `theta` degrees (φ = 0), [`three_lights`] and the
+/// [`grey_btf`] of these views and lights at N = `n`.
+fn grey_fixture(n: usize, theta: f64) -> (Vec<Direction>, Vec<Direction>, Btf) {
+    let views = vec![top(), Direction::from_degrees(theta, 0.0)];
+    (views, three_lights(), grey_btf(2, 3, n, n))
+}
+
+#[test]
+fn from_data_bad_inputs_are_typed_errors() {
+    let n = 4;
+    let (views, lights, ok) = grey_fixture(n, 30.0);
     let p = EstimateParams::default();
     assert!(estimate_heights(&ok, &views, &lights, &p).is_ok());
     // No top view.
@@ -407,7 +420,12 @@ fn from_data_bad_inputs_are_typed_errors() {
     );
     // Fewer than 3 lights, lights in one plane.
     assert_eq!(
-        err_name(estimate_heights(&btf(2, 2, n, n), &views, &lights[..2], &p)),
+        err_name(estimate_heights(
+            &grey_btf(2, 2, n, n),
+            &views,
+            &lights[..2],
+            &p
+        )),
         "light count"
     );
     let same = vec![lights[1]; 3];
@@ -418,7 +436,12 @@ fn from_data_bad_inputs_are_typed_errors() {
         "view directions (BTF views)"
     );
     assert_eq!(
-        err_name(estimate_heights(&btf(2, 3, n, n + 1), &views, &lights, &p)),
+        err_name(estimate_heights(
+            &grey_btf(2, 3, n, n + 1),
+            &views,
+            &lights,
+            &p
+        )),
         "BTF rows (a square N x N BTF)"
     );
     // Non-finite data, an invalid light, parameters out of range.
@@ -457,7 +480,7 @@ fn from_data_bad_inputs_are_typed_errors() {
         "lowest height"
     );
     // The offset needs an oblique view.
-    let only_top = btf(1, 3, n, n);
+    let only_top = grey_btf(1, 3, n, n);
     assert_eq!(
         err_name(estimate_heights(&only_top, &views[..1], &lights, &p)),
         "views"
@@ -520,17 +543,7 @@ fn from_data_prepare_without_exact_vdim_and_for_a_crop() {
     // A flat sample at z = 0.05: every texel visible; the crop masks the border in oblique
     // views and stores the sampled VDIM; no exact VDIM means NaN errors and a note.
     let n = 8;
-    let views = vec![top(), Direction::from_degrees(45.0, 0.0)];
-    let lights = vec![
-        Direction::from_degrees(0.0, 0.0),
-        Direction::from_degrees(45.0, 0.0),
-        Direction::from_degrees(45.0, 90.0),
-    ];
-    let btf = Btf::from_f32(
-        BtfShape::new(2, 3, n, n).unwrap(),
-        vec![0.5; 2 * 3 * n * n * 3],
-    )
-    .unwrap();
+    let (views, lights, btf) = grey_fixture(n, 45.0);
     let hm = HeightMap::new(n, vec![0.05; n * n]).unwrap();
     let periodic =
         prepare_from_btf(&btf, &views, &lights, &hm, &FromBtfParams::default(), None).unwrap();

@@ -3,7 +3,7 @@
 
 use crate::Scene;
 use crate::flat_pipeline::{
-    FlatDecoder, FlatPipeline, ParallaxConfig, SideInfo, TileInput, prepare,
+    FlatDecoder, FlatPipeline, ParallaxConfig, Prepared, SideInfo, TileInput, prepare,
 };
 use crate::parallax::{self, ParallaxMode, RebuildParams, decode_geometry, encode_geometry};
 use crate::test_scenes;
@@ -26,6 +26,13 @@ fn vdim() -> VdimParams {
 }
 
 /// A model tile at mesh resolution 12 and what `prepare` chooses for it.
+/// Asserts that `a`'s side information takes fewer bytes than `b`'s (`context` starts the
+/// message).
+fn assert_fewer_side_bytes(a: &Prepared, b: &Prepared, context: &str) {
+    let (x, y) = (a.side.bytes(), b.side.bytes());
+    assert!(x < y, "{context}{x} vs {y}");
+}
+
 fn prepared(model: Model, mode: ParallaxMode) -> (crate::flat_pipeline::Prepared, btf_meso::Mesh) {
     prepared_with(
         model,
@@ -83,12 +90,7 @@ fn auto_codes_height_fields_as_heights_and_sheets_as_meshes() {
         );
         // Cheaper than the sampled VDIM it replaces.
         let (sampled, _) = prepared(model, ParallaxMode::Sampled);
-        assert!(
-            p.side.bytes() < sampled.side.bytes(),
-            "{model}: {} vs {}",
-            p.side.bytes(),
-            sampled.side.bytes()
-        );
+        assert_fewer_side_bytes(&p, &sampled, &format!("{model}: "));
         // The sampled VDIM's error is its quantization only.
         assert!(
             sampled.vdim_error.1 < 0.05,
@@ -232,12 +234,7 @@ fn a_sampled_vdim_at_fewer_views_costs_fewer_bytes_and_interpolation_error() {
     };
     let (own, _) = prepared_with(Model::Pulli, &config(None));
     let (fewer, _) = prepared_with(Model::Pulli, &config(Some("grid:2x3@60")));
-    assert!(
-        fewer.side.bytes() < own.side.bytes(),
-        "{} vs {}",
-        fewer.side.bytes(),
-        own.side.bytes()
-    );
+    assert_fewer_side_bytes(&fewer, &own, "");
     // Interpolated between 6 stored views (report Figure 10's price): worse than the views'
     // own maps, but a map of every experiment view, finite and within a few texels.
     assert!(
