@@ -126,7 +126,7 @@ impl VdimTexture {
         }
         let n = resolution;
         let bw = azimuths + 1;
-        let (width, h_px) = (n * bw, n * rows);
+        let (width, h_px) = PackedVdim::size(n, rows, azimuths);
         let theta_max = theta_max_deg.to_radians();
         let mut texels = vec![[0.0f32; 3]; width * h_px];
         for y in 0..h_px {
@@ -139,15 +139,7 @@ impl VdimTexture {
                     [(height * th.tan()) as f32, ph.cos() as f32, ph.sin() as f32];
             }
         }
-        let packed = PackedVdim {
-            resolution: n,
-            rows,
-            azimuths,
-            theta_max,
-            width,
-            height: h_px,
-            texels,
-        };
+        let packed = PackedVdim::new(n, rows, azimuths, theta_max, texels);
         let reference: Vec<[f64; 2]> = (0..n * n)
             .map(|k| {
                 [

@@ -89,7 +89,7 @@ impl PackedVdim {
         }
         let n = enc.resolution;
         let bw = azimuths + 1;
-        let (width, height) = (n * bw, n * rows);
+        let (width, height) = Self::size(n, rows, azimuths);
         let mut texels = vec![[0.0f32; 3]; width * height];
         let nn = n * n;
         for j in 0..n {
@@ -106,15 +106,36 @@ impl PackedVdim {
                 }
             }
         }
-        Ok(Self {
-            resolution: n,
+        Ok(Self::new(n, rows, azimuths, theta_max, texels))
+    }
+
+    /// The texture size `(N (A + 1), N P)` of N reference texels per side, P rows and A
+    /// azimuths: per reference texel a block of P rows and A + 1 columns (the first azimuth
+    /// repeated at the end).
+    pub const fn size(resolution: usize, rows: usize, azimuths: usize) -> (usize, usize) {
+        (resolution * (azimuths + 1), resolution * rows)
+    }
+
+    /// The packed texture of `texels` (row-major, [`PackedVdim::size`] of them) with θmax in
+    /// radians.
+    pub fn new(
+        resolution: usize,
+        rows: usize,
+        azimuths: usize,
+        theta_max: f64,
+        texels: Vec<[f32; 3]>,
+    ) -> Self {
+        let (width, height) = Self::size(resolution, rows, azimuths);
+        debug_assert_eq!(texels.len(), width * height);
+        PackedVdim {
+            resolution,
             rows,
             azimuths,
             theta_max,
             width,
             height,
             texels,
-        })
+        }
     }
 
     /// (α_u, β_u, α_v, β_v) in block units (see the module docs).

@@ -256,7 +256,7 @@ fn parse_stream(bytes: &[u8]) -> Result<Stored> {
     let rows = r.u32_in("packed rows", 2..=1024)? as usize;
     let azimuths = r.u32_in("packed azimuths", 1..=1024)? as usize;
     let theta_max = f64::from_bits(r.u64("theta max")?);
-    let (width, height) = (n * (azimuths + 1), n * rows);
+    let (width, height) = PackedVdim::size(n, rows, azimuths);
     let texels = r.f32s(width * height * 3, "packed texels")?;
     let mut reference = Vec::with_capacity(n * n);
     for _ in 0..n * n {
@@ -268,15 +268,8 @@ fn parse_stream(bytes: &[u8]) -> Result<Stored> {
         reference.push([a, b]);
     }
     r.finish("viewer stream")?;
-    let packed = PackedVdim {
-        resolution: n,
-        rows,
-        azimuths,
-        theta_max,
-        width,
-        height,
-        texels: texels.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
-    };
+    let texels = texels.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+    let packed = PackedVdim::new(n, rows, azimuths, theta_max, texels);
     let vdim = VdimTexture::new(&packed, &reference, VdimFormat::Rgba16Float)?;
     let maps = codec_normal_diffuse::maps(stream)?;
     let material = flat_material(&maps)?;
