@@ -298,8 +298,13 @@ pub fn self_adjoint_eigen(
         Default::default(),
     )
     .map_err(|_| LinalgError::no_convergence("eigendecomposition", n, n))?;
+    Ok((diagonal(&s), u))
+}
+
+/// The entries of a diagonal matrix, in order.
+fn diagonal(s: &Diag<f64>) -> Vec<f64> {
     let s = s.column_vector();
-    Ok(((0..n).map(|i| s[i]).collect(), u))
+    (0..s.nrows()).map(|i| s[i]).collect()
 }
 
 /// The thin SVD `a = U diag(s) Vᵀ` (`U`: `m × min(m, n)`), singular values nonincreasing,
@@ -334,8 +339,7 @@ pub fn thin_svd_u(a: MatRef<'_, f64>, par: Par) -> Result<(Mat<f64>, Vec<f64>), 
         Default::default(),
     )
     .map_err(|_| LinalgError::no_convergence("SVD", m, n))?;
-    let s = s.column_vector();
-    Ok((u, (0..size).map(|i| s[i]).collect()))
+    Ok((u, diagonal(&s)))
 }
 
 /// The `k` leading eigenpairs of the symmetric matrix `g`: eigenvalues in decreasing order and
