@@ -58,10 +58,7 @@ impl TileArgs {
                     albedo: Albedo::Constant(crate::runner::model_spec::OBJ_ALBEDO),
                     brdf: Brdf::Lambert,
                 };
-                let name = path
-                    .file_stem()
-                    .map(|s| s.to_string_lossy().into_owned())
-                    .unwrap_or_default();
+                let name = crate::runner::model_spec::file_stem(path).unwrap_or_default();
                 Ok(Tile {
                     name,
                     mesh,

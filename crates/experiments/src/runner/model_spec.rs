@@ -170,10 +170,7 @@ impl ModelSpec {
         let mesh = btf_meso::obj::read_obj(&path).map_err(|e| format!("{spec}: {e}"))?;
         btf_meso::validate::validate(&mesh)
             .map_err(|e| format!("{spec}: not a valid tile: {e}"))?;
-        let name = path
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| rel.to_string());
+        let name = file_stem(&path).unwrap_or_else(|| rel.to_string());
         let checksum = bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
             (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
         });
@@ -282,10 +279,7 @@ fn measured(
         }
         Some(scale) => Some((scale, crop_heights(spec, path, info, &region)?)),
     };
-    let name = path
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| spec.to_string());
+    let name = file_stem(path).unwrap_or_else(|| spec.to_string());
     Ok(MeasuredModel {
         spec: spec.to_string(),
         path: path.to_path_buf(),
@@ -392,4 +386,10 @@ impl serde::Serialize for ModelSpec {
             }
         }
     }
+}
+
+/// A file's name without its extension (lossy UTF-8), the name a model or plan read from it
+/// goes by; `None` for a path without a file name.
+pub(crate) fn file_stem(path: &Path) -> Option<String> {
+    path.file_stem().map(|s| s.to_string_lossy().into_owned())
 }

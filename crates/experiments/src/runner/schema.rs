@@ -759,10 +759,7 @@ pub fn parse(
             )?,
         }),
     };
-    let name = path
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| kind.clone());
+    let name = super::model_spec::file_stem(path).unwrap_or_else(|| kind.clone());
     Ok(Plan {
         file: path.to_path_buf(),
         name,
