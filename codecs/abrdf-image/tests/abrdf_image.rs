@@ -33,7 +33,7 @@ const BAD: &[(&str, &str)] = &[
 
 #[test]
 fn conformance_png8() {
-    let r = Kit::<AbrdfImage>::new(AbrdfImageParams::default())
+    Kit::<AbrdfImage>::new(AbrdfImageParams::default())
         .promise(Promise::Bounded {
             abs: 6e-3,
             rel: 0.0,
@@ -41,13 +41,12 @@ fn conformance_png8() {
         // the 6e-3 is of each texel's white, up to 1e4 here (measured rmse 0.003 × rms)
         .extreme(Extreme::Range, Promise::RelativeRmse(0.01))
         .bad_params(BAD)
-        .run();
-    println!("{r}");
+        .check();
 }
 
 #[test]
 fn conformance_png16_per_texel() {
-    let r = Kit::<AbrdfImage>::new(AbrdfImageParams {
+    Kit::<AbrdfImage>::new(AbrdfImageParams {
         format: Format::Png16,
         texels_per_image: 1,
         ..Default::default()
@@ -58,13 +57,12 @@ fn conformance_png16_per_texel() {
     })
     // the 3e-5 is of each texel's white, up to 1e4 here (measured rmse 1.1e-5 × rms)
     .extreme(Extreme::Range, Promise::RelativeRmse(1e-4))
-    .run();
-    println!("{r}");
+    .check();
 }
 
 #[test]
 fn conformance_jpeg() {
-    let r = Kit::<AbrdfImage>::new(AbrdfImageParams {
+    Kit::<AbrdfImage>::new(AbrdfImageParams {
         format: Format::Jpeg,
         quality: 90,
         texels_per_image: 4,
@@ -76,13 +74,12 @@ fn conformance_jpeg() {
     // 0.100 × rms)
     .extreme(Extreme::Range, Promise::RelativeRmse(0.15))
     .extreme(Extreme::RankK, Promise::RelativeRmse(0.15))
-    .run();
-    println!("{r}");
+    .check();
 }
 
 #[test]
 fn conformance_jpeg_optimized_420() {
-    let r = Kit::<AbrdfImage>::new(AbrdfImageParams {
+    Kit::<AbrdfImage>::new(AbrdfImageParams {
         format: Format::Jpeg,
         quality: 90,
         texels_per_image: 4,
@@ -97,8 +94,7 @@ fn conformance_jpeg_optimized_420() {
     .extreme(Extreme::Range, Promise::RelativeRmse(0.15))
     .extreme(Extreme::RankK, Promise::RelativeRmse(0.25))
     .bad_params(&[("chroma = \"411\"", "411"), ("huffman = \"best\"", "best")])
-    .run();
-    println!("{r}");
+    .check();
 }
 
 /// The kit's constant fixture at its white: every level 255, so 16 × 12 mosaics whose

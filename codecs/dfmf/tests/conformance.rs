@@ -1,6 +1,6 @@
 //! The shared conformance kit on the main settings of `dfmf`, and the payload as a `.btf` file.
 
-use btf_codec::conformance::{Extreme, Kit, Promise, random_payloads};
+use btf_codec::conformance::{Extreme, Kit, Promise, check_random_payloads};
 use btf_codec::{Codec, EncodeInput, compare, fixtures};
 use btf_core::BtfShape;
 use codec_dfmf::{Dfmf, DfmfParams, btf_file_of_stream};
@@ -13,7 +13,7 @@ const BAD: &[(&str, &str)] = &[
 
 #[test]
 fn conformance_default_log_luma_chroma() {
-    let report = Kit::<Dfmf>::new(DfmfParams::default())
+    Kit::<Dfmf>::new(DfmfParams::default())
         // measured rmse 2.9e-2 × rms on the smooth fixture: 12 rows = full rank, the error is
         // model 11's clamp at 1 (the fixture's highlights reach 1.2) plus f16 rounding.
         .promise(Promise::RelativeRmse(0.04))
@@ -32,8 +32,7 @@ fn conformance_default_log_luma_chroma() {
             },
         )
         .bad_params(BAD)
-        .run();
-    println!("{report}");
+        .check();
 }
 
 #[test]
@@ -44,7 +43,7 @@ fn conformance_rgb_full_rank_is_f16_accurate() {
         components: 12,
         color_model: 0,
     };
-    let report = Kit::<Dfmf>::new(p)
+    Kit::<Dfmf>::new(p)
         .promise(Promise::Bounded {
             abs: 2e-3,
             rel: 4e-3,
@@ -52,8 +51,7 @@ fn conformance_rgb_full_rank_is_f16_accurate() {
         // 1e-6..1e4 in one matrix: f16 factors hold ~3 decimal digits of the largest values.
         .extreme(Extreme::Range, Promise::RelativeRmse(2e-3))
         .bad_params(BAD)
-        .run();
-    println!("{report}");
+        .check();
 }
 
 #[test]
@@ -110,11 +108,11 @@ fn payload_is_a_btf_file_the_reader_opens() {
 #[test]
 fn fuzzed_payloads_never_panic() {
     // Random bytes after a plausible signature: every one must be an error or a finite decode.
-    let parsed = random_payloads::<Dfmf>(
+    check_random_payloads::<Dfmf>(
         5,
         300,
         400,
         &[0, b'!', b'D', b'F', b'M', b'F', b'0', b'8', b'F', b'C'],
+        0,
     );
-    println!("{parsed} of 300 random payloads parsed");
 }

@@ -14,15 +14,15 @@ const BAD: &[(&str, &str)] = &[
 ];
 
 fn run(params: LafortuneParams, promise: f64) {
-    let report = Kit::<Lafortune>::new(params.clone())
+    println!("{params:?}");
+    Kit::<Lafortune>::new(params)
         .promise(Promise::RelativeRmse(promise))
         // A constant ABRDF (not proportional to l.z) and the rank-2 fixture's random ABRDFs are
         // outside the model family (measured 0.30–0.32 and 0.32–0.35 × rms for every setting).
         .extreme(Extreme::Constant, Promise::RelativeRmse(0.4))
         .extreme(Extreme::RankK, Promise::RelativeRmse(0.45))
         .bad_params(BAD)
-        .run();
-    println!("{params:?}\n{report}");
+        .check();
 }
 
 #[test]

@@ -1,7 +1,7 @@
 //! The shared conformance kit on the main settings of `lpca` (kit fixture: 3 views × 4 lights ×
 //! 6 × 5 texels, 36 values per ABRDF).
 
-use btf_codec::conformance::{Extreme, Kit, Promise, random_payloads};
+use btf_codec::conformance::{Extreme, Kit, Promise, check_random_payloads};
 use codec_lpca::{Lpca, LpcaParams, MaskMode, Precision};
 
 const BAD: &[(&str, &str)] = &[
@@ -26,32 +26,29 @@ fn params(clusters: usize, components: usize, precision: Precision) -> LpcaParam
 
 #[test]
 fn conformance_four_clusters_four_components_f16() {
-    let report = Kit::<Lpca>::new(params(4, 4, Precision::F16))
+    Kit::<Lpca>::new(params(4, 4, Precision::F16))
         .promise(Promise::RelativeRmse(PROMISE_F16))
         .extreme(Extreme::Range, Promise::RelativeRmse(PROMISE_F16_RANGE))
         .masked_promise(Promise::RelativeRmse(PROMISE_F16_MASKED))
         .bad_params(BAD)
-        .run();
-    println!("{report}");
+        .check();
 }
 
 #[test]
 fn conformance_as_many_clusters_as_texels_f32_is_exact() {
     // 30 texels, 30 clusters: every cluster holds one texel, stored as its mean in f32.
-    let report = Kit::<Lpca>::new(params(30, 2, Precision::F32))
+    Kit::<Lpca>::new(params(30, 2, Precision::F32))
         .promise(Promise::Bounded { abs: 0.0, rel: 0.0 })
         .bad_params(BAD)
-        .run();
-    println!("{report}");
+        .check();
 }
 
 #[test]
 fn conformance_one_cluster_f32_full_rank() {
     // One cluster with 30 texels: rank ≤ 29 after centering, 29 components reproduce it.
-    let report = Kit::<Lpca>::new(params(1, 29, Precision::F32))
+    Kit::<Lpca>::new(params(1, 29, Precision::F32))
         .f32_full_rank()
-        .run();
-    println!("{report}");
+        .check();
 }
 
 #[test]
@@ -61,12 +58,11 @@ fn conformance_fill_f16() {
         ..params(4, 4, Precision::F16)
     };
     // fill takes the kit's 1e3 garbage at undefined texels as data, by design.
-    let report = Kit::<Lpca>::new(p)
+    Kit::<Lpca>::new(p)
         .promise(Promise::RelativeRmse(PROMISE_F16))
         .extreme(Extreme::Range, Promise::RelativeRmse(PROMISE_F16_RANGE))
         .masked_promise(Promise::RelativeRmse(PROMISE_FILL_MASKED))
-        .run();
-    println!("{report}");
+        .check();
 }
 
 /// Promised relative rmse of 4 clusters × 4 components in f16 on the smooth fixture (measured
@@ -87,7 +83,5 @@ fn fuzzed_payloads_never_panic() {
     // Even tries: the exact length of a 1×1×1×1 f32 stream with one cluster and k = 1 (1 shape
     // byte + 10 header bytes + 1 index + mean 12 + basis 12 + weight 4), random values after
     // the header: format 1, f32, C = 1, k = 1, index 0.
-    let parsed = random_payloads::<Lpca>(11, 400, 40, &[0, 1, 0, 1, 0, 0, 0, 1, 0, 0, 0, 0]);
-    println!("{parsed} of 400 random payloads parsed");
-    assert!(parsed >= 100, "{parsed}");
+    check_random_payloads::<Lpca>(11, 400, 40, &[0, 1, 0, 1, 0, 0, 0, 1, 0, 0, 0, 0], 100);
 }

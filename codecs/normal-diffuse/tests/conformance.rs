@@ -18,13 +18,12 @@ const BAD: &[(&str, &str)] = &[
 fn conformance_diffuse_f16() {
     // The smooth fixture is not of the model's family (view falloff, a soft highlight over the
     // view–light half angle): the promise is the relative RMSE measured, with margin (measured: 0.23).
-    let report = Kit::<NormalDiffuse>::new(NormalDiffuseParams::default())
+    Kit::<NormalDiffuse>::new(NormalDiffuseParams::default())
         .promise(Promise::RelativeRmse(0.3))
         // the rank-2 fixture's random ABRDFs are outside the model family (measured 0.30)
         .extreme(Extreme::RankK, Promise::RelativeRmse(0.4))
         .bad_params(BAD)
-        .run();
-    println!("{report}");
+        .check();
 }
 
 #[test]
@@ -36,7 +35,7 @@ fn conformance_phong_srgb8() {
         threshold: 0.05,
         precision: Precision::Srgb8,
     };
-    let report = Kit::<NormalDiffuse>::new(params)
+    Kit::<NormalDiffuse>::new(params)
         .promise(Promise::RelativeRmse(0.25))
         // sRGB8 stores albedo in [0, 1]: values up to 1e4 saturate, so the promise is only
         // "no worse than decoding zeros" (measured 0.9985 × rms).
@@ -44,8 +43,7 @@ fn conformance_phong_srgb8() {
         // the rank-2 fixture's random ABRDFs are outside the model family (measured 0.28)
         .extreme(Extreme::RankK, Promise::RelativeRmse(0.4))
         .bad_params(BAD)
-        .run();
-    println!("{report}");
+        .check();
 }
 
 /// A payload of the right length for the shape `fuzz_payload` picks from `dims`, with a valid

@@ -1,6 +1,6 @@
 //! The shared conformance kit on the main settings of `pca-global`.
 
-use btf_codec::conformance::{Kit, Promise, random_payloads};
+use btf_codec::conformance::{Kit, Promise, check_random_payloads};
 use codec_pca_global::{PcaGlobal, PcaGlobalParams};
 use codec_pca_view::{MaskMode, Precision};
 
@@ -18,11 +18,10 @@ const BAD: &[(&str, &str)] = &[
 #[test]
 fn conformance_default_f16_weighted() {
     // Kit shape 3 views × 4 lights × 6 × 5: 30 texels, so k = 16 of at most 30.
-    let report = Kit::<PcaGlobal>::new(PcaGlobalParams::default())
+    Kit::<PcaGlobal>::new(PcaGlobalParams::default())
         .promise(Promise::RelativeRmse(0.01))
         .bad_params(BAD)
-        .run();
-    println!("{report}");
+        .check();
 }
 
 #[test]
@@ -34,8 +33,7 @@ fn conformance_f32_full_rank_is_near_lossless() {
         ..Default::default()
     };
     // On the 1e-6..1e4 range fixture: measured rmse 8.9e-8 × rms.
-    let report = Kit::<PcaGlobal>::new(p).f32_full_rank().run();
-    println!("{report}");
+    Kit::<PcaGlobal>::new(p).f32_full_rank().check();
 }
 
 #[test]
@@ -46,10 +44,9 @@ fn conformance_few_components_no_power_iterations() {
         power_iterations: 0,
         ..Default::default()
     };
-    let report = Kit::<PcaGlobal>::new(p)
+    Kit::<PcaGlobal>::new(p)
         .promise(Promise::RelativeRmse(0.15))
-        .run();
-    println!("{report}");
+        .check();
 }
 
 #[test]
@@ -61,11 +58,10 @@ fn conformance_fill_f16() {
     // fill uses the kit's 1e3 garbage at undefined texels as data, by design: only finiteness is
     // promised on the masked fixture. The smooth fixture and the extremes carry no mask, so
     // there fill fits like weighted (measured ≤ 2.1e-4 × rms).
-    let report = Kit::<PcaGlobal>::new(p)
+    Kit::<PcaGlobal>::new(p)
         .promise(Promise::RelativeRmse(0.01))
         .masked_promise(Promise::Finite)
-        .run();
-    println!("{report}");
+        .check();
 }
 
 #[test]
@@ -73,7 +69,5 @@ fn fuzzed_payloads_never_panic() {
     // Odd tries: random lengths; even tries: the exact length of a 1×1×1×1 f32 stream with
     // k = 1 (1 shape byte + 6 header bytes + mean 12 + basis 12 + weight 4), random values
     // after the header: shape 1 × 1 × 1 × 1, format 1, f32, k = 1.
-    let parsed = random_payloads::<PcaGlobal>(12, 400, 35, &[0, 1, 0, 1, 0, 0, 0]);
-    println!("{parsed} of 400 random payloads parsed");
-    assert!(parsed >= 150, "{parsed}");
+    check_random_payloads::<PcaGlobal>(12, 400, 35, &[0, 1, 0, 1, 0, 0, 0], 150);
 }

@@ -1,6 +1,6 @@
 //! The shared conformance kit on the main settings of `pca-view`.
 
-use btf_codec::conformance::{Extreme, Kit, Promise, random_payloads};
+use btf_codec::conformance::{Extreme, Kit, Promise, check_random_payloads};
 use codec_pca_view::{MaskMode, PcaView, PcaViewParams, Precision};
 
 const BAD: &[(&str, &str)] = &[
@@ -11,11 +11,10 @@ const BAD: &[(&str, &str)] = &[
 
 #[test]
 fn conformance_default_f16_weighted() {
-    let report = Kit::<PcaView>::new(PcaViewParams::default())
+    Kit::<PcaView>::new(PcaViewParams::default())
         .promise(Promise::RelativeRmse(0.01))
         .bad_params(BAD)
-        .run();
-    println!("{report}");
+        .check();
 }
 
 #[test]
@@ -27,12 +26,11 @@ fn conformance_f32_all_components_is_near_lossless() {
         precision: Precision::F32,
         mask: MaskMode::Weighted,
     };
-    let report = Kit::<PcaView>::new(p)
+    Kit::<PcaView>::new(p)
         // On the 1e-6..1e4 range fixture: measured rmse 1.1e-7 × rms.
         .f32_full_rank()
         .bad_params(BAD)
-        .run();
-    println!("{report}");
+        .check();
 }
 
 #[test]
@@ -44,11 +42,10 @@ fn conformance_fill_f16() {
     // fill uses the kit's 1e3 garbage at undefined texels as data, by design: only finiteness is
     // promised on the masked fixture. The smooth fixture and the extremes carry no mask, so
     // there fill fits like weighted (measured ≤ 2.2e-4 × rms).
-    let report = Kit::<PcaView>::new(p)
+    Kit::<PcaView>::new(p)
         .promise(Promise::RelativeRmse(0.01))
         .masked_promise(Promise::Finite)
-        .run();
-    println!("{report}");
+        .check();
 }
 
 #[test]
@@ -57,12 +54,11 @@ fn conformance_one_component_f16() {
         components: 1,
         ..Default::default()
     };
-    let report = Kit::<PcaView>::new(p)
+    Kit::<PcaView>::new(p)
         .promise(Promise::RelativeRmse(0.25))
         // one component cannot follow seven decades of per-texel scale (measured 0.29 × rms)
         .extreme(Extreme::Range, Promise::RelativeRmse(0.4))
-        .run();
-    println!("{report}");
+        .check();
 }
 
 #[test]
@@ -70,7 +66,5 @@ fn fuzzed_payloads_never_panic() {
     // Odd tries: random lengths; even tries: the exact length of a 1×1×1×1 f32 stream with
     // k = 1 (1 shape byte + 6 header bytes + mean 12 + basis 12 + weight 4), random values
     // after the header: shape 1 × 1 × 1 × 1, format 1, f32, k = 1.
-    let parsed = random_payloads::<PcaView>(11, 400, 35, &[0, 1, 0, 1, 0, 0, 0]);
-    println!("{parsed} of 400 random payloads parsed");
-    assert!(parsed >= 150, "{parsed}");
+    check_random_payloads::<PcaView>(11, 400, 35, &[0, 1, 0, 1, 0, 0, 0], 150);
 }

@@ -27,8 +27,7 @@ fn kit(precision: Precision, abs: f64, rel: f64) -> Kit<Raw> {
 fn conformance_f16() {
     let report = kit(Precision::F16, 6e-8, 1.0 / 2048.0)
         .bad_params(&[("precision = \"f32\"", "f32")])
-        .run();
-    println!("{report}");
+        .check();
     // f16 keeps 11 significant bits in its normal range (from 6.1e-5); the extreme fixture
     // reaches below it, where the error is at most half the subnormal step 2^-24.
     for c in &report.cases {
@@ -47,7 +46,7 @@ fn conformance_f16() {
 
 #[test]
 fn conformance_u8() {
-    let report = kit(Precision::U8, 6e-3, 0.0)
+    kit(Precision::U8, 6e-3, 0.0)
         // 6e-3 of the stream's white, which is about 1e4 here (measured max 15.5)
         .extreme(
             Extreme::Range,
@@ -56,8 +55,7 @@ fn conformance_u8() {
                 rel: 0.0,
             },
         )
-        .run();
-    println!("{report}");
+        .check();
 }
 
 fn encode(codec: &Raw, f: &fixtures::Fixture) -> Vec<u8> {

@@ -1,7 +1,7 @@
 //! The shared conformance kit on the main settings of `tucker` (kit shape: 3 views × 4 lights
 //! × 6 × 5 texels, so full ranks are 30 × 3 × 4 × 3).
 
-use btf_codec::conformance::{Extreme, Kit, Promise, random_payloads};
+use btf_codec::conformance::{Extreme, Kit, Promise, check_random_payloads};
 use codec_tucker::{Precision, Tucker, TuckerParams};
 
 const BAD: &[(&str, &str)] = &[
@@ -29,63 +29,55 @@ fn conformance_full_ranks_f32_is_lossless() {
         precision: Precision::F32,
         ..Default::default()
     };
-    let report = Kit::<Tucker>::new(p)
+    Kit::<Tucker>::new(p)
         .promise(Promise::F32_FULL_RANK)
         .bad_params(BAD)
-        .run();
-    println!("{report}");
+        .check();
 }
 
 #[test]
 fn conformance_default_f16() {
     // Defaults clamp to full ranks on the kit shape; f16 factors, core and weights.
-    let report = Kit::<Tucker>::new(TuckerParams::default())
+    Kit::<Tucker>::new(TuckerParams::default())
         .promise(Promise::RelativeRmse(2e-3))
         .bad_params(BAD)
-        .run();
-    println!("{report}");
+        .check();
+}
+
+/// A lossy point: truncated `ranks` (texels, views, lights, colours), `iterations` HOOI sweeps,
+/// factors in `precision`. Measured relative rmse on the smooth and the 1e-6..1e4 fixtures
+/// 0.075–0.078 at both points below, hence 0.09; `rank_k` is the rank-k fixture's promise.
+fn truncated(ranks: [usize; 4], iterations: usize, precision: Precision, rank_k: f64) {
+    let [texels, views, lights, colours] = ranks;
+    let p = TuckerParams {
+        texels,
+        views,
+        lights,
+        colours,
+        iterations,
+        precision,
+        ..Default::default()
+    };
+    Kit::<Tucker>::new(p)
+        .promise(Promise::RelativeRmse(0.09))
+        .extreme(Extreme::Range, Promise::RelativeRmse(0.09))
+        // mean + rank 2 in the texel × ABRDF sense is not of multilinear rank (·, 2, 2, ·).
+        .extreme(Extreme::RankK, Promise::RelativeRmse(rank_k))
+        .check();
 }
 
 #[test]
 fn conformance_truncated_hosvd() {
-    // Truncated ranks 6 × 2 × 2 × 3 without HOOI: a lossy point. Measured relative rmse:
-    // smooth 0.078, 1e-6..1e4 0.077, rank-k 0.177.
-    let p = TuckerParams {
-        texels: 6,
-        views: 2,
-        lights: 2,
-        colours: 3,
-        iterations: 0,
-        ..Default::default()
-    };
-    let report = Kit::<Tucker>::new(p)
-        .promise(Promise::RelativeRmse(0.09))
-        .extreme(Extreme::Range, Promise::RelativeRmse(0.09))
-        // mean + rank 2 in the texel × ABRDF sense is not of multilinear rank (·, 2, 2, ·).
-        .extreme(Extreme::RankK, Promise::RelativeRmse(0.2))
-        .run();
-    println!("{report}");
+    // Ranks 6 × 2 × 2 × 3 without HOOI, f16. Measured relative rmse: smooth 0.078,
+    // 1e-6..1e4 0.077, rank-k 0.177.
+    truncated([6, 2, 2, 3], 0, Precision::F16, 0.2);
 }
 
 #[test]
 fn conformance_truncated_hooi_f32() {
     // Ranks 8 × 2 × 3 × 3, 3 HOOI sweeps, f32. Measured: smooth 0.075, 1e-6..1e4 0.075,
     // rank-k 0.140.
-    let p = TuckerParams {
-        texels: 8,
-        views: 2,
-        lights: 3,
-        colours: 3,
-        iterations: 3,
-        precision: Precision::F32,
-        ..Default::default()
-    };
-    let report = Kit::<Tucker>::new(p)
-        .promise(Promise::RelativeRmse(0.09))
-        .extreme(Extreme::Range, Promise::RelativeRmse(0.09))
-        .extreme(Extreme::RankK, Promise::RelativeRmse(0.16))
-        .run();
-    println!("{report}");
+    truncated([8, 2, 3, 3], 3, Precision::F32, 0.16);
 }
 
 #[test]
@@ -93,7 +85,5 @@ fn fuzzed_payloads_never_panic() {
     // Odd tries: random lengths; even tries: the exact length of a 1×1×1×1 f32 stream with all
     // ranks 1 (1 shape byte + 18 header bytes + 7 values · 4), random values after the header.
     let header = [0, 1, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0];
-    let parsed = random_payloads::<Tucker>(13, 400, 47, &header);
-    println!("{parsed} of 400 random payloads parsed");
-    assert!(parsed >= 150, "{parsed}");
+    check_random_payloads::<Tucker>(13, 400, 47, &header, 150);
 }

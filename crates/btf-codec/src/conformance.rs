@@ -228,6 +228,14 @@ impl<C: Codec> Kit<C> {
         }
     }
 
+    /// [`Kit::run`], then prints the report: the measured numbers the promises of a codec's
+    /// tests are set from (with a margin).
+    pub fn check(&self) -> Report {
+        let report = self.run();
+        println!("{report}");
+        report
+    }
+
     /// Runs every check; panics on the first failure with a message naming it.
     pub fn run(&self) -> Report {
         let name = C::NAME;
@@ -591,5 +599,20 @@ pub fn random_payloads<C: Codec>(seed: u64, tries: usize, len: usize, header: &[
         }
         parsed += usize::from(fuzz_payload::<C>(&data));
     }
+    parsed
+}
+
+/// [`random_payloads`], printing how many of the `tries` parsed and asserting that at least
+/// `at_least` did (so that the payloads reach the decoder, not only the parser's first check).
+pub fn check_random_payloads<C: Codec>(
+    seed: u64,
+    tries: usize,
+    len: usize,
+    header: &[u8],
+    at_least: usize,
+) -> usize {
+    let parsed = random_payloads::<C>(seed, tries, len, header);
+    println!("{parsed} of {tries} random payloads parsed");
+    assert!(parsed >= at_least, "{parsed}");
     parsed
 }
