@@ -58,27 +58,18 @@ fn grey(values: &[Rgb]) -> Vec<f32> {
 /// What the top view's values are called in errors.
 const TOP_VALUES: &str = "top view values (lights x N x N)";
 
-/// The views of θ > 0 (checked, each with as many values as the top view): for each the
+/// An oblique view `d` with its values `vals` (checked: as many as the top view's): the
 /// tangent of θ, the displacement `(v_x / v_z, v_y / v_z)` per unit height and the grey
 /// values.
-fn oblique_views(
-    top: &[Rgb],
-    views: &[(Direction, &[Rgb])],
-) -> Result<Vec<(f64, [f64; 2], Vec<f32>)>> {
-    views
-        .iter()
-        .filter(|(d, _)| d.theta >= TOP_VIEW_THETA)
-        .map(|&(d, vals)| {
-            check_direction("view", d)?;
-            check_len(
-                "oblique view values (lights x N x N, as the top view)",
-                vals.len(),
-                top.len(),
-            )?;
-            let v = d.to_vec();
-            Ok((d.theta.tan(), [v[0] / v[2], v[1] / v[2]], grey(vals)))
-        })
-        .collect()
+fn oblique_view(top: &[Rgb], d: Direction, vals: &[Rgb]) -> Result<(f64, [f64; 2], Vec<f32>)> {
+    check_direction("view", d)?;
+    check_len(
+        "oblique view values (lights x N x N, as the top view)",
+        vals.len(),
+        top.len(),
+    )?;
+    let v = d.to_vec();
+    Ok((d.theta.tan(), [v[0] / v[2], v[1] / v[2]], grey(vals)))
 }
 
 /// Measures the height `c >= 0` of the lowest point of `relative` (heights defined up to a
@@ -102,7 +93,11 @@ pub fn estimate_offset(
     let nn = n * n;
     let nl = check_light_images(TOP_VALUES, top, nn)?;
     check_positive("max offset", params.max_offset)?;
-    let oblique = oblique_views(top, views)?;
+    let oblique: Vec<(f64, [f64; 2], Vec<f32>)> = views
+        .iter()
+        .filter(|(d, _)| d.theta >= TOP_VIEW_THETA)
+        .map(|&(d, vals)| oblique_view(top, d, vals))
+        .collect::<Result<_>>()?;
     if oblique.is_empty() {
         return Err(SynthError::Parameter {
             name: "views",
@@ -248,7 +243,13 @@ pub fn refine_with_parallax(
     }
     let nl = check_light_images(TOP_VALUES, top, nn)?;
     check_positive("crossover", params.crossover)?;
-    let oblique = oblique_views(top, views)?;
+    let mut oblique: Vec<(f64, [f64; 2], Vec<f32>)> = Vec::new();
+    for &(d, vals) in views {
+        if d.theta < TOP_VIEW_THETA {
+            continue;
+        }
+        oblique.push(oblique_view(top, d, vals)?);
+    }
     let top_grey = grey(top);
     // The normals' gradient spectrum, once.
     let (gp, gq) = gradient_spectrum(normals, max_slope);
