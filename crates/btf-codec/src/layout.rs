@@ -15,12 +15,66 @@
 /// `cols[ch][i] = src[3 i + ch] − mean[ch]`, non-finite values read as 0. `src` holds
 /// `3 · cols[0].len()` values; the three columns have the same length. Panics otherwise.
 pub fn deinterleave_rgb(src: &[f32], cols: [&mut [f32]; 3], mean: [f32; 3]) {
+    deinterleave("deinterleave_rgb", src, cols, mean)
+}
+
+/// [`deinterleave_rgb`] of f16 values, bit-identical to converting them first: on AVX2 the
+/// conversion is fused into the de-interleave (integer ops, exact for every finite value;
+/// infinities and NaNs stay non-finite, so they read as 0); elsewhere values are converted in
+/// blocks of 768 on the stack (F16C where the processor has it), then de-interleaved.
+pub fn deinterleave_rgb_f16(src: &[half::f16], cols: [&mut [f32]; 3], mean: [f32; 3]) {
+    deinterleave("deinterleave_rgb_f16", src, cols, mean)
+}
+
+/// A stored value type the de-interleave reads: f32, or f16 converted on the way.
+trait Stored: Copy {
+    /// [`deinterleave_scalar`] of these values (f16: converted in blocks of 768 on the stack).
+    fn scalar(src: &[Self], cols: [&mut [f32]; 3], mean: [f32; 3]);
+
+    /// The 8 values of `src` (8 long) as f32 lanes.
+    #[cfg(target_arch = "x86_64")]
+    fn load8(simd: faer::traits::pulp::x86::V3, src: &[Self]) -> core::arch::x86_64::__m256;
+}
+
+impl Stored for f32 {
+    fn scalar(src: &[f32], cols: [&mut [f32]; 3], mean: [f32; 3]) {
+        deinterleave_scalar(src, cols, mean)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn load8(_: faer::traits::pulp::x86::V3, src: &[f32]) -> core::arch::x86_64::__m256 {
+        let part: [f32; 8] = src.try_into().expect("8 values");
+        faer::traits::pulp::cast(part)
+    }
+}
+
+impl Stored for half::f16 {
+    fn scalar(src: &[half::f16], [c0, c1, c2]: [&mut [f32]; 3], mean: [f32; 3]) {
+        const TEXELS: usize = 256;
+        let mut tmp = [0.0f32; 3 * TEXELS];
+        for (i, s) in src.chunks(3 * TEXELS).enumerate() {
+            let (a, b) = (i * TEXELS, i * TEXELS + s.len() / 3);
+            let t = &mut tmp[..s.len()];
+            btf_core::f16_to_f32(s, t);
+            deinterleave_scalar(t, [&mut c0[a..b], &mut c1[a..b], &mut c2[a..b]], mean);
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn load8(simd: faer::traits::pulp::x86::V3, src: &[half::f16]) -> core::arch::x86_64::__m256 {
+        f16x8_to_f32(simd, core::array::from_fn(|j| src[j].to_bits()))
+    }
+}
+
+/// The checked de-interleave of either stored type: AVX2 where the processor has it.
+fn deinterleave<T: Stored>(what: &str, src: &[T], cols: [&mut [f32]; 3], mean: [f32; 3]) {
     let rows = cols[0].len();
     assert!(
         src.len() == 3 * rows && cols[1].len() == rows && cols[2].len() == rows,
-        "deinterleave_rgb: {} values for columns of {}, {}, {}",
+        "{what}: {} values for columns of {rows}, {}, {}",
         src.len(),
-        rows,
         cols[1].len(),
         cols[2].len()
     );
@@ -31,39 +85,7 @@ pub fn deinterleave_rgb(src: &[f32], cols: [&mut [f32]; 3], mean: [f32; 3]) {
             || deinterleave_v3(simd, src, cols, mean),
         );
     }
-    deinterleave_scalar(src, cols, mean)
-}
-
-/// [`deinterleave_rgb`] of f16 values, bit-identical to converting them first: on AVX2 the
-/// conversion is fused into the de-interleave (integer ops, exact for every finite value;
-/// infinities and NaNs stay non-finite, so they read as 0); elsewhere values are converted in
-/// blocks of 768 on the stack (F16C where the processor has it), then de-interleaved.
-pub fn deinterleave_rgb_f16(src: &[half::f16], cols: [&mut [f32]; 3], mean: [f32; 3]) {
-    const TEXELS: usize = 256;
-    let rows = cols[0].len();
-    assert!(
-        src.len() == 3 * rows && cols[1].len() == rows && cols[2].len() == rows,
-        "deinterleave_rgb_f16: {} values for columns of {}, {}, {}",
-        src.len(),
-        rows,
-        cols[1].len(),
-        cols[2].len()
-    );
-    #[cfg(target_arch = "x86_64")]
-    if let Some(simd) = faer::traits::pulp::x86::V3::try_new() {
-        return simd.vectorize(
-            #[inline(always)]
-            || deinterleave_f16_v3(simd, src, cols, mean),
-        );
-    }
-    let [c0, c1, c2] = cols;
-    let mut tmp = [0.0f32; 3 * TEXELS];
-    for (i, s) in src.chunks(3 * TEXELS).enumerate() {
-        let (a, b) = (i * TEXELS, i * TEXELS + s.len() / 3);
-        let t = &mut tmp[..s.len()];
-        btf_core::f16_to_f32(s, t);
-        deinterleave_scalar(t, [&mut c0[a..b], &mut c1[a..b], &mut c2[a..b]], mean);
-    }
+    T::scalar(src, cols, mean)
 }
 
 /// The scalar reference of [`deinterleave_rgb`].
@@ -79,16 +101,16 @@ fn deinterleave_scalar(src: &[f32], [c0, c1, c2]: [&mut [f32]; 3], [m0, m1, m2]:
     }
 }
 
-/// The AVX2 body of [`deinterleave_rgb`].
+/// The AVX2 body of [`deinterleave_rgb`] and [`deinterleave_rgb_f16`]: whole groups of 8
+/// texels in registers, the rest through [`Stored::scalar`].
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-fn deinterleave_v3(
+fn deinterleave_v3<T: Stored>(
     simd: faer::traits::pulp::x86::V3,
-    src: &[f32],
+    src: &[T],
     cols: [&mut [f32]; 3],
     m: [f32; 3],
 ) {
-    use faer::traits::pulp::cast;
     let whole = cols[0].len() / 8 * 8;
     let [c0, c1, c2] = cols;
     deinterleave_v3_by(
@@ -97,48 +119,10 @@ fn deinterleave_v3(
         whole,
         m,
         #[inline(always)]
-        |g, i| {
-            let part: [f32; 8] = src[24 * g + 8 * i..24 * g + 8 * i + 8]
-                .try_into()
-                .expect("8 values");
-            cast(part)
-        },
+        |g, i| T::load8(simd, &src[24 * g + 8 * i..24 * g + 8 * i + 8]),
     );
-    deinterleave_scalar(
+    T::scalar(
         &src[3 * whole..],
-        [&mut c0[whole..], &mut c1[whole..], &mut c2[whole..]],
-        m,
-    );
-}
-
-/// The AVX2 body of [`deinterleave_rgb_f16`]: whole groups of 8 texels converted in registers,
-/// the rest through [`btf_core::f16_to_f32`].
-#[cfg(target_arch = "x86_64")]
-#[inline(always)]
-fn deinterleave_f16_v3(
-    simd: faer::traits::pulp::x86::V3,
-    src: &[half::f16],
-    cols: [&mut [f32]; 3],
-    m: [f32; 3],
-) {
-    let whole = cols[0].len() / 8 * 8;
-    let [c0, c1, c2] = cols;
-    deinterleave_v3_by(
-        simd,
-        [c0, c1, c2],
-        whole,
-        m,
-        #[inline(always)]
-        |g, i| {
-            let s = &src[24 * g + 8 * i..24 * g + 8 * i + 8];
-            f16x8_to_f32(simd, core::array::from_fn(|j| s[j].to_bits()))
-        },
-    );
-    let rest = &src[3 * whole..];
-    let mut tmp = [0.0f32; 21];
-    btf_core::f16_to_f32(rest, &mut tmp[..rest.len()]);
-    deinterleave_scalar(
-        &tmp[..rest.len()],
         [&mut c0[whole..], &mut c1[whole..], &mut c2[whole..]],
         m,
     );
