@@ -218,10 +218,11 @@ impl Data<'_> {
     /// [`Data::times`], and with `sums` the sum and sum of squares of every column of each
     /// view over its kept texels (of the chunks as multiplied: meant for zero means).
     ///
-    /// Parallel over chunks of [`CHUNK`] texels: a chunk's rows of the product are summed over
-    /// the views in view order (f32 products added in f64), so no texels × m product per view
-    /// is held and no threads wait on a batch. The per-view sums are summed over the chunks in
-    /// chunk order. Both orders are fixed: the result does not depend on the threads.
+    /// Parallel over spans of [`SPAN`] texels, multiplied [`CHUNK`] texels at a time: a chunk's
+    /// rows of the product are summed over the views in view order (f32 products added in
+    /// f64), so no texels × m product per view is held and no threads wait on a batch. The
+    /// per-view sums are summed over the chunks in chunk order. Both orders are fixed: the
+    /// result does not depend on the threads.
     fn times_and_sums(
         &self,
         r: MatRef<'_, f32>,
@@ -240,11 +241,11 @@ impl Data<'_> {
             _ => None,
         };
         // Per span: its rows of the product, and per chunk of it the per-view column sums.
-        let parts: Vec<(Vec<f64>, Vec<ChunkSums>)> = (0..n.div_ceil(SPAN))
+        let parts: Vec<(Mat<f64>, Vec<ChunkSums>)> = (0..n.div_ceil(SPAN))
             .into_par_iter()
             .map(|c| {
                 let (t0, rows) = (c * SPAN, SPAN.min(n - c * SPAN));
-                let mut acc = vec![0.0f64; rows * m];
+                let mut acc = Mat::<f64>::zeros(rows, m);
                 let mut part = Mat::<f32>::zeros(CHUNK, m);
                 let mut buf = vec![0.0f32; rows * d];
                 let blocks = rows.div_ceil(CHUNK);
@@ -264,12 +265,7 @@ impl Data<'_> {
                         if let (Some(rows_v), Some(h)) = (&imputed, self.holes) {
                             rows_v[v].overwrite(&h.undefined[v], t0 + b0, pb.as_mut());
                         }
-                        for j in 0..m {
-                            let col = &mut acc[j * rows + b0..j * rows + b0 + rb];
-                            for (a, &p) in col.iter_mut().zip(pb.as_ref().col(j).iter()) {
-                                *a += f64::from(p);
-                            }
-                        }
+                        add_f64(acc.as_mut().subrows_mut(b0, rb), pb.as_ref());
                     }
                 }
                 (acc, span_sums)
@@ -284,11 +280,9 @@ impl Data<'_> {
             })
             .collect();
         for (c, (acc, span_sums)) in parts.iter().enumerate() {
-            let (t0, rows) = (c * SPAN, SPAN.min(n - c * SPAN));
-            for j in 0..m {
-                y.col_as_slice_mut(j)[t0..t0 + rows]
-                    .copy_from_slice(&acc[j * rows..(j + 1) * rows]);
-            }
+            y.as_mut()
+                .subrows_mut(c * SPAN, acc.nrows())
+                .copy_from(acc.as_ref());
             for block_sums in span_sums {
                 for (s, part) in all_sums.iter_mut().zip(block_sums) {
                     for (j, &[sum, sq]) in part.iter().enumerate() {
@@ -326,7 +320,7 @@ impl Data<'_> {
                             Par::Seq,
                         );
                         // Chunk sums added in f64: the rounding does not grow with the texels.
-                        add_f64(&mut acc, &part);
+                        add_f64(acc.as_mut(), part.as_ref());
                     }
                 }
                 if let (Some(imp), Some(h)) = (&self.imputed, self.holes) {
@@ -413,9 +407,10 @@ fn transpose_chunk<T: Copy>(
     }
 }
 
-fn add_f64(acc: &mut Mat<f64>, part: &Mat<f32>) {
+/// `acc += part` in f64 (same shape).
+fn add_f64(mut acc: MatMut<'_, f64>, part: MatRef<'_, f32>) {
     for j in 0..acc.ncols() {
-        for (a, &p) in acc.col_as_slice_mut(j).iter_mut().zip(part.col_as_slice(j)) {
+        for (a, &p) in acc.as_mut().col_mut(j).iter_mut().zip(part.col(j).iter()) {
             *a += f64::from(p);
         }
     }

@@ -101,33 +101,6 @@ fn deinterleave_scalar(src: &[f32], [c0, c1, c2]: [&mut [f32]; 3], [m0, m1, m2]:
     }
 }
 
-/// The AVX2 body of [`deinterleave_rgb`] and [`deinterleave_rgb_f16`]: whole groups of 8
-/// texels in registers, the rest through [`Stored::scalar`].
-#[cfg(target_arch = "x86_64")]
-#[inline(always)]
-fn deinterleave_v3<T: Stored>(
-    simd: faer::traits::pulp::x86::V3,
-    src: &[T],
-    cols: [&mut [f32]; 3],
-    m: [f32; 3],
-) {
-    let whole = cols[0].len() / 8 * 8;
-    let [c0, c1, c2] = cols;
-    deinterleave_v3_by(
-        simd,
-        [c0, c1, c2],
-        whole,
-        m,
-        #[inline(always)]
-        |g, i| T::load8(simd, &src[24 * g + 8 * i..24 * g + 8 * i + 8]),
-    );
-    T::scalar(
-        &src[3 * whole..],
-        [&mut c0[whole..], &mut c1[whole..], &mut c2[whole..]],
-        m,
-    );
-}
-
 /// 8 f16 values (their bits) as f32, exactly for every finite value; infinities and NaNs give
 /// non-finite values (exponent 255). Integer ops only: the exponent rebiased by 112, zeros and
 /// subnormals renormalized by one exact subtraction, the sign put back.
@@ -159,16 +132,15 @@ fn f16x8_to_f32(simd: faer::traits::pulp::x86::V3, bits: [u16; 8]) -> core::arch
     avx._mm256_or_ps(magnitude, cast(sign))
 }
 
-/// The de-interleave of the first `whole` texels (a multiple of 8), group `g`'s i-th 8 values
-/// (`3 g · 8 + 8 i ..`) given by `load(g, i)`.
+/// The AVX2 body of [`deinterleave_rgb`] and [`deinterleave_rgb_f16`]: whole groups of 8
+/// texels in registers ([`Stored::load8`]), the rest through [`Stored::scalar`].
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-fn deinterleave_v3_by(
+fn deinterleave_v3<T: Stored>(
     simd: faer::traits::pulp::x86::V3,
+    src: &[T],
     [c0, c1, c2]: [&mut [f32]; 3],
-    whole: usize,
     m: [f32; 3],
-    load: impl Fn(usize, usize) -> core::arch::x86_64::__m256,
 ) {
     use core::arch::x86_64::{__m256, __m256i, _CMP_EQ_OQ};
     use faer::traits::pulp::cast;
@@ -183,6 +155,7 @@ fn deinterleave_v3_by(
     ];
     let mean: [__m256; 3] = m.map(|x| cast([x; 8]));
     let zero: __m256 = cast([0.0f32; 8]);
+    let whole = c0.len() / 8 * 8;
     let store = |out: &mut [f32], y: __m256, k: usize| {
         let y = avx2._mm256_permutevar8x32_ps(y, idx[k]);
         // y − y is 0 exactly when y is finite (inf − inf and NaN give NaN).
@@ -199,7 +172,12 @@ fn deinterleave_v3_by(
         )
         .enumerate()
     {
-        let (x0, x1, x2) = (load(g, 0), load(g, 1), load(g, 2));
+        let s = &src[24 * g..24 * g + 24];
+        let (x0, x1, x2) = (
+            T::load8(simd, &s[..8]),
+            T::load8(simd, &s[8..16]),
+            T::load8(simd, &s[16..]),
+        );
         let r = avx._mm256_blend_ps::<0b0010_0100>(avx._mm256_blend_ps::<0b1001_0010>(x0, x1), x2);
         let g = avx._mm256_blend_ps::<0b0100_1001>(avx._mm256_blend_ps::<0b0010_0100>(x0, x1), x2);
         let bl = avx._mm256_blend_ps::<0b1001_0010>(avx._mm256_blend_ps::<0b0100_1001>(x0, x1), x2);
@@ -207,6 +185,11 @@ fn deinterleave_v3_by(
         store(b, g, 1);
         store(c, bl, 2);
     }
+    T::scalar(
+        &src[3 * whole..],
+        [&mut c0[whole..], &mut c1[whole..], &mut c2[whole..]],
+        m,
+    );
 }
 
 #[cfg(test)]
