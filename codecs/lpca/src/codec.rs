@@ -161,7 +161,7 @@ impl Codec for Lpca {
 fn write_model(out: &mut ByteWriter, m: &LocalModel, s: BtfShape, p: Precision) {
     let d = 3 * s.lights;
     let nc = m.clusters.len();
-    let k = m.clusters.first().map_or(0, |c| c.basis.nrows());
+    let k = m.clusters.first().map_or(0, |c| c.linear.components());
     out.u8(FORMAT);
     out.u8(p.tag());
     out.u32(nc as u32);
@@ -174,7 +174,7 @@ fn write_model(out: &mut ByteWriter, m: &LocalModel, s: BtfShape, p: Precision) 
         }
     }
     for c in &m.clusters {
-        write_view_blocks(out, (&c.mean, &c.basis, &c.weights), (s.views, d, k), p);
+        write_view_blocks(out, &c.linear, (s.views, d), p);
     }
 }
 

@@ -24,6 +24,7 @@ use crate::params::MaskMode;
 use btf_codec::EncodeInput;
 use btf_core::Storage;
 use btf_core::rng::{GOLDEN_GAMMA, SplitMix64, mix64};
+use codec_pca_view::LinearModel;
 use faer::{Mat, MatRef, Par};
 use rayon::prelude::*;
 
@@ -60,12 +61,9 @@ pub struct FitSettings {
 pub struct ClusterModel {
     /// Member texels (`row · cols + col`), increasing.
     pub members: Vec<u32>,
-    /// Mean ABRDF (`views · lights · 3`, view-major, column `(v · lights + l) · 3 + ch`).
-    pub mean: Vec<f32>,
-    /// Components as rows (`k × views · lights · 3`).
-    pub basis: Mat<f32>,
-    /// Weights (`members × k`).
-    pub weights: Mat<f32>,
+    /// The cluster's mean ABRDF (`views · lights · 3`), components as rows and weights
+    /// (`members × k`).
+    pub linear: LinearModel,
 }
 
 /// The fitted local PCA.
@@ -521,11 +519,14 @@ pub fn fit(input: &EncodeInput<'_>, st: FitSettings) -> Result<LocalModel, Linal
                     }
                 }
             }
-            Ok(ClusterModel {
-                members: m.clone(),
+            let linear = LinearModel {
                 mean: cmean[c].iter().map(|&a| a as f32).collect(),
                 basis,
                 weights: to_f32(w.as_ref()),
+            };
+            Ok(ClusterModel {
+                members: m.clone(),
+                linear,
             })
         })
         .collect::<Result<_, _>>()?;

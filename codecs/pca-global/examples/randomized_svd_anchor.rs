@@ -48,7 +48,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         model = Some(fit(&enc, settings)?);
         runs.push(t.elapsed().as_secs_f64());
     }
-    let model = model.expect("three runs");
+    let model = model.expect("three runs").linear;
     let best = runs.iter().cloned().fold(f64::INFINITY, f64::min);
     println!(
         "ours: k {k}, p {}, q {}: best of 3 {best:.3} s (runs {runs:.3?})",

@@ -1,6 +1,6 @@
 //! The `pca-global` codec.
 
-use crate::fit::{GlobalModel, fit};
+use crate::fit::fit;
 use crate::params::{
     MAX_COMPONENTS, MAX_EM_ITERATIONS, MAX_EM_TOLERANCE, MAX_OVERSAMPLING, MAX_POWER_ITERATIONS,
     PcaGlobalParams,
@@ -8,9 +8,8 @@ use crate::params::{
 use btf_codec::stream::{ByteReader, ByteWriter};
 use btf_codec::{Codec, CodecError, Decoded, EncodeInput, Result};
 use btf_core::BtfShape;
-use codec_pca_view::Precision;
-use codec_pca_view::linalg::reconstruct_view;
 use codec_pca_view::store::{check_payload_length, read_header, read_vector, write_view_blocks};
+use codec_pca_view::{LinearModel, Precision};
 use faer::Mat;
 
 /// Payload format version written and accepted.
@@ -71,7 +70,7 @@ impl Codec for PcaGlobal {
         }
         let model = fit(input, self.0.fit_settings(k, input.seed))
             .map_err(|e| e.into_codec_error(Self::NAME))?;
-        write_model(out, &model, s, self.0.precision);
+        write_model(out, &model.linear, s, self.0.precision);
         Ok(())
     }
 
@@ -111,51 +110,37 @@ impl Codec for PcaGlobal {
             weights.col_as_slice_mut(q).copy_from_slice(&col);
         }
         r.finish("pca-global payload")?;
-        Ok(Box::new(PcaGlobalDecoded {
-            shape,
+        let model = LinearModel {
             mean,
             basis,
             weights,
-        }))
+        };
+        Ok(Box::new(PcaGlobalDecoded(shape, model)))
     }
 }
 
 /// Writes a model: `u8` format, `u8` precision, `u32` k, the mean per view, the basis per
 /// (component, view), the weights per component.
-fn write_model(out: &mut ByteWriter, m: &GlobalModel, s: BtfShape, p: Precision) {
-    let d = 3 * s.lights;
-    let k = m.basis.nrows();
+fn write_model(out: &mut ByteWriter, m: &LinearModel, s: BtfShape, p: Precision) {
     out.u8(FORMAT);
     out.u8(p.tag());
-    out.u32(k as u32);
-    write_view_blocks(out, (&m.mean, &m.basis, &m.weights), (s.views, d, k), p);
+    out.u32(m.components() as u32);
+    write_view_blocks(out, m, (s.views, 3 * s.lights), p);
 }
 
-/// A parsed `pca-global` stream.
-struct PcaGlobalDecoded {
-    shape: BtfShape,
-    mean: Vec<f32>,
-    basis: Mat<f32>,
-    weights: Mat<f32>,
-}
+/// A parsed `pca-global` stream: its shape and model.
+struct PcaGlobalDecoded(BtfShape, LinearModel);
 
 impl Decoded for PcaGlobalDecoded {
     fn shape(&self) -> BtfShape {
-        self.shape
+        self.0
     }
 
     fn decode_view(&self, v: usize, out: &mut [f32]) -> Result<()> {
-        let s = self.shape;
-        btf_codec::check_view_buffer(s, v, out)?;
+        let PcaGlobalDecoded(s, model) = self;
+        btf_codec::check_view_buffer(*s, v, out)?;
         let d = 3 * s.lights;
-        let mut scratch = Vec::new();
-        reconstruct_view(
-            &self.mean[v * d..(v + 1) * d],
-            self.weights.as_ref(),
-            self.basis.as_ref().subcols(v * d, d),
-            out,
-            &mut scratch,
-        );
+        model.reconstruct_columns(v * d, d, out, &mut Vec::new());
         Ok(())
     }
 }

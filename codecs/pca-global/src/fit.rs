@@ -38,8 +38,8 @@ use btf_codec::EncodeInput;
 use btf_codec::layout::{deinterleave_rgb, deinterleave_rgb_f16};
 use btf_core::Storage;
 use btf_core::rng::SplitMix64;
-use codec_pca_view::MaskMode;
 use codec_pca_view::linalg::{LinalgError, fix_signs, orthonormalize, thin_svd_u, to_f32};
+use codec_pca_view::{LinearModel, MaskMode};
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatMut, MatRef, Par};
 use rayon::prelude::*;
@@ -61,12 +61,9 @@ pub const SPAN: usize = 4 * CHUNK;
 /// A fitted global PCA.
 #[derive(Debug, Clone)]
 pub struct GlobalModel {
-    /// Mean ABRDF (`views · lights · 3`).
-    pub mean: Vec<f32>,
-    /// Components as rows (`k × views · lights · 3`), orthonormal.
-    pub basis: Mat<f32>,
-    /// Weights (`texels × k`).
-    pub weights: Mat<f32>,
+    /// Mean ABRDF (`views · lights · 3`), orthonormal components as rows (`k × views · lights ·
+    /// 3`) and weights (`texels × k`).
+    pub linear: LinearModel,
     /// Leading singular values of the centered matrix (estimates), decreasing.
     pub singular_values: Vec<f64>,
 }
@@ -731,9 +728,11 @@ pub fn fit_profiled(
         timed(&mut prof, 2, t);
         if last || converged {
             let model = GlobalModel {
-                mean: means.iter().flatten().map(|&m| m as f32).collect(),
-                basis,
-                weights,
+                linear: LinearModel {
+                    mean: means.iter().flatten().map(|&m| m as f32).collect(),
+                    basis,
+                    weights,
+                },
                 singular_values: sv,
             };
             return Ok((model, prof));

@@ -1,8 +1,7 @@
 //! The `pca-view` codec: one PCA per view of the `texels × (lights · 3)` matrix.
 
-use crate::linalg::{
-    LinalgError, centered_view_rows, gram, project, reconstruct_view, to_f32, top_eigen, view_mean,
-};
+use crate::linalg::{LinalgError, centered_view_rows, gram, project, to_f32, top_eigen, view_mean};
+use crate::model::LinearModel;
 use crate::params::{MaskMode, PcaViewParams, Precision};
 use crate::store::{check_payload_length, read_header, read_vector, write_vector};
 use btf_codec::stream::{ByteReader, ByteWriter, MAX_DIM};
@@ -18,15 +17,12 @@ pub const FORMAT: u8 = 1;
 #[derive(Debug, Clone)]
 pub struct PcaView(PcaViewParams);
 
-/// The PCA of one view: mean (`d`), basis (`k × d`) and weights (`texels × k`), f32.
+/// The PCA of one view: mean (`d = lights · 3`), orthonormal basis (`k × d`) and weights
+/// (`texels × k`), f32.
 #[derive(Debug, Clone)]
 pub struct ViewModel {
-    /// Mean row (`lights · 3`).
-    pub mean: Vec<f32>,
-    /// Principal components as rows (`k × lights · 3`), orthonormal.
-    pub basis: Mat<f32>,
-    /// Weights (`texels × k`).
-    pub weights: Mat<f32>,
+    /// Mean, components and weights.
+    pub linear: LinearModel,
     /// Eigenvalues of the centered Gram, decreasing (encode side only; empty when decoded).
     pub eigenvalues: Vec<f64>,
 }
@@ -52,10 +48,13 @@ pub fn fit_view(
     let (eigenvalues, basis) = top_eigen(&gram(&x, d, par), k)?;
     let basis = to_f32(basis.as_ref());
     let weights = project(&x, d, basis.as_ref(), par);
+    let mean = mean.iter().map(|&m| m as f32).collect();
     Ok(ViewModel {
-        mean: mean.iter().map(|&m| m as f32).collect(),
-        basis,
-        weights,
+        linear: LinearModel {
+            mean,
+            basis,
+            weights,
+        },
         eigenvalues,
     })
 }
@@ -107,7 +106,7 @@ impl Codec for PcaView {
             .collect::<std::result::Result<_, _>>()
             .map_err(|e| e.into_codec_error(Self::NAME))?;
         for m in &models {
-            write_model(out, m, p);
+            write_model(out, &m.linear, p);
         }
         Ok(())
     }
@@ -134,7 +133,7 @@ impl Codec for PcaView {
 }
 
 /// Writes one view model: mean, basis rows, weight columns.
-fn write_model(out: &mut ByteWriter, m: &ViewModel, p: Precision) {
+fn write_model(out: &mut ByteWriter, m: &LinearModel, p: Precision) {
     write_vector(out, &m.mean, p);
     let (k, d) = (m.basis.nrows(), m.basis.ncols());
     let mut row = vec![0.0f32; d];
@@ -155,7 +154,7 @@ fn read_model(
     d: usize,
     k: usize,
     p: Precision,
-) -> Result<ViewModel> {
+) -> Result<LinearModel> {
     let mean = read_vector(r, d, p, "pca-view mean")?;
     let mut basis = Mat::<f32>::zeros(k, d);
     for q in 0..k {
@@ -169,18 +168,17 @@ fn read_model(
         let col = read_vector(r, n, p, "pca-view weights")?;
         weights.col_as_slice_mut(q).copy_from_slice(&col);
     }
-    Ok(ViewModel {
+    Ok(LinearModel {
         mean,
         basis,
         weights,
-        eigenvalues: Vec::new(),
     })
 }
 
 /// A parsed `pca-view` stream.
 struct PcaViewDecoded {
     shape: BtfShape,
-    views: Vec<ViewModel>,
+    views: Vec<LinearModel>,
 }
 
 impl Decoded for PcaViewDecoded {
@@ -192,14 +190,7 @@ impl Decoded for PcaViewDecoded {
         // One model per view of the shape (checked by the parser).
         btf_codec::check_view_buffer(self.shape, v, out)?;
         let m = &self.views[v];
-        let mut scratch = Vec::new();
-        reconstruct_view(
-            &m.mean,
-            m.weights.as_ref(),
-            m.basis.as_ref(),
-            out,
-            &mut scratch,
-        );
+        m.reconstruct_columns(0, m.mean.len(), out, &mut Vec::new());
         Ok(())
     }
 }

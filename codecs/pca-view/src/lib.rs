@@ -52,8 +52,10 @@
 
 pub mod codec;
 pub mod linalg;
+pub mod model;
 pub mod params;
 pub mod store;
 
 pub use codec::{FORMAT, PcaView, ViewModel, fit_view};
+pub use model::LinearModel;
 pub use params::{MaskMode, PcaViewParams, Precision};

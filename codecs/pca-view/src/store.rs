@@ -1,10 +1,10 @@
 //! Stored vectors: f32 as they are, or f16 scaled by one f32 per vector (its largest magnitude),
 //! so that any finite f32 range survives and the f16 values lie in [−1, 1].
 
+use crate::model::LinearModel;
 use crate::params::Precision;
 use btf_codec::stream::{ByteReader, ByteWriter};
 use btf_codec::{CodecError, Result};
-use faer::Mat;
 
 /// Writes `xs` in `precision`.
 pub fn write_vector(w: &mut ByteWriter, xs: &[f32], precision: Precision) {
@@ -29,10 +29,16 @@ pub fn write_vector(w: &mut ByteWriter, xs: &[f32], precision: Precision) {
 /// columns.
 pub fn write_view_blocks(
     w: &mut ByteWriter,
-    (mean, basis, weights): (&[f32], &Mat<f32>, &Mat<f32>),
-    (views, d, k): (usize, usize, usize),
+    model: &LinearModel,
+    (views, d): (usize, usize),
     precision: Precision,
 ) {
+    let LinearModel {
+        mean,
+        basis,
+        weights,
+    } = model;
+    let k = model.components();
     for v in 0..views {
         write_vector(w, &mean[v * d..(v + 1) * d], precision);
     }

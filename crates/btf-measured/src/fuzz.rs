@@ -5,7 +5,7 @@
 use crate::images::{
     ImageKind, ImageSet, decode_srgb_image, parse_ubo2003_name, parse_utia_folder, parse_utia_name,
 };
-use crate::plan::{MeasuredBtf, Region};
+use crate::plan::{MeasuredBtf, Region, ViewRead};
 use crate::ubo2014::Model;
 use std::path::Path;
 
@@ -38,7 +38,13 @@ pub fn ubo2003_zip(data: &[u8]) -> bool {
     let n = 3 * lights.len() * info.width * info.height;
     if n <= MAX_VIEW_VALUES {
         let mut out = vec![0.0f32; n];
-        let _ = set.read_view(0, &lights, &Region::full(info.width, info.height), &mut out);
+        let region = Region::full(info.width, info.height);
+        let at = ViewRead {
+            view: 0,
+            lights: &lights,
+            region: &region,
+        };
+        let _ = set.read_view(at, &mut out);
     }
     true
 }

@@ -9,7 +9,7 @@
 //! every later one must have that size.
 
 use crate::error::{MeasuredError, Result};
-use crate::plan::{Format, Info, MeasuredBtf, Region, check_read};
+use crate::plan::{Format, Info, MeasuredBtf, ViewRead, check_read};
 use btf_core::{Direction, Image, srgb_decode};
 use std::collections::BTreeMap;
 use std::io::{Read, Seek};
@@ -453,14 +453,13 @@ impl MeasuredBtf for ImageSet {
         &self.info
     }
 
-    fn read_view(
-        &mut self,
-        view: usize,
-        lights: &[usize],
-        region: &Region,
-        out: &mut [f32],
-    ) -> Result<()> {
-        check_read(&self.info, view, lights, region, out)?;
+    fn read_view(&mut self, at: ViewRead<'_>, out: &mut [f32]) -> Result<()> {
+        check_read(&self.info, at, out)?;
+        let ViewRead {
+            view,
+            lights,
+            region,
+        } = at;
         let (rows, cols) = (region.rows(), region.cols());
         let h = self.info.height;
         let nl = self.info.lights.len();

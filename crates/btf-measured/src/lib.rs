@@ -17,9 +17,10 @@
 //!
 //! # Writing
 //!
-//! [`write::write_dfmf`] (colour model 0 or 11, K components per channel, f16 factors),
-//! [`write::write_fmf`] and [`write::write_utia_exr`]; all atomic (temporary name, then
-//! rename). [`write::encode_dfmf`] returns the file's bytes (the `dfmf` codec's payload).
+//! [`write_as`] writes [`OutputFormat::Dfmf`] (colour model 0 or 11, K components per channel,
+//! f16 factors), [`OutputFormat::Fmf`] and [`OutputFormat::UtiaExr`] ([`write::write_utia_exr`]),
+//! all atomic (temporary name, then rename). [`write::encode_dfmf`] returns the file's bytes
+//! (the `dfmf` codec's payload).
 //! A converter parses [`OutputFormat`] (`dfmf | fmf | utia-exr`), checks
 //! [`FactorOptions::new`]`(components, colour model 0 | 11)`, adds
 //! [`OutputFormat::memory_bytes`] to the plan's bytes, and calls [`write_as`].
@@ -38,7 +39,7 @@
 //! let lights = [0.0, 20.0, 40.0].map(|t| Direction::from_degrees(t, 45.0));
 //! let path = std::env::temp_dir().join(format!("btf-measured-doc-{}.btf", std::process::id()));
 //! let opts = FactorOptions { components: 6, color_model: ColorModel::Rgb, ..Default::default() };
-//! btf_measured::write_dfmf(&path, &btf, &views, &lights, &opts).unwrap();
+//! btf_measured::write_as(btf_measured::OutputFormat::Dfmf, &path, &btf, &views, &lights, &opts).unwrap();
 //!
 //! let mut src = btf_measured::open(&path).unwrap();
 //! assert_eq!(src.info().format, btf_measured::Format::Ubo2014Dfmf);
@@ -103,12 +104,12 @@ pub use error::{MeasuredError, Result};
 pub use images::ImageSet;
 pub use plan::{
     DEFAULT_MEMORY_LIMIT, Format, Info, LoadOptions, Loaded, MeasuredBtf, Plan, Region, Selection,
-    estimate_bytes, for_each_view, load, plan,
+    ViewRead, estimate_bytes, for_each_view, load, plan,
 };
 pub use ubo2014::{ColorModel, Model, Ubo2014};
 pub use write::{
     FactorOptions, OUTPUT_FORMATS, OutputFormat, encode_dfmf, encode_fmf, encode_fmf_with_heights,
-    factor_memory_bytes, write_as, write_dfmf, write_fmf, write_utia_exr,
+    factor_memory_bytes, write_as, write_utia_exr,
 };
 
 use std::path::Path;

@@ -60,16 +60,28 @@ pub trait MeasuredBtf: Send {
     /// What the source holds.
     fn info(&self) -> &Info;
 
-    /// Writes the values of file view `view` under the file lights `lights` (in that order)
-    /// inside `region` into `out`: `lights.len() × region.rows() × region.cols() × 3` f32 in
-    /// the DESIGN §3 order (light, row, column, RGB), linear RGB.
-    fn read_view(
-        &mut self,
-        view: usize,
-        lights: &[usize],
-        region: &Region,
-        out: &mut [f32],
-    ) -> Result<()>;
+    /// Writes the values `at` asks for into `out`: [`ViewRead::values`] f32 in the DESIGN §3
+    /// order (light, row, column, RGB), linear RGB.
+    fn read_view(&mut self, at: ViewRead<'_>, out: &mut [f32]) -> Result<()>;
+}
+
+/// What one [`MeasuredBtf::read_view`] reads: file view `view` under the file lights `lights`
+/// (in that order) inside `region`.
+#[derive(Debug, Clone, Copy)]
+pub struct ViewRead<'a> {
+    /// File view index.
+    pub view: usize,
+    /// File light indices, in output order.
+    pub lights: &'a [usize],
+    /// The crop (and step) read.
+    pub region: &'a Region,
+}
+
+impl ViewRead<'_> {
+    /// Values written: `lights × rows × cols × 3`.
+    pub fn values(&self) -> usize {
+        3 * self.lights.len() * self.region.rows() * self.region.cols()
+    }
 }
 
 /// A crop `[x, y, width, height]` in the project's image frame (column x, row y; row 0 at
@@ -229,6 +241,15 @@ pub struct Plan {
 }
 
 impl Plan {
+    /// The read of file view `view` under the plan's lights and region.
+    pub fn read(&self, view: usize) -> ViewRead<'_> {
+        ViewRead {
+            view,
+            lights: &self.lights,
+            region: &self.region,
+        }
+    }
+
     /// The shape of the loaded BTF.
     pub fn shape(&self) -> Result<BtfShape> {
         BtfShape::new(
@@ -329,8 +350,8 @@ pub fn for_each_view(
     mut f: impl FnMut(usize, &[f32]) -> Result<()>,
 ) -> Result<()> {
     let mut buf = vec![0.0f32; (plan.view_bytes() / 4) as usize];
-    for (i, &v) in plan.views.iter().enumerate() {
-        src.read_view(v, &plan.lights, &plan.region, &mut buf)?;
+    for (i, &view) in plan.views.iter().enumerate() {
+        src.read_view(plan.read(view), &mut buf)?;
         f(i, &buf)?;
     }
     Ok(())
@@ -341,11 +362,9 @@ pub fn load(src: &mut dyn MeasuredBtf, plan: &Plan) -> Result<Loaded> {
     let shape = plan.shape()?;
     let per_view = 3 * shape.lights * shape.slice_texels();
     let mut values = vec![0.0f32; shape.values()];
-    for (i, &v) in plan.views.iter().enumerate() {
+    for (i, &view) in plan.views.iter().enumerate() {
         src.read_view(
-            v,
-            &plan.lights,
-            &plan.region,
+            plan.read(view),
             &mut values[i * per_view..(i + 1) * per_view],
         )?;
     }
@@ -363,13 +382,12 @@ pub fn load(src: &mut dyn MeasuredBtf, plan: &Plan) -> Result<Loaded> {
 }
 
 /// Checks `out.len()` for [`MeasuredBtf::read_view`] and the indices.
-pub(crate) fn check_read(
-    info: &Info,
-    view: usize,
-    lights: &[usize],
-    region: &Region,
-    out: &[f32],
-) -> Result<()> {
+pub(crate) fn check_read(info: &Info, at: ViewRead<'_>, out: &[f32]) -> Result<()> {
+    let ViewRead {
+        view,
+        lights,
+        region,
+    } = at;
     if view >= info.views.len() {
         return Err(MeasuredError::invalid(
             "view index",
@@ -385,7 +403,7 @@ pub(crate) fn check_read(
         ));
     }
     region.validate(info.width, info.height)?;
-    let n = 3 * lights.len() * region.rows() * region.cols();
+    let n = at.values();
     if out.len() != n {
         return Err(MeasuredError::invalid(
             "view buffer length",

@@ -25,7 +25,7 @@
 
 use crate::cursor::Cursor;
 use crate::error::{MeasuredError, Result};
-use crate::plan::{Format, Info, MeasuredBtf, Region, check_read};
+use crate::plan::{Format, Info, MeasuredBtf, Region, ViewRead, check_read};
 use btf_core::Direction;
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatRef, Par};
@@ -811,15 +811,10 @@ impl MeasuredBtf for Ubo2014 {
         &self.info
     }
 
-    fn read_view(
-        &mut self,
-        view: usize,
-        lights: &[usize],
-        region: &Region,
-        out: &mut [f32],
-    ) -> Result<()> {
-        check_read(&self.info, view, lights, region, out)?;
-        self.model()?.decode_view(view, lights, region, out);
+    fn read_view(&mut self, at: ViewRead<'_>, out: &mut [f32]) -> Result<()> {
+        check_read(&self.info, at, out)?;
+        self.model()?
+            .decode_view(at.view, at.lights, at.region, out);
         Ok(())
     }
 }

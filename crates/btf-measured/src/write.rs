@@ -386,28 +386,6 @@ pub fn write_file_atomic(path: impl AsRef<Path>, bytes: &[u8]) -> Result<()> {
     res
 }
 
-/// [`encode_dfmf`] written atomically to `path`.
-pub fn write_dfmf(
-    path: impl AsRef<Path>,
-    values: &Btf,
-    views: &[Direction],
-    lights: &[Direction],
-    opts: &FactorOptions,
-) -> Result<()> {
-    write_file_atomic(path, &encode_dfmf(values, views, lights, opts)?)
-}
-
-/// [`encode_fmf`] written atomically to `path`.
-pub fn write_fmf(
-    path: impl AsRef<Path>,
-    values: &Btf,
-    views: &[Direction],
-    lights: &[Direction],
-    opts: &FactorOptions,
-) -> Result<()> {
-    write_file_atomic(path, &encode_fmf(values, views, lights, opts)?)
-}
-
 /// Rounds a direction to the integer degrees of a UTIA / UBO2003 name.
 fn degrees(d: Direction) -> (u32, u32) {
     let (t, p) = d.to_degrees();
@@ -507,9 +485,9 @@ impl FactorOptions {
 /// The formats a converter writes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum OutputFormat {
-    /// UBO2014 DFMF `.btf` ([`write_dfmf`]).
+    /// UBO2014 DFMF `.btf` ([`encode_dfmf`]).
     Dfmf,
-    /// UBO2014 FMF `.btf` ([`write_fmf`]).
+    /// UBO2014 FMF `.btf` ([`encode_fmf`]).
     Fmf,
     /// UTIA folder of EXR images ([`write_utia_exr`]).
     UtiaExr,
@@ -545,7 +523,8 @@ impl OutputFormat {
     }
 }
 
-/// Writes `values` as `format` at `path` (atomically; `opts` is unused for UTIA).
+/// Writes `values` as `format` at `path`, atomically (temporary name, then rename; `opts` is
+/// unused for UTIA): the one writer of every output format.
 pub fn write_as(
     format: OutputFormat,
     path: impl AsRef<Path>,
@@ -555,8 +534,8 @@ pub fn write_as(
     opts: &FactorOptions,
 ) -> Result<()> {
     match format {
-        OutputFormat::Dfmf => write_dfmf(path, values, views, lights, opts),
-        OutputFormat::Fmf => write_fmf(path, values, views, lights, opts),
+        OutputFormat::Dfmf => write_file_atomic(path, &encode_dfmf(values, views, lights, opts)?),
+        OutputFormat::Fmf => write_file_atomic(path, &encode_fmf(values, views, lights, opts)?),
         OutputFormat::UtiaExr => write_utia_exr(path, values, views, lights),
     }
 }

@@ -7,7 +7,7 @@ mod common;
 
 use btf_core::{Sampling, srgb_encode};
 use btf_measured::{
-    Format, ImageSet, LoadOptions, MeasuredBtf, Region, Selection, load, load_path, plan,
+    Format, ImageSet, LoadOptions, MeasuredBtf, Region, Selection, ViewRead, load, load_path, plan,
 };
 use common::{assert_mentions, temp_dir};
 use std::io::Write;
@@ -161,7 +161,14 @@ fn a_corrupt_zip_and_a_bad_jpeg_are_errors_naming_the_entry() {
     let mut set = ImageSet::open_ubo2003_zip(&path).unwrap();
     let mut out = vec![0.0; 3 * 3 * 64];
     let msg = set
-        .read_view(1, &[0, 1, 2], &Region::full(8, 8), &mut out)
+        .read_view(
+            ViewRead {
+                view: 1,
+                lights: &[0, 1, 2],
+                region: &Region::full(8, 8),
+            },
+            &mut out,
+        )
         .err()
         .unwrap()
         .to_string();

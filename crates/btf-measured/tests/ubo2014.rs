@@ -7,8 +7,8 @@ mod common;
 use btf_core::{Btf, BtfShape, Direction};
 use btf_measured::ubo2014::Body;
 use btf_measured::{
-    ColorModel, FactorOptions, LoadOptions, MeasuredBtf, MeasuredError, Model, Region, Ubo2014,
-    encode_dfmf, encode_fmf, load_path, write_dfmf,
+    ColorModel, FactorOptions, LoadOptions, MeasuredBtf, MeasuredError, Model, OutputFormat,
+    Region, Ubo2014, ViewRead, encode_dfmf, encode_fmf, load_path, write_as,
 };
 use common::{HandDfmf, assert_mentions, temp_dir};
 use std::path::Path;
@@ -54,7 +54,12 @@ fn hand_written_dfmf_reads_as_the_dense_tensor_it_encodes() {
         step: 2,
     };
     let mut out = vec![0.0; 3 * 2 * region.rows() * region.cols()];
-    src.read_view(1, &[2, 0], &region, &mut out).unwrap();
+    let at = ViewRead {
+        view: 1,
+        lights: &[2, 0],
+        region: &region,
+    };
+    src.read_view(at, &mut out).unwrap();
     let full = &loaded.btf;
     assert_eq!(&out[0..3], &full.get(1, 2, 1, 1));
     assert_eq!(&out[3..6], &full.get(1, 2, 1, 3));
@@ -134,7 +139,7 @@ fn dfmf_writer_and_reader_agree_bit_for_bit() {
         };
         let bytes = encode_dfmf(&btf, &vd, &ld, &opts).unwrap();
         let path = dir.join(format!("w{}.btf", model.code()));
-        write_dfmf(&path, &btf, &vd, &ld, &opts).unwrap();
+        write_as(OutputFormat::Dfmf, &path, &btf, &vd, &ld, &opts).unwrap();
         assert_eq!(
             std::fs::read(&path).unwrap(),
             bytes,
@@ -313,7 +318,6 @@ fn too_large_plans_are_refused_before_reading() {
 
 #[test]
 fn converter_options_and_formats_are_checked() {
-    use btf_measured::OutputFormat;
     assert!(FactorOptions::new(8, 11).is_ok());
     let e = FactorOptions::new(8, 3).err().unwrap().to_string();
     assert!(

@@ -23,32 +23,34 @@ impl Mesh {
     /// The unit square [0, 1]² at z = 0 as two counter-clockwise triangles with +z normals and
     /// no texture coordinates: the smallest open tile, a fixture for tests and examples.
     pub fn unit_square() -> Mesh {
-        Mesh {
-            positions: vec![
-                [0.0, 0.0, 0.0],
-                [1.0, 0.0, 0.0],
-                [1.0, 1.0, 0.0],
-                [0.0, 1.0, 0.0],
-            ],
-            normals: vec![[0.0, 0.0, 1.0]; 4],
-            uvs: None,
-            triangles: vec![[0, 1, 2], [0, 2, 3]],
-        }
+        let corners = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
+        Mesh::fixture(
+            corners.map(|[x, y]| [x, y, 0.0]).to_vec(),
+            vec![[0, 1, 2], [0, 2, 3]],
+        )
     }
 
     /// A closed tetrahedron (outward faces, no boundary): a fixture for the errors of
     /// parameterizations that need an open disc.
     pub fn tetrahedron() -> Mesh {
+        let positions = vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+        ];
+        Mesh::fixture(positions, vec![[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]])
+    }
+
+    /// A fixture mesh: `positions` and `triangles` with +z vertex normals and no texture
+    /// coordinates.
+    fn fixture(positions: Vec<[f64; 3]>, triangles: Vec<[u32; 3]>) -> Mesh {
+        let normals = vec![[0.0, 0.0, 1.0]; positions.len()];
         Mesh {
-            positions: vec![
-                [0.0, 0.0, 0.0],
-                [1.0, 0.0, 0.0],
-                [0.0, 1.0, 0.0],
-                [0.0, 0.0, 1.0],
-            ],
-            normals: vec![[0.0, 0.0, 1.0]; 4],
+            positions,
+            normals,
             uvs: None,
-            triangles: vec![[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]],
+            triangles,
         }
     }
 

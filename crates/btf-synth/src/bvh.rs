@@ -223,17 +223,9 @@ impl TileBvh {
         self.geometric_normals.len()
     }
 
-    /// Closest hit of the ray `origin + t dir`, `t` in (tmin, tmax), in the tile's local frame,
-    /// skipping mesh triangle `ignore` if given.
-    pub fn closest(
-        &self,
-        origin: Vec3A,
-        dir: Vec3A,
-        tmin: f32,
-        tmax: f32,
-        ignore: Option<u32>,
-    ) -> Option<LocalHit> {
-        let ray = Ray::new(origin, dir, tmin, tmax);
+    /// Closest hit of `ray` (`origin + t direction`, `t` in (tmin, tmax), in the tile's local
+    /// frame), skipping mesh triangle `ignore` if given.
+    pub fn closest(&self, ray: Ray, ignore: Option<u32>) -> Option<LocalHit> {
         let mut hit = RayHit::none();
         let mut best_uv = [0.0f32; 2];
         let found = self.bvh.ray_traverse(ray, &mut hit, |r, id| {
@@ -257,16 +249,8 @@ impl TileBvh {
         })
     }
 
-    /// Whether any triangle (other than `ignore`) is hit by the ray for `t` in (tmin, tmax).
-    pub fn any(
-        &self,
-        origin: Vec3A,
-        dir: Vec3A,
-        tmin: f32,
-        tmax: f32,
-        ignore: Option<u32>,
-    ) -> bool {
-        let ray = Ray::new(origin, dir, tmin, tmax);
+    /// Whether any triangle (other than `ignore`) is hit by `ray` for `t` in (tmin, tmax).
+    pub fn any(&self, ray: Ray, ignore: Option<u32>) -> bool {
         !self.bvh.ray_traverse_miss(ray, |r, id| {
             if ignore == Some(self.order[id]) {
                 return f32::INFINITY;

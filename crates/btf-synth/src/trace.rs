@@ -6,7 +6,8 @@
 //! lies inside the cell, so the first cell with a hit holds the closest hit.
 
 use btf_meso::Mesh;
-use glam::{DVec3, Vec3A};
+use glam::DVec3;
+use obvhs::ray::Ray;
 use rayon::prelude::*;
 
 use crate::bvh::TileBvh;
@@ -236,11 +237,11 @@ impl PeriodicTracer {
             let offset = DVec3::new(cx as f64, cy as f64, 0.0);
             let lo = o + d * ts - offset;
             let span = (t_exit - ts + margin) as f32;
-            let lo32: Vec3A = lo.as_vec3a();
             let tmin_local = ((t0 - ts).max(0.0)) as f32;
+            let ray = Ray::new(lo.as_vec3a(), dir32, tmin_local, span);
             let ign = if cx == 0 && cy == 0 { ignore } else { None };
             if closest {
-                if let Some(h) = self.bvh.closest(lo32, dir32, tmin_local, span, ign) {
+                if let Some(h) = self.bvh.closest(ray, ign) {
                     return Some(self.make_hit(
                         h.triangle,
                         h.uv,
@@ -248,7 +249,7 @@ impl PeriodicTracer {
                         ts + h.t as f64,
                     ));
                 }
-            } else if self.bvh.any(lo32, dir32, tmin_local, span, ign) {
+            } else if self.bvh.any(ray, ign) {
                 return Some(Hit {
                     t: f64::NAN,
                     triangle: u32::MAX,

@@ -1161,7 +1161,8 @@ mod tests {
             ..Default::default()
         };
         std::fs::create_dir_all(dir).unwrap();
-        btf_measured::write_dfmf(dir.join("tiny.btf"), &btf, &views, &lights, &opts).unwrap();
+        let dfmf = btf_measured::OutputFormat::Dfmf;
+        btf_measured::write_as(dfmf, dir.join("tiny.btf"), &btf, &views, &lights, &opts).unwrap();
         let file = dir.join("measured.toml");
         std::fs::write(
             &file,
