@@ -5,6 +5,8 @@
 //! 10 MB at 81 × 81), chunks in parallel in batches of [`BATCH_CHUNKS`] and their results
 //! added in chunk order, so the result does not depend on the number of threads. Undefined
 //! texel-views (a Flat-BTF's mask) are written into the buffer from the current imputation.
+//! Each (view, light) run of a chunk is prefetched [`PREFETCH_RUNS`] runs ahead (the runs are
+//! short and pages apart: 256², f16, fit 18.8–19.4 s → 14.8–16.3 s).
 //!
 //! - **Gram pass** (truncated HOSVD, De Lathauwer et al. 2000): the view Gram `X_(V) X_(V)ᵀ`
 //!   (the buffer as a `V × (L · 3 · chunk)` matrix), the light Gram (each view of the buffer
@@ -43,7 +45,7 @@
 use crate::linalg::{LinalgError, orthonormal_columns, top_eigen};
 use crate::params::EmRefit;
 use btf_codec::EncodeInput;
-use btf_codec::layout::{deinterleave_rgb, deinterleave_rgb_f16};
+use btf_codec::layout::{PREFETCH_RUNS, deinterleave_rgb, deinterleave_rgb_f16, prefetch};
 use btf_core::Storage;
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatMut, MatRef, Par};
@@ -267,15 +269,25 @@ impl Source<'_> {
         let (views, lights, n) = self.dims();
         for v in 0..views {
             for l in 0..lights {
-                let base = ((v * lights + l) * n + t0) * 3;
-                let dst = &mut buf[(v * lights + l) * 3 * len..(v * lights + l + 1) * 3 * len];
+                let run = v * lights + l;
+                let base = (run * n + t0) * 3;
+                // The run PREFETCH_RUNS ahead (same chunk texels, a later light or view).
+                let ahead = (run + PREFETCH_RUNS < views * lights)
+                    .then(|| ((run + PREFETCH_RUNS) * n + t0) * 3..);
+                let dst = &mut buf[run * 3 * len..(run + 1) * 3 * len];
                 let (c0, rest) = dst.split_at_mut(len);
                 let (c1, c2) = rest.split_at_mut(len);
                 match self.input.values.storage() {
                     Storage::F32(d) => {
+                        if let Some(a) = ahead {
+                            prefetch(&d[a][..3 * len]);
+                        }
                         deinterleave_rgb(&d[base..base + 3 * len], [c0, c1, c2], [0.0; 3])
                     }
                     Storage::F16(d) => {
+                        if let Some(a) = ahead {
+                            prefetch(&d[a][..3 * len]);
+                        }
                         deinterleave_rgb_f16(&d[base..base + 3 * len], [c0, c1, c2], [0.0; 3])
                     }
                 }

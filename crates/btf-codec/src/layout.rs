@@ -26,6 +26,29 @@ pub fn deinterleave_rgb_f16(src: &[half::f16], cols: [&mut [f32]; 3], mean: [f32
     deinterleave("deinterleave_rgb_f16", src, cols, mean)
 }
 
+/// How many runs ahead the passes [`prefetch`] (a run: one light's values of a chunk, read
+/// through [`deinterleave_rgb`]). 256², 81 × 81, f16, `tucker` fit: 4 ahead 14.8–16.3 s against
+/// 18.8–19.4 s without (BENCHMARKS.md, "Prefetching the runs").
+pub const PREFETCH_RUNS: usize = 4;
+
+/// Asks the processor to bring every 64-byte line of `data` into its caches (x86_64 with AVX2:
+/// SSE prefetch; nothing elsewhere). A hint only: no value changes. The passes that read many short
+/// runs far apart (`tucker`'s chunks: 6561 runs of 768 bytes at 256², 81 × 81, f16, each in
+/// another page) call it a few runs ahead, so the first load of a run does not wait on memory.
+pub fn prefetch<T>(data: &[T]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use core::arch::x86_64::_MM_HINT_T0;
+        let bytes = core::mem::size_of_val(data);
+        let p = data.as_ptr().cast::<i8>();
+        if let Some(simd) = faer::traits::pulp::x86::V3::try_new() {
+            for off in (0..bytes).step_by(64) {
+                simd.sse._mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(off));
+            }
+        }
+    }
+}
+
 /// A stored value type the de-interleave reads: f32, or f16 converted on the way.
 trait Stored: Copy {
     /// [`deinterleave_scalar`] of these values (f16: converted in blocks of 768 on the stack).
