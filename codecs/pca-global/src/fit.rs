@@ -32,11 +32,12 @@
 //! `X R` runs in parallel over spans of [`SPAN`] texels (each span's rows summed over the views
 //! in view order), `Xᵀ Q` over the views (each view's chunks summed in chunk order), so the
 //! result is deterministic for a seed whatever the number of threads. Each pass converts and
-//! transposes the stored values once ([`btf_codec::layout`], f16 converted in registers),
-//! prefetching the light run [`PREFETCH_RUNS`] ahead.
+//! transposes the stored values once ([`btf_codec::layout`], f16 converted in registers); its
+//! light runs are 6 kB (f16 spans), which the hardware prefetcher follows: a software prefetch
+//! 4 runs ahead, as in `tucker`, measured no gain at k = 32 (BENCHMARKS.md).
 
 use btf_codec::EncodeInput;
-use btf_codec::layout::{PREFETCH_RUNS, deinterleave_rgb, deinterleave_rgb_f16, prefetch};
+use btf_codec::layout::{deinterleave_rgb, deinterleave_rgb_f16};
 use btf_core::Storage;
 use btf_core::rng::SplitMix64;
 use codec_pca_view::linalg::{LinalgError, fix_signs, orthonormalize, thin_svd_u, to_f32};
@@ -384,11 +385,7 @@ fn transpose_chunk<T: Copy>(
 ) {
     let d = m.len();
     let rows = buf.len() / d.max(1);
-    let run = |l: usize| view.get(3 * (l * n + t0)..3 * (l * n + t0 + rows));
     for (l, cols) in buf.chunks_exact_mut(3 * rows).enumerate() {
-        if let Some(ahead) = run(l + PREFETCH_RUNS) {
-            prefetch(ahead);
-        }
         let src = &view[3 * (l * n + t0)..3 * (l * n + t0 + rows)];
         let (c0, rest) = cols.split_at_mut(rows);
         let (c1, c2) = rest.split_at_mut(rows);
