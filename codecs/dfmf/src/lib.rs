@@ -55,7 +55,7 @@ use btf_codec::stream::ByteWriter;
 use btf_codec::{Codec, CodecError, Decoded, EncodeInput, Result};
 use btf_core::{Btf, BtfShape};
 use btf_measured::ubo2014::Body;
-use btf_measured::{ColorModel, FactorOptions, Model, Region};
+use btf_measured::{ColorModel, FactorOptions, Model, Region, ViewRead};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -228,7 +228,8 @@ impl Decoded for DfmfDecoded {
         btf_codec::check_view_buffer(self.shape, v, out)?;
         let lights: Vec<usize> = (0..self.shape.lights).collect();
         let region = Region::full(self.shape.cols, self.shape.rows);
-        self.model.decode_view(v, &lights, &region, out);
+        self.model
+            .decode_view(ViewRead::new(v, &lights, &region), out);
         Ok(())
     }
 }

@@ -45,7 +45,7 @@
 use crate::linalg::{LinalgError, orthonormal_columns, top_eigen};
 use crate::params::EmRefit;
 use btf_codec::EncodeInput;
-use btf_codec::layout::{PREFETCH_RUNS, deinterleave_rgb, deinterleave_rgb_f16, prefetch};
+use btf_codec::layout::{deinterleave_rgb, deinterleave_rgb_f16, prefetch};
 use btf_core::Storage;
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatMut, MatRef, Par};
@@ -54,6 +54,11 @@ use std::time::Instant;
 
 /// Texels per chunk of a pass (`V · L · 3 · CHUNK` f32 per buffer: 10 MB at 81 × 81).
 pub const CHUNK: usize = 128;
+
+/// How many (view, light) runs ahead [`Source::fill_chunk`] prefetches. 256², 81 × 81, f16,
+/// fit: 4 ahead 14.8–16.3 s against 18.8–19.4 s without (BENCHMARKS.md, "Prefetching the
+/// runs"; no gain in `pca-global`, whose runs are 6 kB).
+pub const PREFETCH_RUNS: usize = 4;
 
 /// Chunks processed in parallel before their results are added (bounds the memory of the
 /// partial results of a pass).
@@ -272,21 +277,23 @@ impl Source<'_> {
                 let run = v * lights + l;
                 let base = (run * n + t0) * 3;
                 // The run PREFETCH_RUNS ahead (same chunk texels, a later light or view).
-                let ahead = (run + PREFETCH_RUNS < views * lights)
-                    .then(|| ((run + PREFETCH_RUNS) * n + t0) * 3..);
+                let ahead = (run + PREFETCH_RUNS < views * lights).then(|| {
+                    let a = ((run + PREFETCH_RUNS) * n + t0) * 3;
+                    a..a + 3 * len
+                });
                 let dst = &mut buf[run * 3 * len..(run + 1) * 3 * len];
                 let (c0, rest) = dst.split_at_mut(len);
                 let (c1, c2) = rest.split_at_mut(len);
                 match self.input.values.storage() {
                     Storage::F32(d) => {
                         if let Some(a) = ahead {
-                            prefetch(&d[a][..3 * len]);
+                            prefetch(&d[a]);
                         }
                         deinterleave_rgb(&d[base..base + 3 * len], [c0, c1, c2], [0.0; 3])
                     }
                     Storage::F16(d) => {
                         if let Some(a) = ahead {
-                            prefetch(&d[a][..3 * len]);
+                            prefetch(&d[a]);
                         }
                         deinterleave_rgb_f16(&d[base..base + 3 * len], [c0, c1, c2], [0.0; 3])
                     }

@@ -26,12 +26,6 @@ pub fn deinterleave_rgb_f16(src: &[half::f16], cols: [&mut [f32]; 3], mean: [f32
     deinterleave("deinterleave_rgb_f16", src, cols, mean)
 }
 
-/// How many runs ahead `tucker`'s pass [`prefetch`]es (a run: one (view, light) of a chunk,
-/// read through [`deinterleave_rgb`]). 256², 81 × 81, f16, fit: 4 ahead 14.8–16.3 s against
-/// 18.8–19.4 s without (BENCHMARKS.md, "Prefetching the runs"; no gain in `pca-global`, whose
-/// runs are 6 kB).
-pub const PREFETCH_RUNS: usize = 4;
-
 /// Asks the processor to bring every 64-byte line of `data` into its caches (x86_64 with AVX2:
 /// SSE prefetch; nothing elsewhere). A hint only: no value changes. The passes that read many short
 /// runs far apart (`tucker`'s chunks: 6561 runs of 768 bytes at 256², 81 × 81, f16, each in

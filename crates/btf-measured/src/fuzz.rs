@@ -19,10 +19,11 @@ pub fn ubo2014(data: &[u8]) -> bool {
     };
     let h = &m.header;
     let lights: Vec<usize> = (0..h.lights.len()).collect();
-    let n = 3 * lights.len() * h.width * h.height;
-    if n <= MAX_VIEW_VALUES {
-        let mut out = vec![0.0f32; n];
-        m.decode_view(0, &lights, &Region::full(h.width, h.height), &mut out);
+    let region = Region::full(h.width, h.height);
+    let at = ViewRead::new(0, &lights, &region);
+    if at.values() <= MAX_VIEW_VALUES {
+        let mut out = vec![0.0f32; at.values()];
+        m.decode_view(at, &mut out);
     }
     true
 }
@@ -35,15 +36,10 @@ pub fn ubo2003_zip(data: &[u8]) -> bool {
     };
     let info = set.info().clone();
     let lights: Vec<usize> = (0..info.lights.len()).collect();
-    let n = 3 * lights.len() * info.width * info.height;
-    if n <= MAX_VIEW_VALUES {
-        let mut out = vec![0.0f32; n];
-        let region = Region::full(info.width, info.height);
-        let at = ViewRead {
-            view: 0,
-            lights: &lights,
-            region: &region,
-        };
+    let region = Region::full(info.width, info.height);
+    let at = ViewRead::new(0, &lights, &region);
+    if at.values() <= MAX_VIEW_VALUES {
+        let mut out = vec![0.0f32; at.values()];
         let _ = set.read_view(at, &mut out);
     }
     true

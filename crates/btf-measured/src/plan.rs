@@ -77,7 +77,16 @@ pub struct ViewRead<'a> {
     pub region: &'a Region,
 }
 
-impl ViewRead<'_> {
+impl<'a> ViewRead<'a> {
+    /// File view `view` under the file lights `lights` inside `region`.
+    pub fn new(view: usize, lights: &'a [usize], region: &'a Region) -> Self {
+        ViewRead {
+            view,
+            lights,
+            region,
+        }
+    }
+
     /// Values written: `lights × rows × cols × 3`.
     pub fn values(&self) -> usize {
         3 * self.lights.len() * self.region.rows() * self.region.cols()
@@ -243,11 +252,7 @@ pub struct Plan {
 impl Plan {
     /// The read of file view `view` under the plan's lights and region.
     pub fn read(&self, view: usize) -> ViewRead<'_> {
-        ViewRead {
-            view,
-            lights: &self.lights,
-            region: &self.region,
-        }
+        ViewRead::new(view, &self.lights, &self.region)
     }
 
     /// The shape of the loaded BTF.

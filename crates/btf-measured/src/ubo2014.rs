@@ -25,7 +25,7 @@
 
 use crate::cursor::Cursor;
 use crate::error::{MeasuredError, Result};
-use crate::plan::{Format, Info, MeasuredBtf, Region, ViewRead, check_read};
+use crate::plan::{Format, Info, MeasuredBtf, ViewRead, check_read};
 use btf_core::Direction;
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatRef, Par};
@@ -665,9 +665,14 @@ impl Model {
         })
     }
 
-    /// Values of file view `view` under `lights` inside `region`: `lights × rows × cols × 3`
-    /// linear RGB (see [`MeasuredBtf::read_view`]). Indices must be valid (unchecked here).
-    pub fn decode_view(&self, view: usize, lights: &[usize], region: &Region, out: &mut [f32]) {
+    /// The values `at` asks for: `lights × rows × cols × 3` linear RGB (see
+    /// [`MeasuredBtf::read_view`]). Indices must be valid (unchecked here).
+    pub fn decode_view(&self, at: ViewRead<'_>, out: &mut [f32]) {
+        let ViewRead {
+            view,
+            lights,
+            region,
+        } = at;
         let h = &self.header;
         let nl_file = h.lights.len();
         let (rows, cols) = (region.rows(), region.cols());
@@ -813,8 +818,7 @@ impl MeasuredBtf for Ubo2014 {
 
     fn read_view(&mut self, at: ViewRead<'_>, out: &mut [f32]) -> Result<()> {
         check_read(&self.info, at, out)?;
-        self.model()?
-            .decode_view(at.view, at.lights, at.region, out);
+        self.model()?.decode_view(at, out);
         Ok(())
     }
 }

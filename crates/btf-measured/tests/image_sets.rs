@@ -161,14 +161,7 @@ fn a_corrupt_zip_and_a_bad_jpeg_are_errors_naming_the_entry() {
     let mut set = ImageSet::open_ubo2003_zip(&path).unwrap();
     let mut out = vec![0.0; 3 * 3 * 64];
     let msg = set
-        .read_view(
-            ViewRead {
-                view: 1,
-                lights: &[0, 1, 2],
-                region: &Region::full(8, 8),
-            },
-            &mut out,
-        )
+        .read_view(ViewRead::new(1, &[0, 1, 2], &Region::full(8, 8)), &mut out)
         .err()
         .unwrap()
         .to_string();

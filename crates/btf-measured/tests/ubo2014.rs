@@ -54,12 +54,8 @@ fn hand_written_dfmf_reads_as_the_dense_tensor_it_encodes() {
         step: 2,
     };
     let mut out = vec![0.0; 3 * 2 * region.rows() * region.cols()];
-    let at = ViewRead {
-        view: 1,
-        lights: &[2, 0],
-        region: &region,
-    };
-    src.read_view(at, &mut out).unwrap();
+    src.read_view(ViewRead::new(1, &[2, 0], &region), &mut out)
+        .unwrap();
     let full = &loaded.btf;
     assert_eq!(&out[0..3], &full.get(1, 2, 1, 1));
     assert_eq!(&out[3..6], &full.get(1, 2, 1, 3));
@@ -172,7 +168,8 @@ fn dfmf_writer_and_reader_agree_bit_for_bit() {
         let mut view = vec![0.0; 3 * s.lights * s.slice_texels()];
         let lights: Vec<usize> = (0..s.lights).collect();
         for v in 0..s.views {
-            model_in_memory.decode_view(v, &lights, &Region::full(s.cols, s.rows), &mut view);
+            let region = Region::full(s.cols, s.rows);
+            model_in_memory.decode_view(ViewRead::new(v, &lights, &region), &mut view);
             assert_eq!(&view[..], &loaded.btf.view_f32(v)[..]);
         }
         // Directions and size survive exactly (as f32).
@@ -203,7 +200,7 @@ fn fmf_writer_round_trips() {
     assert_eq!(m.header.body, Body::Fmf1);
     assert_eq!(m.body.blocks[0].rows, 2 * 3 * 3);
     let mut out = vec![0.0; 3 * 3 * 20];
-    m.decode_view(1, &[0, 1, 2], &Region::full(5, 4), &mut out);
+    m.decode_view(ViewRead::new(1, &[0, 1, 2], &Region::full(5, 4)), &mut out);
     let max = btf
         .view_f32(1)
         .iter()
@@ -364,8 +361,9 @@ fn version_4_headers_with_rotations_read_like_version_1() {
     assert_eq!(h.channels.as_ref().unwrap()[2], b"V");
     let p = Model::from_bytes(&plain.bytes(), Path::new("v1.btf")).unwrap();
     let (mut a, mut b) = (vec![0.0; 3 * 3 * 8], vec![0.0; 3 * 3 * 8]);
-    m.decode_view(1, &[0, 1, 2], &Region::full(4, 2), &mut a);
-    p.decode_view(1, &[0, 1, 2], &Region::full(4, 2), &mut b);
+    let region = Region::full(4, 2);
+    m.decode_view(ViewRead::new(1, &[0, 1, 2], &region), &mut a);
+    p.decode_view(ViewRead::new(1, &[0, 1, 2], &region), &mut b);
     assert_eq!(a, b);
 }
 
