@@ -25,6 +25,7 @@ use btf_synth::flat_pipeline::FlatDecoder;
 use btf_synth::from_data::{
     HeightMap, OffsetParams, PhotometricParams, RefineParams, estimate_offset, height_map_side,
     integrate_normals, photometric_normals, refine_with_parallax,
+    vdim_error_in_own_parameterization,
 };
 use btf_synth::parallax::{RebuildParams, vdim_error};
 use btf_synth::reference::{ReferenceParams, reference_view};
@@ -136,8 +137,15 @@ fn main() {
         let side = height_map_side(&heights, cells, &rebuild).expect("side information");
         let decoder = FlatDecoder::open(&side).expect("decoder");
         let t_rebuild = lap(&mut clock);
-        let coords: Vec<&[[f64; 2]]> = (0..views.len()).map(|v| decoder.coords(v)).collect();
-        let est = vdim_error(&exact, &coords);
+        // The VDIM error of a decoder against the exact maps (the true tile's MVC) and against
+        // the true geometry filed under the decoder's own parameterization.
+        let errors = |decoder: &FlatDecoder| {
+            let coords: Vec<&[[f64; 2]]> = (0..views.len()).map(|v| decoder.coords(v)).collect();
+            let own = vdim_error_in_own_parameterization(&scene, decoder, &views, &vdim)
+                .expect("true VDIM");
+            (vdim_error(&exact, &coords), own)
+        };
+        let est = errors(&decoder);
         let cpu_total = cpu::cpu_seconds() - cpu0;
         let mut others = Vec::new();
         for (name, h) in [
@@ -147,8 +155,7 @@ fn main() {
         ] {
             let side = height_map_side(&h, cells, &rebuild).expect("side information");
             let decoder = FlatDecoder::open(&side).expect("decoder");
-            let coords: Vec<&[[f64; 2]]> = (0..views.len()).map(|v| decoder.coords(v)).collect();
-            others.push((name, vdim_error(&exact, &coords)));
+            others.push((name, errors(&decoder)));
         }
         println!(
             "{model}: heights RMS error {rms:.5} (constant removed), constant error {shift:+.5} \
@@ -169,9 +176,12 @@ fn main() {
         }
     }
     println!();
-    println!("| model | heights | VDIM error mean (texels of N) | p99 |");
-    println!("| --- | --- | ---: | ---: |");
-    for (model, name, (mean, p99)) in rows {
-        println!("| {model} | {name} | {mean:.3} | {p99:.3} |");
+    println!(
+        "| model | heights | against the exact VDIM (true tile's MVC): mean | p99 | against the \
+         true geometry in the decoder's parameterization: mean | p99 |"
+    );
+    println!("| --- | --- | ---: | ---: | ---: | ---: |");
+    for (model, name, ((mean, p99), (own_mean, own_p99))) in rows {
+        println!("| {model} | {name} | {mean:.3} | {p99:.3} | {own_mean:.3} | {own_p99:.3} |");
     }
 }

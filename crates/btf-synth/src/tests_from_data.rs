@@ -5,7 +5,7 @@ use crate::flat::FlatBtfBuilder;
 use crate::from_data::{
     EstimateParams, FlatFromData, FromBtfParams, HeightMap, OffsetMode, OffsetParams,
     PhotometricParams, RefineParams, estimate_heights, estimate_offset, integrate_normals,
-    photometric_normals, prepare_from_btf, refine_with_parallax,
+    photometric_normals, prepare_from_btf, refine_with_parallax, top_map_at, true_vdim_in,
 };
 use crate::reference::{ReferenceParams, reference_btf_all, reference_view};
 use crate::vdim::{VdimParams, VdimView, vdim_view};
@@ -40,6 +40,15 @@ fn normal_of(g: [f64; 2]) -> [f64; 3] {
 
 /// The wave as a grid tile with exact normals, white Lambertian.
 fn wave_scene(cells: usize) -> Scene {
+    let material = Material {
+        albedo: Albedo::Constant([0.7; 3]),
+        brdf: Brdf::Lambert,
+    };
+    Scene::new(&wave_mesh(cells), material).unwrap()
+}
+
+/// The wave as a grid tile of `cells`² cells with exact normals.
+fn wave_mesh(cells: usize) -> Mesh {
     let n = cells;
     let mut positions = Vec::new();
     let mut normals = Vec::new();
@@ -48,12 +57,7 @@ fn wave_scene(cells: usize) -> Scene {
         positions.push([x, y, wave(x, y)]);
         normals.push(normal_of(wave_gradient(x, y)));
     }
-    let mesh: Mesh = btf_meso::grid::periodic_grid(n, &positions, &normals);
-    let material = Material {
-        albedo: Albedo::Constant([0.7; 3]),
-        brdf: Brdf::Lambert,
-    };
-    Scene::new(&mesh, material).unwrap()
+    btf_meso::grid::periodic_grid(n, &positions, &normals)
 }
 
 fn ubo81() -> Vec<Direction> {
@@ -171,6 +175,69 @@ fn from_data_sinusoid_heights_and_normals_are_recovered() {
             &obs,
             &RefineParams::default(),
             8.0
+        ),
+        Err(SynthError::Length { .. })
+    ));
+}
+
+#[test]
+fn from_data_true_vdim_in_a_parameterization_is_that_parameterizations_vdim() {
+    const N: usize = 32;
+    let mesh = wave_mesh(48);
+    let scene = wave_scene(48);
+    let vp = VdimParams::new(N, 1);
+    let views = ubo81();
+    // Two parameterizations of one tile: MVC and the vertices' own (x, y).
+    let mvc = ParamMethod::Mvc.parameterize(&mesh).unwrap().uv;
+    let xy: Vec<[f64; 2]> = mesh.positions.iter().map(|p| [p[0], p[1]]).collect();
+    let exact = |uv: &[[f64; 2]]| -> Vec<VdimView> {
+        views
+            .iter()
+            .map(|&v| vdim_view(&scene, uv, v, &vp).unwrap())
+            .collect()
+    };
+    let (exact_mvc, exact_xy) = (exact(&mvc), exact(&xy));
+    let refs = |maps: &[VdimView]| -> Vec<Vec<[f64; 2]>> {
+        maps.iter().map(|m| m.coords.clone()).collect()
+    };
+    let top_index = views.iter().position(|v| v.theta == 0.0).unwrap();
+    for (uv_exact, other) in [(&exact_mvc, &exact_xy), (&exact_xy, &exact_mvc)] {
+        let top_map = &uv_exact[top_index];
+        // The periodic lookup: one tile copy over adds (1, 0).
+        let (a, b) = (
+            top_map_at(top_map, 0.3, 0.99),
+            top_map_at(top_map, 1.3, 0.99),
+        );
+        assert!((b[0] - a[0] - 1.0).abs() < 1e-12 && (b[1] - a[1]).abs() < 1e-12);
+        let own = true_vdim_in(&scene, top_map, &views, &vp).unwrap();
+        // The top view reads the map at its texel centres: exact.
+        for (p, q) in own[top_index].coords.iter().zip(&top_map.coords) {
+            assert!((p[0] - q[0]).abs() < 1e-12 && (p[1] - q[1]).abs() < 1e-12);
+        }
+        // Every view: the VDIM of that parameterization, up to the bilinear lookup.
+        let own_coords = refs(&own);
+        let as_slices: Vec<&[[f64; 2]]> = own_coords.iter().map(Vec::as_slice).collect();
+        let (mean, p99) = crate::parallax::vdim_error(uv_exact, &as_slices);
+        assert!(
+            mean < 2e-3 && p99 < 1e-2,
+            "same parameterization: {mean}, {p99}"
+        );
+        // ... and not the other parameterization's VDIM (they differ by 0.03 texels).
+        let (cross, _) = crate::parallax::vdim_error(other, &as_slices);
+        assert!(cross > 0.01, "other parameterization: {cross}");
+    }
+    // Bad arguments are typed errors.
+    let oblique = exact_mvc.iter().find(|m| m.direction.theta > 0.5).unwrap();
+    assert!(matches!(
+        true_vdim_in(&scene, oblique, &views, &vp),
+        Err(SynthError::Parameter { name: "top", .. })
+    ));
+    assert!(matches!(
+        true_vdim_in(
+            &scene,
+            &exact_mvc[top_index],
+            &views,
+            &VdimParams::new(16, 1)
         ),
         Err(SynthError::Length { .. })
     ));

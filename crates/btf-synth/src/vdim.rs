@@ -85,9 +85,33 @@ pub(crate) fn vdim_with_caster(
     params: &VdimParams,
     caster: &crate::parallel::ParallelCaster,
 ) -> VdimView {
+    let tris = scene.triangles();
+    cast_view(scene.tracer(), caster, view, params, |h| {
+        let t = tris[h.triangle as usize];
+        [0, 1].map(|c| {
+            h.bary[0] * uv[t[0] as usize][c]
+                + h.bary[1] * uv[t[1] as usize][c]
+                + h.bary[2] * uv[t[2] as usize][c]
+                + h.cell[c] as f64
+        })
+    })
+}
+
+/// The VDIM of one view whose hits are filed under `file(hit)`'s unwrapped (s, t): the
+/// S × S subsample rays of each texel cast by `caster` (along `view`), the (s, t) of the rays
+/// that hit averaged; a texel none hit holds its centre and `hit = false`.
+pub(crate) fn cast_view<F>(
+    tracer: &crate::trace::PeriodicTracer,
+    caster: &crate::parallel::ParallelCaster,
+    view: Direction,
+    params: &VdimParams,
+    file: F,
+) -> VdimView
+where
+    F: Fn(&crate::trace::Hit) -> [f64; 2] + Sync,
+{
     let n = params.resolution;
     let s = params.samples_per_axis;
-    let tris = scene.triangles();
     let per: Vec<([f64; 2], bool)> = (0..n * n)
         .into_par_iter()
         .map(|k| {
@@ -98,14 +122,10 @@ pub(crate) fn vdim_with_caster(
                 for a in 0..s {
                     let x = (col as f64 + (a as f64 + 0.5) / s as f64) / n as f64;
                     let y = (row as f64 + (b as f64 + 0.5) / s as f64) / n as f64;
-                    if let Some(h) = caster.first_hit(scene.tracer(), x, y) {
-                        let t = tris[h.triangle as usize];
-                        for c in 0..2 {
-                            acc[c] += h.bary[0] * uv[t[0] as usize][c]
-                                + h.bary[1] * uv[t[1] as usize][c]
-                                + h.bary[2] * uv[t[2] as usize][c]
-                                + h.cell[c] as f64;
-                        }
+                    if let Some(h) = caster.first_hit(tracer, x, y) {
+                        let st = file(&h);
+                        acc[0] += st[0];
+                        acc[1] += st[1];
                         hits += 1;
                     }
                 }

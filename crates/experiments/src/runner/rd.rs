@@ -217,8 +217,10 @@ fn build(cfg: &Rd, plan: &Plan, job: &Job, bar: &ProgressBar) -> Result<Data> {
 }
 
 /// `parallax = "estimated"`: the Flat-BTF + VDIM from the reference BTF and heights
-/// estimated from it; the true tile only gives the exact VDIMs the error is measured against
-/// and the true heights (row `height_rms`, tile units).
+/// estimated from it; the true tile only gives the exact VDIMs the error is measured against,
+/// the true heights (row `height_rms`, tile units) and the true geometry filed under the
+/// estimated tile's own parameterization (rows `vdim_own_err_mean` / `vdim_own_err_p99`,
+/// texels of N: the lookup error without the difference of the two parameterizations).
 fn prepare_estimated(
     cfg: &Rd,
     plan: &Plan,
@@ -230,6 +232,7 @@ fn prepare_estimated(
 ) -> Result<Prepared> {
     use btf_synth::from_data::{
         EstimateParams, FromBtfParams, HeightMap, RefineParams, estimate_heights, prepare_from_btf,
+        vdim_error_in_own_parameterization,
     };
     bar.set_message("heights from the BTF");
     let clock = Instant::now();
@@ -247,7 +250,15 @@ fn prepare_estimated(
     let truth = HeightMap::of_scene(&s.scene, plan.resolution)?;
     let (rms, _) = truth.rms_difference(&est.heights)?;
     let setting = Setting::of("parallax", "estimated");
-    rows.push(row(plan, job, "fbtf-vdim", "", setting, "height_rms", rms));
+    rows.push(row(
+        plan,
+        job,
+        "fbtf-vdim",
+        "",
+        setting.clone(),
+        "height_rms",
+        rms,
+    ));
     bar.set_message("Flat-BTF from the BTF");
     let clock = Instant::now();
     let vparams = VdimParams {
@@ -270,6 +281,24 @@ fn prepare_estimated(
     };
     let prepared = prepare_from_btf(btf, views, lights, &est.heights, &from, Some(&exact))?;
     rows.push(stage_row(plan, job, "fbtf-vdim", "flat_btf", clock));
+    // The parameterizations of the true and the estimated tile differ; this error leaves the
+    // difference out (the true geometry filed under the decoder's parameterization).
+    let (own_mean, own_p99) =
+        vdim_error_in_own_parameterization(&s.scene, &prepared.decoder, views, &vparams)?;
+    for (metric, value) in [
+        ("vdim_own_err_mean", own_mean),
+        ("vdim_own_err_p99", own_p99),
+    ] {
+        rows.push(row(
+            plan,
+            job,
+            "fbtf-vdim",
+            "",
+            setting.clone(),
+            metric,
+            value,
+        ));
+    }
     Ok(prepared)
 }
 
@@ -1355,6 +1384,11 @@ mod tests {
         assert!(
             mean.is_finite() && mean < 3.0 && p99 >= mean,
             "{mean} {p99}"
+        );
+        let (own_mean, own_p99) = (side("vdim_own_err_mean"), side("vdim_own_err_p99"));
+        assert!(
+            own_mean.is_finite() && own_mean <= mean && own_p99 >= own_mean,
+            "{own_mean} {own_p99} (against the exact maps {mean})"
         );
         assert!(side("side_bytes") > 0.0);
         let f16 = value(
