@@ -250,15 +250,9 @@ fn prepare_estimated(
     let truth = HeightMap::of_scene(&s.scene, plan.resolution)?;
     let (rms, _) = truth.rms_difference(&est.heights)?;
     let setting = Setting::of("parallax", "estimated");
-    rows.push(row(
-        plan,
-        job,
-        "fbtf-vdim",
-        "",
-        setting.clone(),
-        "height_rms",
-        rms,
-    ));
+    let side_row =
+        |metric: &str, value: f64| row(plan, job, "fbtf-vdim", "", setting.clone(), metric, value);
+    rows.push(side_row("height_rms", rms));
     bar.set_message("Flat-BTF from the BTF");
     let clock = Instant::now();
     let vparams = VdimParams {
@@ -285,20 +279,8 @@ fn prepare_estimated(
     // difference out (the true geometry filed under the decoder's parameterization).
     let (own_mean, own_p99) =
         vdim_error_in_own_parameterization(&s.scene, &prepared.decoder, views, &vparams)?;
-    for (metric, value) in [
-        ("vdim_own_err_mean", own_mean),
-        ("vdim_own_err_p99", own_p99),
-    ] {
-        rows.push(row(
-            plan,
-            job,
-            "fbtf-vdim",
-            "",
-            setting.clone(),
-            metric,
-            value,
-        ));
-    }
+    rows.push(side_row("vdim_own_err_mean", own_mean));
+    rows.push(side_row("vdim_own_err_p99", own_p99));
     Ok(prepared)
 }
 
