@@ -248,8 +248,10 @@ impl<'a> ByteReader<'a> {
     }
 }
 
-const fn crc_table() -> [u32; 256] {
-    let mut table = [0u32; 256];
+/// The slicing-by-8 tables of CRC-32 (reflected polynomial 0xEDB88320): `T[0]` the bytewise
+/// table, `T[k][i]` the CRC of byte i followed by k zero bytes.
+const fn crc_tables() -> [[u32; 256]; 8] {
+    let mut t = [[0u32; 256]; 8];
     let mut i = 0;
     while i < 256 {
         let mut c = i as u32;
@@ -262,25 +264,52 @@ const fn crc_table() -> [u32; 256] {
             };
             k += 1;
         }
-        table[i] = c;
+        t[0][i] = c;
         i += 1;
     }
-    table
+    let mut k = 1;
+    while k < 8 {
+        let mut i = 0;
+        while i < 256 {
+            let prev = t[k - 1][i];
+            t[k][i] = (prev >> 8) ^ t[0][(prev & 0xFF) as usize];
+            i += 1;
+        }
+        k += 1;
+    }
+    t
 }
 
-static CRC_TABLE: [u32; 256] = crc_table();
+static CRC_TABLES: [[u32; 256]; 8] = crc_tables();
 
 /// CRC-32 (IEEE 802.3, as in PNG and zip) of `bytes`.
 pub fn crc32(bytes: &[u8]) -> u32 {
     crc32_parts(&[bytes])
 }
 
-/// CRC-32 of the concatenation of `parts`.
+/// CRC-32 of the concatenation of `parts`: slicing by 8 (eight table lookups per 8 bytes,
+/// independent of one another, instead of one dependent lookup per byte; 4.3× the bytewise
+/// speed, BENCHMARKS.md), the tail of each part bytewise.
 pub fn crc32_parts(parts: &[&[u8]]) -> u32 {
+    let t = &CRC_TABLES;
     let mut c = 0xFFFF_FFFFu32;
     for part in parts {
-        for &b in *part {
-            c = CRC_TABLE[((c ^ u32::from(b)) & 0xFF) as usize] ^ (c >> 8);
+        let (words, tail) = part.as_chunks::<8>();
+        for w in words {
+            let lo = c ^ u32::from_le_bytes([w[0], w[1], w[2], w[3]]);
+            let hi = u32::from_le_bytes([w[4], w[5], w[6], w[7]]);
+            let byte = |x: u32, s: u32| ((x >> s) & 0xFF) as usize;
+            c = t[7][byte(lo, 0)]
+                ^ t[6][byte(lo, 8)]
+                ^ t[5][byte(lo, 16)]
+                ^ t[4][byte(lo, 24)]
+                ^ t[3][byte(hi, 0)]
+                ^ t[2][byte(hi, 8)]
+                ^ t[1][byte(hi, 16)]
+                ^ t[0][byte(hi, 24)];
+        }
+        for &b in tail {
+            c = t[0][((c ^ u32::from(b)) & 0xFF) as usize] ^ (c >> 8);
         }
     }
     c ^ 0xFFFF_FFFF
@@ -377,6 +406,39 @@ mod tests {
         // The CRC-32/ISO-HDLC check value of "123456789".
         assert_eq!(crc32(b"123456789"), 0xCBF4_3926);
         assert_eq!(crc32(b""), 0);
+        // Slicing by 8 against the bitwise definition, over every length and split of a
+        // pseudo-random buffer.
+        let bitwise = |bytes: &[u8]| {
+            let mut c = 0xFFFF_FFFFu32;
+            for &b in bytes {
+                c ^= u32::from(b);
+                for _ in 0..8 {
+                    c = if c & 1 != 0 {
+                        0xEDB8_8320 ^ (c >> 1)
+                    } else {
+                        c >> 1
+                    };
+                }
+            }
+            c ^ 0xFFFF_FFFF
+        };
+        let mut x = 0x9E37_79B9u32;
+        let data: Vec<u8> = (0..67)
+            .map(|_| {
+                x ^= x << 13;
+                x ^= x >> 17;
+                x ^= x << 5;
+                (x >> 24) as u8
+            })
+            .collect();
+        for len in 0..data.len() {
+            let want = bitwise(&data[..len]);
+            assert_eq!(crc32(&data[..len]), want, "length {len}");
+            for split in 0..=len {
+                let parts = [&data[..split], &data[split..len]];
+                assert_eq!(crc32_parts(&parts), want, "length {len}, split {split}");
+            }
+        }
     }
 
     #[test]

@@ -23,7 +23,7 @@ use crate::error::{Result, SynthError, check_len, check_light_images};
 use crate::fill_view::PushPullPlan;
 use crate::flat::{FlatBtfBuilder, FlatViewData};
 use crate::parallax::{self, ParallaxMode};
-use crate::reconstruct::reconstruct_view;
+use crate::reconstruct::{reconstruct_view, reconstruct_view_into};
 use crate::scene::Scene;
 use crate::vdim::{VdimEncoding, VdimParams, VdimView, vdim_view};
 use crate::vdim_store::{self, VdimStorage};
@@ -439,6 +439,12 @@ impl FlatDecoder {
         self.check_view(v, values)?;
         // All lights at once: the lookups' taps are computed once per view, lights in parallel.
         reconstruct_view(values, self.m, &self.coords[v], self.n)
+    }
+
+    /// [`FlatDecoder::reconstruct`] into `out` (`lights · N · N` values), allocating nothing.
+    pub fn reconstruct_into(&self, v: usize, values: &[Rgb], out: &mut [Rgb]) -> Result<()> {
+        self.check_view(v, values)?;
+        reconstruct_view_into(values, self.m, &self.coords[v], self.n, out)
     }
 
     /// [`FlatDecoder::refill`] then [`FlatDecoder::reconstruct`].

@@ -61,6 +61,21 @@ impl Tap {
 /// Reconstructs the `lights * N * N` BTF block of one view from its `lights * M * M` (filled)
 /// Flat-BTF block and its N x N VDIM (unwrapped (s, t) per reference texel).
 pub fn reconstruct_view(flat: &[Rgb], m: usize, vdim: &[[f64; 2]], n: usize) -> Result<Vec<Rgb>> {
+    let lights = if m == 0 { 0 } else { flat.len() / (m * m) };
+    let mut out = vec![[0.0f32; 3]; lights * n * n];
+    reconstruct_view_into(flat, m, vdim, n, &mut out)?;
+    Ok(out)
+}
+
+/// [`reconstruct_view`] into `out` (`lights · N · N` values, every one written): no
+/// allocation of the view, for loops over many views.
+pub fn reconstruct_view_into(
+    flat: &[Rgb],
+    m: usize,
+    vdim: &[[f64; 2]],
+    n: usize,
+    out: &mut [Rgb],
+) -> Result<()> {
     if m == 0 || !flat.len().is_multiple_of(m * m) {
         return Err(SynthError::Length {
             what: "Flat-BTF view block",
@@ -94,14 +109,53 @@ pub fn reconstruct_view(flat: &[Rgb], m: usize, vdim: &[[f64; 2]], n: usize) -> 
             expected: u32::MAX as usize,
         });
     }
-    let taps: Vec<Tap> = vdim.par_iter().map(|c| Tap::new(m, c[0], c[1])).collect();
     let lights = flat.len() / (m * m);
-    let mut out = vec![[0.0f32; 3]; lights * n * n];
+    if out.len() != lights * n * n {
+        return Err(SynthError::Length {
+            what: "reconstructed view",
+            found: out.len(),
+            expected: lights * n * n,
+        });
+    }
+    let taps: Vec<Tap> = vdim.par_iter().map(|c| Tap::new(m, c[0], c[1])).collect();
     out.par_chunks_mut(n * n).enumerate().for_each(|(l, img)| {
         let src = &flat[l * m * m..(l + 1) * m * m];
         for (o, tap) in img.iter_mut().zip(&taps) {
             *o = tap.sample(src);
         }
     });
-    Ok(out)
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reconstruct_into_a_buffer_equals_the_allocating_form_and_checks_its_length() {
+        let (m, n, lights) = (5, 4, 3);
+        let flat: Vec<Rgb> = (0..lights * m * m)
+            .map(|i| {
+                let x = i as f32;
+                [x, 0.5 * x, (x * 0.37).sin()]
+            })
+            .collect();
+        // Unwrapped coordinates, some outside [0, 1) (wrapping across the seam).
+        let vdim: Vec<[f64; 2]> = (0..n * n)
+            .map(|k| [k as f64 * 0.173 - 0.6, 1.3 - k as f64 * 0.091])
+            .collect();
+        let want = reconstruct_view(&flat, m, &vdim, n).unwrap();
+        let mut out = vec![[f32::NAN; 3]; lights * n * n];
+        reconstruct_view_into(&flat, m, &vdim, n, &mut out).unwrap();
+        assert_eq!(out, want);
+        // Texel centre of (0, 0) in the tile copy (−1, 2): light 1's texel 0 exactly.
+        let at = [(0.5 / m as f64) - 1.0, (0.5 / m as f64) + 2.0];
+        let one = reconstruct_view(&flat[m * m..2 * m * m], m, &[at; 1], 1).unwrap();
+        assert_eq!(one[0], flat[m * m]);
+        let mut short = vec![[0.0f32; 3]; lights * n * n - 1];
+        assert!(matches!(
+            reconstruct_view_into(&flat, m, &vdim, n, &mut short),
+            Err(SynthError::Length { .. })
+        ));
+    }
 }

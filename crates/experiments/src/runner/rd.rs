@@ -345,24 +345,31 @@ fn measure(
         Representation::FbtfVdim => Some(d.flat()?),
     };
     let shape = flat.map_or(d.btf.shape(), |p| p.fbtf.shape());
+    // Every view's buffers are reused: fresh ones of a paper-scale view (64 MB each) cost a
+    // fifth of a point's time in page faults (perf, BENCHMARKS.md).
     let mut buf = vec![0.0f32; view_len(shape)];
-    let (mut decode_s, mut total, mut se, mut count) = (0.0, ViewError::empty(), 0.0f64, 0usize);
     let texels = d.n * d.n;
+    let mut recon_buf = vec![[0.0f32; 3]; flat.map_or(0, |_| d.lights.len() * texels)];
+    let mut reference = vec![0.0f32; view_len(d.btf.shape())];
+    let (mut decode_s, mut total, mut se, mut count) = (0.0, ViewError::empty(), 0.0f64, 0usize);
     let mut pairs = Vec::with_capacity(scored.len());
     for v in 0..d.views.len() {
         let clock = Instant::now();
         decode(v, &mut buf)?;
-        let mut decoded: Vec<Rgb> = buf.as_chunks::<3>().0.to_vec();
+        let decoded = buf.as_chunks_mut::<3>().0;
         if let Some(p) = flat {
-            p.decoder.refill(v, &mut decoded)?;
+            p.decoder.refill(v, decoded)?;
         }
         decode_s += clock.elapsed().as_secs_f64();
-        let recon = match flat {
+        let recon: &[Rgb] = match flat {
             None => decoded,
-            Some(p) => p.decoder.reconstruct(v, &decoded)?,
+            Some(p) => {
+                p.decoder.reconstruct_into(v, decoded, &mut recon_buf)?;
+                &recon_buf
+            }
         };
-        total.merge(&compare_lab(d.view_lab(v), &recon, None)?);
-        let reference = d.btf.view_f32(v);
+        total.merge(&compare_lab(d.view_lab(v), recon, None)?);
+        d.btf.read_f32(v * reference.len(), &mut reference);
         se += squared_error(&reference, recon.as_flattened());
         count += 3 * recon.len();
         for &(_, l) in scored.iter().filter(|s| s.0 == v) {
