@@ -29,8 +29,8 @@ use crate::vdim::{VdimParams, VdimView, cast_view};
 
 /// The unwrapped (s, t) of the top-view map `top` at unwrapped tile position (x, y): bilinear
 /// over the texel centres `((i + ½) / N, (j + ½) / N)`; a tap in tile copy (ox, oy) reads texel
-/// (i mod N, j mod N) plus (ox, oy).
-pub fn top_map_at(top: &VdimView, x: f64, y: f64) -> [f64; 2] {
+/// (i mod N, j mod N) plus (ox, oy). `top` holds N × N coordinates, N ≥ 1 (checked by the callers).
+pub(crate) fn top_map_at(top: &VdimView, x: f64, y: f64) -> [f64; 2] {
     let n = top.resolution;
     let ni = n as i64;
     let (u, v) = (x * n as f64 - 0.5, y * n as f64 - 0.5);

@@ -83,7 +83,9 @@ mod offset;
 
 pub use estimate::{EstimateParams, HeightEstimate, estimate_heights, height_map_side};
 pub use flat::{FlatFromData, FromBtfParams, prepare_from_btf};
-pub use lookup::{top_map_at, true_vdim_in, vdim_error_in_own_parameterization};
+#[cfg(test)]
+pub(crate) use lookup::top_map_at;
+pub use lookup::{true_vdim_in, vdim_error_in_own_parameterization};
 pub use maps::{HeightMap, NormalMap, PhotometricParams, integrate_normals, photometric_normals};
 pub use offset::{OffsetMode, OffsetParams, RefineParams, estimate_offset, refine_with_parallax};
 
