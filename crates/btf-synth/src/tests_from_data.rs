@@ -6,6 +6,7 @@ use crate::from_data::{
     EstimateParams, FlatFromData, FromBtfParams, HeightMap, OffsetMode, OffsetParams,
     PhotometricParams, RefineParams, estimate_heights, estimate_offset, integrate_normals,
     photometric_normals, prepare_from_btf, refine_with_parallax, top_map_at, true_vdim_in,
+    vdim_error_in_own_parameterization,
 };
 use crate::reference::{ReferenceParams, reference_btf_all, reference_view};
 use crate::vdim::{VdimParams, VdimView, vdim_view};
@@ -398,6 +399,40 @@ fn from_data_prepare_from_estimated_heights_on_pulli() {
         mean < 0.7 && p99 < 3.0,
         "VDIM error mean {mean}, p99 {p99} texels"
     );
+    // In the decoder's own parameterization the difference of the two tiles' (s, t) is left
+    // out: 0.23 against 0.49 texels (measured).
+    let vp = VdimParams::new(n, 1);
+    let own = |views: &[Direction], vp: &VdimParams| {
+        vdim_error_in_own_parameterization(&tile.scene, &prepared.decoder, views, vp)
+    };
+    let (own_mean, own_p99) = own(&views, &vp).unwrap();
+    assert!(
+        own_mean < 0.35 && own_mean < mean && own_p99 >= own_mean,
+        "own parameterization: mean {own_mean}, p99 {own_p99} (exact maps: {mean})"
+    );
+    // A view list unlike the decoder's, one without the top view, another resolution.
+    assert!(matches!(
+        own(&views[1..], &vp),
+        Err(SynthError::Length { .. })
+    ));
+    let no_top: Vec<Direction> = views
+        .iter()
+        .map(|&v| {
+            if v.theta == 0.0 {
+                Direction::from_degrees(5.0, 0.0)
+            } else {
+                v
+            }
+        })
+        .collect();
+    assert!(matches!(
+        own(&no_top, &vp),
+        Err(SynthError::Parameter { name: "views", .. })
+    ));
+    assert!(matches!(
+        own(&views, &VdimParams::new(2 * n, 1)),
+        Err(SynthError::Length { .. })
+    ));
     // Against the geometric Flat-BTF of the true tile: masks agree on most texels; values
     // where both are defined differ by about 13 ΔE76 (measured): the two tiles' (s, t) differ,
     // so a texel holds a nearby, not the same, point (a wrong lookup gives far more).
