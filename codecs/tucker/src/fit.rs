@@ -268,6 +268,14 @@ impl Source<'_> {
         views * lights * 3
     }
 
+    /// Prefetches the stored values `range` (a hint: [`prefetch`]).
+    fn prefetch_values(&self, range: std::ops::Range<usize>) {
+        match self.input.values.storage() {
+            Storage::F32(d) => prefetch(&d[range]),
+            Storage::F16(d) => prefetch(&d[range]),
+        }
+    }
+
     /// Writes texels `t0 .. t0 + len` of every view into `buf` (`[v][l][ch][t]`, `len`
     /// texels per row), undefined texel-views from the imputation.
     fn fill_chunk(&self, t0: usize, len: usize, buf: &mut [f32]) {
@@ -277,24 +285,18 @@ impl Source<'_> {
                 let run = v * lights + l;
                 let base = (run * n + t0) * 3;
                 // The run PREFETCH_RUNS ahead (same chunk texels, a later light or view).
-                let ahead = (run + PREFETCH_RUNS < views * lights).then(|| {
+                if run + PREFETCH_RUNS < views * lights {
                     let a = ((run + PREFETCH_RUNS) * n + t0) * 3;
-                    a..a + 3 * len
-                });
+                    self.prefetch_values(a..a + 3 * len);
+                }
                 let dst = &mut buf[run * 3 * len..(run + 1) * 3 * len];
                 let (c0, rest) = dst.split_at_mut(len);
                 let (c1, c2) = rest.split_at_mut(len);
                 match self.input.values.storage() {
                     Storage::F32(d) => {
-                        if let Some(a) = ahead {
-                            prefetch(&d[a]);
-                        }
                         deinterleave_rgb(&d[base..base + 3 * len], [c0, c1, c2], [0.0; 3])
                     }
                     Storage::F16(d) => {
-                        if let Some(a) = ahead {
-                            prefetch(&d[a]);
-                        }
                         deinterleave_rgb_f16(&d[base..base + 3 * len], [c0, c1, c2], [0.0; 3])
                     }
                 }
