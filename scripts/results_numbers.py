@@ -274,6 +274,60 @@ def rd():
     return out
 
 
+def short(codec, setting):
+    """A point's setting in a few words: `lpca 32 × 8`, `tucker r_t = 16`, `pca-global k = 8`."""
+    kv = dict(x.split("=", 1) for x in setting.split(";")) if setting else {}
+    if codec == "lpca":
+        return f"lpca {kv['clusters']} × {kv['components']}"
+    if codec == "tucker":
+        return f"tucker r_t = {kv['texels']}"
+    if "components" in kv:
+        return f"{codec} k = {kv['components']}"
+    return codec
+
+
+def rd_paper():
+    """Issue 11's and 13's goals and issue 12's time goals, from rd_paper.csv."""
+    rows = load("rd_paper")
+    c = rd_points("rd_paper")
+    order = ["button", "isba", "pulli", "sponge"]
+    raw8 = {r["model"]: float(r["value"]) for r in rows if r["metric"] == "raw8_bytes"}
+    floor = {r["model"]: float(r["value"]) for r in rows
+             if r["codec"] == "none" and r["metric"] == "de_mean"}
+    label = {"btf": "BTF", "fbtf-vdim": "Flat-BTF"}
+
+    def best_at(m, ratio):
+        pts = [(e, codec, s, rep, b) for (mm, codec, rep), curve in c.items() if mm == m
+               and codec != "none" for s, b, e in curve if raw8[m] / b >= ratio]
+        e, codec, s, rep, b = min(pts)
+        return f"{e:.2f} ({short(codec, s)}, {label[rep]}, 1:{raw8[m] / b:.0f})"
+
+    out = ["| model | pca-global ratio fbtf / btf at equal bytes, k = 1, 2, 4, 8 | floor ΔE "
+           "| best ΔE at ≥ 1:100 | best ΔE at ≥ 1:500 |", "| --- | --- | ---: | --- | --- |"]
+    for m in order:
+        r = dict(ratios("rd_paper", "pca-global", m))
+        cells = ", ".join("—" if r.get(k) is None else f"{r[k]:.2f}" for k in (1, 2, 4, 8))
+        out.append(f"| {cap(m)} | {cells} | {floor[m]:.2f} | {best_at(m, 100)} | "
+                   f"{best_at(m, 500)} |")
+    # Time: every job's seconds (the model job and one job a point).
+    job = {(r["model"], r["setting"]): float(r["value"]) for r in rows
+           if r["setting"].startswith("stage=job")}
+    total = {m: sum(v for (mm, _), v in job.items() if mm == m) for m in order}
+    points = {k: v for k, v in job.items() if "job=" in k[1]}
+    slow = sorted(((v, m, s.split("job=")[1].removeprefix("rd_paper/")) for (m, s), v in points.items() if v > 60),
+                  reverse=True)
+    enc = [float(r["value"]) for r in rows if r["codec"] == "pca-global"
+           and r["representation"] == "btf" and r["metric"] == "encode_seconds"]
+    out += ["",
+            f"- Job time: {sum(total.values()) / 60:.1f} min in all ("
+            + ", ".join(f"{cap(m)} {total[m]:.0f} s" for m in order) + "); the slowest point "
+            f"{max(points.values()):.1f} s; {len(slow)} of {len(points)} points above 60 s"
+            + (": " + ", ".join(f"{j} {v:.1f} s" for v, _, j in slow[:6])
+               + (" …" if len(slow) > 6 else "") if slow else "") + ".",
+            f"- `pca-global` encode of the BTF, k = 1 … 32: {min(enc):.1f}–{max(enc):.1f} s."]
+    return out
+
+
 def ratios_generic(c, m, codec):
     btf = c[m, codec, "btf"]
     res = []
@@ -308,7 +362,7 @@ def jobs():
 
 
 BLOCKS = {"table1": table1, "table2": table2, "table3": table3, "fig10": fig10, "rd": rd,
-          "jobs": jobs}
+          "rd_paper": rd_paper, "jobs": jobs}
 PATTERN = re.compile(r"(<!-- BEGIN generated: (\w+) -->\n)(.*?)(<!-- END generated -->)", re.S)
 
 
