@@ -100,8 +100,11 @@ AccountingStorageType=accounting_storage/none
 JobCompType=jobcomp/none
 SchedulerType=sched/backfill
 SelectType=select/cons_tres
-# CPUs only: memory is not a consumable resource here, so a job never waits for memory.
-SelectTypeParameters=CR_CPU
+# CPUs and memory: a task that asks for more memory than is free waits instead of running into
+# the OOM killer (3 paper-scale model jobs at once need ~30 GB; sbatch --mem=10G each). A
+# task that names no memory gets DefMemPerCPU. Scheduling only: nothing enforces the limit.
+SelectTypeParameters=CR_CPU_Memory
+DefMemPerCPU=512
 MpiDefault=none
 MailProg=/bin/true
 ReturnToService=2

@@ -17,6 +17,7 @@
 # EXPERIMENT.toml and OUT_DIR paths are relative to the submit directory, where the job runs.
 #
 # Pass --threads T among the run arguments to match --cpus-per-task (default 1 here).
+# Paper-scale models (256², ubo81 × ubo81) need about 10 GB a task: sbatch --mem=10G (README.md).
 #SBATCH --job-name=flatbtf-sweep
 #SBATCH --output=slurm-%x-%A_%a.out
 #SBATCH --cpus-per-task=1
