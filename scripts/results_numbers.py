@@ -22,6 +22,7 @@ ROOT = Path(__file__).resolve().parent.parent
 RES = ROOT / "results"
 DOCS = [RES / "README.md", ROOT / "BENCHMARKS.md"]
 MODELS = ["sponge", "button", "isba", "pulli"]
+ALPHABETICAL = sorted(MODELS)  # the order of the paper-scale tables and the jobs table
 
 # The report's (RR-7144) values, typed from the paper: no CSV holds them.
 REPORT_T1 = {  # mean / max / variance of ΔE
@@ -43,9 +44,13 @@ def load(name):
         return list(csv.DictReader(f))
 
 
-def setting(row):
-    s = row["setting"]
+def parse_setting(s):
+    """`a=1;b=x` → {"a": "1", "b": "x"}."""
     return dict(kv.split("=", 1) for kv in s.split(";")) if s else {}
+
+
+def setting(row):
+    return parse_setting(row["setting"])
 
 
 def cap(m):
@@ -127,7 +132,7 @@ def table3():
             b[r["model"], t, r["representation"], r["codec"]] = int(float(r["value"]))
         elif r["metric"] == "undefined_views" and r["representation"] == "fbtf":
             undef[r["model"], t] = int(float(r["value"]))
-    order = ["button", "isba", "pulli", "sponge"]
+    order = ALPHABETICAL
     out = ["| model | PNG texel 1 fbtf / viewfill / btf | PNG texel 2 fbtf / viewfill / btf "
            "| JPEG texel 1 | JPEG texel 2 | undefined views texel 1 / 2 |",
            "| --- | --- | --- | --- | --- | ---: |"]
@@ -276,7 +281,7 @@ def rd():
 
 def short(codec, setting):
     """A point's setting in a few words: `lpca 32 × 8`, `tucker r_t = 16`, `pca-global k = 8`."""
-    kv = dict(x.split("=", 1) for x in setting.split(";")) if setting else {}
+    kv = parse_setting(setting)
     if codec == "lpca":
         return f"lpca {kv['clusters']} × {kv['components']}"
     if codec == "tucker":
@@ -290,7 +295,7 @@ def rd_paper():
     """Issue 11's and 13's goals and issue 12's time goals, from rd_paper.csv."""
     rows = load("rd_paper")
     c = rd_points("rd_paper")
-    order = ["button", "isba", "pulli", "sponge"]
+    order = ALPHABETICAL
     raw8 = {r["model"]: float(r["value"]) for r in rows if r["metric"] == "raw8_bytes"}
     floor = {r["model"]: float(r["value"]) for r in rows
              if r["codec"] == "none" and r["metric"] == "de_mean"}
@@ -314,15 +319,15 @@ def rd_paper():
            if r["setting"].startswith("stage=job")}
     total = {m: sum(v for (mm, _), v in job.items() if mm == m) for m in order}
     points = {k: v for k, v in job.items() if "job=" in k[1]}
-    slow = sorted(((v, m, s.split("job=")[1].removeprefix("rd_paper/")) for (m, s), v in points.items() if v > 60),
-                  reverse=True)
+    slow = sorted(((v, s.split("job=")[1].removeprefix("rd_paper/"))
+                   for (_, s), v in points.items() if v > 60), reverse=True)
     enc = [float(r["value"]) for r in rows if r["codec"] == "pca-global"
            and r["representation"] == "btf" and r["metric"] == "encode_seconds"]
     out += ["",
             f"- Job time: {sum(total.values()) / 60:.1f} min in all ("
             + ", ".join(f"{cap(m)} {total[m]:.0f} s" for m in order) + "); the slowest point "
             f"{max(points.values()):.1f} s; {len(slow)} of {len(points)} points above 60 s"
-            + (": " + ", ".join(f"{j} {v:.1f} s" for v, _, j in slow[:6])
+            + (": " + ", ".join(f"{j} {v:.1f} s" for v, j in slow[:6])
                + (" …" if len(slow) > 6 else "") if slow else "") + ".",
             f"- `pca-global` encode of the BTF, k = 1 … 32: {min(enc):.1f}–{max(enc):.1f} s."]
     return out
@@ -341,7 +346,7 @@ def jobs():
     files = [("table1.toml (M = 512)", "table1"), ("table1_flat256.toml (M = 256)",
              "table1_flat256"), ("table2.toml", "table2"), ("table3.toml", "table3"),
              ("fig10.toml", "fig10"), ("rd.toml", "rd"), ("rd_paper.toml", "rd_paper")]
-    order = ["button", "isba", "pulli", "sponge"]
+    order = ALPHABETICAL
     out = ["| file | " + " | ".join(order) + " |", "| --- |" + " ---: |" * len(order)]
     for label, name in files:
         rows = load(name)
