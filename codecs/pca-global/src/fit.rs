@@ -29,8 +29,9 @@
 //! run: masked 32.3 s → 3.8 s, unmasked 2.1 s → 1.2 s, at a lower masked error (BENCHMARKS.md,
 //! "pca-global on masked input and randomized_svd anchor").
 //!
-//! `X R` runs in parallel over spans of [`SPAN`] texels (each span's rows summed over the views
-//! in view order), `Xᵀ Q` over the views (each view's chunks summed in chunk order), so the
+//! `X R` runs in parallel over spans of [`SPAN`] texels (one product per span and view, its rows
+//! summed over the views in view order), `Xᵀ Q` over the views (each view's [`CHUNK`] products
+//! summed in chunk order), so the
 //! result is deterministic for a seed whatever the number of threads. Each pass converts and
 //! transposes the stored values once ([`btf_codec::layout`], f16 converted in registers); its
 //! light runs are 6 kB (f16 spans), which the hardware prefetcher follows: a software prefetch
@@ -51,11 +52,12 @@ use std::time::Instant;
 /// BATCH per-view products of `undefined texels × (k + p)` f32).
 pub const BATCH: usize = 4;
 
-/// Texels per chunk of a view block: the unit of every product and partial sum (`CHUNK × lights
-/// · 3` f32: 249 kB at 81 lights).
+/// Texels per chunk of a view block: the unit of `Xᵀ Q`'s products and of every partial sum
+/// over texels (`CHUNK × lights · 3` f32: 249 kB at 81 lights).
 pub const CHUNK: usize = 256;
 
-/// Texels transposed at once ([`CHUNK`]s of a span multiplied one by one): per light a run of
+/// Texels transposed at once (`X R` multiplies a span at once, `Xᵀ Q` its [`CHUNK`]s one by
+/// one; a row of `X R` is the same arithmetic either way): per light a run of
 /// `3 · SPAN` contiguous values, long enough for the hardware prefetchers (at 256 texels the
 /// passes stalled on the first loads of each light's run: perf at 256², 81 × 81).
 pub const SPAN: usize = 4 * CHUNK;
@@ -125,31 +127,40 @@ fn for_views<T: Send>(
     }
 }
 
-/// The undefined texels of each view (weighted mode with a mask), and per view which are
-/// defined.
+/// The undefined texels of each view (weighted mode with a mask).
 struct Holes {
-    /// `defined[v][t]`.
-    defined: Vec<Vec<bool>>,
     /// Undefined texel indices of each view, increasing.
     undefined: Vec<Vec<usize>>,
+    /// Undefined views of each texel, increasing.
+    views_of: Vec<Vec<u32>>,
 }
 
 impl Holes {
     fn of(input: &EncodeInput<'_>) -> Holes {
         let s = input.shape();
-        let n = s.slice_texels();
-        let defined: Vec<Vec<bool>> = (0..s.views)
+        let undefined: Vec<Vec<usize>> = (0..s.views)
             .map(|v| {
-                (0..n)
-                    .map(|t| input.defined(v, t / s.cols, t % s.cols))
+                (0..s.slice_texels())
+                    .filter(|&t| !input.defined(v, t / s.cols, t % s.cols))
                     .collect()
             })
             .collect();
-        let undefined = defined
-            .iter()
-            .map(|d| (0..n).filter(|&t| !d[t]).collect())
-            .collect();
-        Holes { defined, undefined }
+        let mut views_of: Vec<Vec<u32>> = vec![Vec::new(); s.slice_texels()];
+        for (v, u) in undefined.iter().enumerate() {
+            for &t in u {
+                views_of[t].push(v as u32);
+            }
+        }
+        Holes {
+            undefined,
+            views_of,
+        }
+    }
+
+    /// Whether texel `t` is defined in view `v`.
+    #[cfg(test)]
+    fn defined(&self, v: usize, t: usize) -> bool {
+        self.undefined[v].binary_search(&t).is_err()
     }
 
     fn any(&self) -> bool {
@@ -198,13 +209,18 @@ impl Data<'_> {
         let d = 3 * lights;
         let m = &self.means[v];
         let base = v * d * n;
-        let keep = self.holes.map(|h| &h.defined[v][t0..t0 + rows]);
+        // The undefined texels of these rows (increasing): zeroed by index, not by a test per
+        // texel and light (that loop was 8 % of a masked paper-scale point in perf).
+        let zero = self.holes.map_or(&[][..], |h| {
+            let u = &h.undefined[v];
+            &u[u.partition_point(|&t| t < t0)..u.partition_point(|&t| t < t0 + rows)]
+        });
         let out = &mut buf[..rows * d];
         let r = base..base + n * d;
         // f16 is converted per light inside `deinterleave_rgb_f16` (in registers on AVX2).
         match self.input.values.storage() {
-            Storage::F32(x) => transpose_chunk(&x[r], n, t0, m, keep, out, deinterleave_rgb),
-            Storage::F16(x) => transpose_chunk(&x[r], n, t0, m, keep, out, deinterleave_rgb_f16),
+            Storage::F32(x) => transpose_chunk(&x[r], n, t0, m, zero, out, deinterleave_rgb),
+            Storage::F16(x) => transpose_chunk(&x[r], n, t0, m, zero, out, deinterleave_rgb_f16),
         }
     }
 
@@ -245,27 +261,27 @@ impl Data<'_> {
             .map(|c| {
                 let (t0, rows) = (c * SPAN, SPAN.min(n - c * SPAN));
                 let mut acc = Mat::<f64>::zeros(rows, m);
-                let mut part = Mat::<f32>::zeros(CHUNK, m);
+                let mut part = Mat::<f32>::zeros(rows, m);
                 let mut buf = vec![0.0f32; rows * d];
                 let blocks = rows.div_ceil(CHUNK);
                 let mut span_sums = vec![Vec::with_capacity(if sums { views } else { 0 }); blocks];
                 for v in 0..views {
                     self.chunk(v, t0, rows, &mut buf);
                     let x = MatRef::from_column_major_slice(&buf, rows, d);
-                    let rv = r.subrows(v * d, d);
-                    for (b, block_sums) in span_sums.iter_mut().enumerate() {
-                        let (b0, rb) = (b * CHUNK, CHUNK.min(rows - b * CHUNK));
-                        let xb = x.subrows(b0, rb);
-                        if sums {
-                            block_sums.push(column_sums(xb));
+                    if sums {
+                        for (b, block_sums) in span_sums.iter_mut().enumerate() {
+                            let (b0, rb) = (b * CHUNK, CHUNK.min(rows - b * CHUNK));
+                            block_sums.push(column_sums(x.subrows(b0, rb)));
                         }
-                        let mut pb = part.as_mut().subrows_mut(0, rb);
-                        matmul(pb.as_mut(), Accum::Replace, xb, rv, 1.0f32, Par::Seq);
-                        if let (Some(rows_v), Some(h)) = (&imputed, self.holes) {
-                            rows_v[v].overwrite(&h.undefined[v], t0 + b0, pb.as_mut());
-                        }
-                        add_f64(acc.as_mut().subrows_mut(b0, rb), pb.as_ref());
                     }
+                    // One product for the span: each row's arithmetic is that of its own
+                    // texel, whatever the rows multiplied with it.
+                    let rv = r.subrows(v * d, d);
+                    matmul(part.as_mut(), Accum::Replace, x, rv, 1.0f32, Par::Seq);
+                    if let (Some(rows_v), Some(h)) = (&imputed, self.holes) {
+                        rows_v[v].overwrite(&h.undefined[v], t0, part.as_mut());
+                    }
+                    add_f64(acc.as_mut(), part.as_ref());
                 }
                 (acc, span_sums)
             })
@@ -373,13 +389,14 @@ fn column_sums(x: MatRef<'_, f32>) -> Vec<[f64; 2]> {
 /// The transposition of `buf.len() / d` texels from `t0` of one view (`lights · texels · 3`)
 /// into the column-major `rows × lights·3` chunk `buf`, centered by `m`: per light,
 /// `deinterleave` writes the interleaved RGB of consecutive texels to three contiguous
-/// columns (non-finite values become `0 − m`). Texels where `keep` fails are zero.
+/// columns (non-finite values become `0 − m`). The texels `zero` (indices of the view, in
+/// `t0 ..`) are zero.
 fn transpose_chunk<T: Copy>(
     view: &[T],
     n: usize,
     t0: usize,
     m: &[f32],
-    keep: Option<&[bool]>,
+    zero: &[usize],
     buf: &mut [f32],
     deinterleave: impl Fn(&[T], [&mut [f32]; 3], [f32; 3]),
 ) {
@@ -394,14 +411,11 @@ fn transpose_chunk<T: Copy>(
             [&mut *c0, &mut *c1, &mut *c2],
             [m[3 * l], m[3 * l + 1], m[3 * l + 2]],
         );
-        if let Some(keep) = keep {
-            for (i, &k) in keep.iter().enumerate() {
-                if !k {
-                    c0[i] = 0.0;
-                    c1[i] = 0.0;
-                    c2[i] = 0.0;
-                }
-            }
+        for &t in zero {
+            let i = t - t0;
+            c0[i] = 0.0;
+            c1[i] = 0.0;
+            c2[i] = 0.0;
         }
     }
 }
@@ -747,12 +761,14 @@ pub fn fit_profiled(
             .into_par_iter()
             .map(|v| {
                 let u = &h.undefined[v];
-                let mut wsum = vec![0.0f64; k];
-                for &t in u {
-                    for (q, w) in wsum.iter_mut().enumerate() {
-                        *w += f64::from(weights[(t, q)]);
-                    }
-                }
+                // Column by column (the weights are column-major): the same sums in the same
+                // order as texel by texel, without a cache miss per weight.
+                let wsum: Vec<f64> = (0..k)
+                    .map(|q| {
+                        let col = weights.col_as_slice(q);
+                        u.iter().fold(0.0f64, |w, &t| w + f64::from(col[t]))
+                    })
+                    .collect();
                 (0..d)
                     .map(|j| {
                         let bw: f64 = (0..k)
@@ -806,14 +822,20 @@ pub fn fit_profiled(
                 out
             },
             |start, parts| {
-                for (i, out) in parts.iter().enumerate() {
-                    for j in 0..l {
-                        let col = y.col_as_slice_mut(j);
-                        for (r, &t) in h.undefined[start + i].iter().enumerate() {
-                            col[t] += f64::from(out[(r, j)]);
+                // Columns in parallel; each entry still sums the views in view order.
+                y.par_col_chunks_mut(1)
+                    .enumerate()
+                    .for_each(|(j, mut col)| {
+                        let col = col.as_mut().col_mut(0);
+                        let col = col.try_as_col_major_mut().expect("a column");
+                        let col = col.as_slice_mut();
+                        for (i, out) in parts.iter().enumerate() {
+                            let o = out.col_as_slice(j);
+                            for (r, &t) in h.undefined[start + i].iter().enumerate() {
+                                col[t] += f64::from(o[r]);
+                            }
                         }
-                    }
-                }
+                    });
             },
         );
         timed(&mut prof, 2, t);
@@ -879,7 +901,7 @@ fn masked_least_squares(
     d: usize,
 ) -> Mat<f32> {
     let k = basis.nrows();
-    let views = holes.defined.len();
+    let views = holes.undefined.len();
     let n = rhs.nrows();
     let packed = k * (k + 1) / 2;
     // Gram of each view's slice of the basis (packed k × k).
@@ -902,13 +924,7 @@ fn masked_least_squares(
             *a += b;
         }
     }
-    // The undefined views of each texel.
-    let mut undefined_views: Vec<Vec<u32>> = vec![Vec::new(); n];
-    for (v, u) in holes.undefined.iter().enumerate() {
-        for &t in u {
-            undefined_views[t].push(v as u32);
-        }
-    }
+    let undefined_views = &holes.views_of;
     // Texels in blocks; inside a block, one factorization per distinct set of undefined views
     // (texels that share one share the Gram), then one solve per texel.
     const BLOCK: usize = 2048;
@@ -1074,7 +1090,7 @@ mod tests {
         for v in 0..views {
             let x = data.input.view_f32(v, Some(0.0));
             for t in 0..n {
-                let defined = data.holes.is_none_or(|h| h.defined[v][t]);
+                let defined = data.holes.is_none_or(|h| h.defined(v, t));
                 for j in 0..d {
                     let (l, ch) = (j / 3, j % 3);
                     c[(t, v * d + j)] = if defined {
@@ -1165,7 +1181,7 @@ mod tests {
             for j in 0..d {
                 let (l, ch) = (j / 3, j % 3);
                 let (mut s, mut s2) = (0.0f64, 0.0f64);
-                for t in (0..n).filter(|&t| holes.defined[v][t]) {
+                for t in (0..n).filter(|&t| holes.defined(v, t)) {
                     let y = f64::from(x[3 * (l * n + t) + ch]);
                     s += y;
                     s2 += y * y;
