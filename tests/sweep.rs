@@ -186,6 +186,31 @@ fn bad_shards_and_incomplete_or_foreign_stores_are_refused() {
     let o = exp("status", &file, &out, &[]).output().unwrap();
     let status = String::from_utf8_lossy(&o.stdout);
     assert!(status.contains("pending  sw/"), "{status}");
+    // A job whose shard died (its process gone from this machine) reads as stale, not running.
+    let id = status
+        .lines()
+        .find_map(|l| l.strip_prefix("pending  "))
+        .unwrap()
+        .to_string();
+    let mut child = std::process::Command::new("true").spawn().unwrap();
+    let gone = child.id();
+    child.wait().unwrap();
+    let host = std::fs::read_to_string("/proc/sys/kernel/hostname").unwrap();
+    let marker = out
+        .join(".sw.jobs")
+        .join(format!("{}.running", id.replace(['/', ' '], "_")));
+    std::fs::write(&marker, format!("pid {gone} on {}\n", host.trim())).unwrap();
+    let o = exp("status", &file, &out, &[]).output().unwrap();
+    let status = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        status.contains(&format!("stale    {id} (pid {gone}")),
+        "{status}"
+    );
+    assert!(
+        status.lines().next().unwrap().ends_with(", 1 stale"),
+        "{status}"
+    );
+    std::fs::remove_file(&marker).unwrap();
     // Another plan: the same file with another seed.
     std::fs::write(&file, format!("seed = 2\n{RD}")).unwrap();
     for cmd in ["merge", "status"] {

@@ -34,10 +34,11 @@
 //! # Invariants
 //!
 //! - Architecture invariant: no pass holds a view block, only per-thread spans of
-//!   [`fit::SPAN`] texels transposed (multiplied [`fit::CHUNK`] texels at a time); the memory of
-//!   an encode is `O(threads · SPAN · lights · 3 + texels · (k + p) + views · lights · 3 · (k + p))`,
-//!   plus one flag per texel and view, the undefined texels' indices and, in an EM round, their
-//!   imputed rows (`k + p` f32 each) with a weighted mask.
+//!   [`fit::SPAN`] texels transposed (`X R` multiplies a span at once, `Xᵀ Q` [`fit::CHUNK`]
+//!   texels at a time); the memory of an encode is
+//!   `O(threads · SPAN · lights · 3 + texels · (k + p) + views · lights · 3 · (k + p))`, plus,
+//!   with a weighted mask, the undefined (texel, view) pairs listed twice (by view and by texel)
+//!   and, in an EM round, their imputed rows (`k + p` f32 each).
 //! - Architecture invariant: for one seed the stream is byte-identical on any thread count
 //!   (views are summed in view order, chunks in chunk order; tested with 1 and 3 threads, masked
 //!   and not).

@@ -151,10 +151,7 @@ impl JobStore {
 
     /// Marks a job as started by this process (removed by [`JobStore::save`]).
     pub fn start(&self, id: &str) -> Result<()> {
-        let host = std::fs::read_to_string("/proc/sys/kernel/hostname")
-            .map(|h| h.trim().to_string())
-            .unwrap_or_else(|_| "?".into());
-        let who = format!("pid {} on {host}\n", std::process::id());
+        let who = format!("pid {} on {}\n", std::process::id(), this_host());
         write_atomic(&self.path(id, "running"), who.as_bytes())
     }
 
@@ -179,4 +176,51 @@ impl JobStore {
 /// of model names, codec names and settings, which hold no other special characters).
 pub fn file_stem(id: &str) -> String {
     id.replace(['/', ' '], "_")
+}
+
+/// This machine's host name (`?` where the kernel does not say), as `running` markers hold it.
+fn this_host() -> String {
+    std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .map(|h| h.trim().to_string())
+        .unwrap_or_else(|_| "?".into())
+}
+
+/// Whether the process of a `running` marker (`pid N on HOST`) is known to be gone: the marker
+/// names this machine, which has `/proc`, and no process `N` runs here (a shard killed from
+/// outside, e.g. by the OOM killer). A marker of another machine, or one that does not parse,
+/// is not known to be stale; a pid reused since reads as running.
+pub fn marker_is_stale(who: &str) -> bool {
+    let Some((pid, host)) = who
+        .trim()
+        .strip_prefix("pid ")
+        .and_then(|r| r.split_once(" on "))
+    else {
+        return false;
+    };
+    let Ok(pid) = pid.parse::<u32>() else {
+        return false;
+    };
+    host == this_host()
+        && Path::new("/proc/self").exists()
+        && !Path::new(&format!("/proc/{pid}")).exists()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_marker_is_stale_only_when_its_process_is_gone_from_this_machine() {
+        let host = this_host();
+        let alive = format!("pid {} on {host}\n", std::process::id());
+        assert!(!marker_is_stale(&alive), "{alive}");
+        let mut child = std::process::Command::new("true").spawn().unwrap();
+        let gone = child.id();
+        child.wait().unwrap();
+        assert!(marker_is_stale(&format!("pid {gone} on {host}")));
+        assert!(!marker_is_stale(&format!("pid {gone} on {host}-elsewhere")));
+        for odd in ["", "pid x on h", "pid 12", "someone"] {
+            assert!(!marker_is_stale(odd), "{odd:?}");
+        }
+    }
 }

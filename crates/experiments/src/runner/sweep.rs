@@ -2,7 +2,7 @@
 //! `experiments merge` (the outputs from the shards' job store) and `experiments status`
 //! (done, running and pending jobs of a store).
 
-use super::jobs::{JobState, JobStore, file_stem};
+use super::jobs::{JobState, JobStore, file_stem, marker_is_stale};
 use super::rows::Row;
 use super::schema::{self, Plan, Scale};
 use super::{Job, RunOptions, shard, write_outputs};
@@ -148,13 +148,20 @@ pub fn status(args: &StatusArgs, registry: &Registry) -> Result<()> {
     let plan = schema::load(&args.file, args.scale, registry)?;
     let store = JobStore::existing(&args.out, &plan.name, &plan.fingerprint())?;
     let jobs = plan.experiment.experiment().jobs(&plan);
-    let (mut done, mut running, mut pending) = (0, 0, 0);
+    let (mut done, mut running, mut stale, mut pending) = (0, 0, 0, 0);
     let mut lines = Vec::new();
     for job in &jobs {
         match store.state(&job.id) {
             JobState::Done => {
                 done += 1;
                 lines.push(format!("done     {}", job.id));
+            }
+            JobState::Running(who) if marker_is_stale(&who) => {
+                stale += 1;
+                lines.push(format!(
+                    "stale    {} ({who}: that process is gone; the job's shard, run again, redoes it)",
+                    job.id
+                ));
             }
             JobState::Running(who) => {
                 running += 1;
@@ -166,8 +173,13 @@ pub fn status(args: &StatusArgs, registry: &Registry) -> Result<()> {
             }
         }
     }
+    let stale_text = if stale > 0 {
+        format!(", {stale} stale")
+    } else {
+        String::new()
+    };
     println!(
-        "{}: {} job(s): {done} done, {running} running, {pending} pending",
+        "{}: {} job(s): {done} done, {running} running, {pending} pending{stale_text}",
         plan.file.display(),
         jobs.len()
     );
