@@ -1,6 +1,6 @@
 //! The sweep commands around sharded runs: `experiments plan` (the jobs as JSON lines),
 //! `experiments merge` (the outputs from the shards' job store) and `experiments status`
-//! (done, running and pending jobs of a store).
+//! (done, running, stale and pending jobs of a store).
 
 use super::jobs::{JobState, JobStore, file_stem, marker_is_stale};
 use super::rows::Row;
