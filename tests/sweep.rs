@@ -195,11 +195,11 @@ fn bad_shards_and_incomplete_or_foreign_stores_are_refused() {
     let mut child = std::process::Command::new("true").spawn().unwrap();
     let gone = child.id();
     child.wait().unwrap();
-    let host = std::fs::read_to_string("/proc/sys/kernel/hostname").unwrap();
-    let marker = out
-        .join(".sw.jobs")
-        .join(format!("{}.running", id.replace(['/', ' '], "_")));
-    std::fs::write(&marker, format!("pid {gone} on {}\n", host.trim())).unwrap();
+    let marker = out.join(".sw.jobs").join(format!(
+        "{}.running",
+        experiments::runner::jobs::file_stem(&id)
+    ));
+    std::fs::write(&marker, experiments::runner::jobs::marker_text(gone)).unwrap();
     let o = exp("status", &file, &out, &[]).output().unwrap();
     let status = String::from_utf8_lossy(&o.stdout);
     assert!(

@@ -39,6 +39,8 @@ pub enum JobState {
     Done,
     /// A process said it started it and has not finished it (the marker's text: pid and host).
     Running(String),
+    /// Its marker names a process that is gone from this machine (see [`marker_is_stale`]).
+    Stale(String),
     /// Neither.
     Pending,
 }
@@ -138,12 +140,17 @@ impl JobStore {
         })?))
     }
 
-    /// Whether a job is finished, running or pending.
+    /// Whether a job is finished, running (or stale) or pending.
     pub fn state(&self, id: &str) -> JobState {
         if self.path(id, "csv").exists() {
             JobState::Done
         } else if let Ok(who) = std::fs::read_to_string(self.path(id, "running")) {
-            JobState::Running(who.trim().to_string())
+            let who = who.trim().to_string();
+            if marker_is_stale(&who) {
+                JobState::Stale(who)
+            } else {
+                JobState::Running(who)
+            }
         } else {
             JobState::Pending
         }
@@ -151,7 +158,7 @@ impl JobStore {
 
     /// Marks a job as started by this process (removed by [`JobStore::save`]).
     pub fn start(&self, id: &str) -> Result<()> {
-        let who = format!("pid {} on {}\n", std::process::id(), this_host());
+        let who = marker_text(std::process::id());
         write_atomic(&self.path(id, "running"), who.as_bytes())
     }
 
@@ -178,11 +185,20 @@ pub fn file_stem(id: &str) -> String {
     id.replace(['/', ' '], "_")
 }
 
-/// This machine's host name (`?` where the kernel does not say), as `running` markers hold it.
-fn this_host() -> String {
-    std::fs::read_to_string("/proc/sys/kernel/hostname")
-        .map(|h| h.trim().to_string())
-        .unwrap_or_else(|_| "?".into())
+/// This machine's host name (`?` where the kernel does not say), as `running` markers hold it;
+/// read once per process.
+fn this_host() -> &'static str {
+    static HOST: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    HOST.get_or_init(|| {
+        std::fs::read_to_string("/proc/sys/kernel/hostname")
+            .map(|h| h.trim().to_string())
+            .unwrap_or_else(|_| "?".into())
+    })
+}
+
+/// The text of a `running` marker for process `pid` of this machine.
+pub fn marker_text(pid: u32) -> String {
+    format!("pid {pid} on {}\n", this_host())
 }
 
 /// Whether the process of a `running` marker (`pid N on HOST`) is known to be gone: the marker
@@ -212,12 +228,12 @@ mod tests {
     #[test]
     fn a_marker_is_stale_only_when_its_process_is_gone_from_this_machine() {
         let host = this_host();
-        let alive = format!("pid {} on {host}\n", std::process::id());
+        let alive = marker_text(std::process::id());
         assert!(!marker_is_stale(&alive), "{alive}");
         let mut child = std::process::Command::new("true").spawn().unwrap();
         let gone = child.id();
         child.wait().unwrap();
-        assert!(marker_is_stale(&format!("pid {gone} on {host}")));
+        assert!(marker_is_stale(&marker_text(gone)));
         assert!(!marker_is_stale(&format!("pid {gone} on {host}-elsewhere")));
         for odd in ["", "pid x on h", "pid 12", "someone"] {
             assert!(!marker_is_stale(odd), "{odd:?}");

@@ -2,7 +2,7 @@
 //! `experiments merge` (the outputs from the shards' job store) and `experiments status`
 //! (done, running, stale and pending jobs of a store).
 
-use super::jobs::{JobState, JobStore, file_stem, marker_is_stale};
+use super::jobs::{JobState, JobStore, file_stem};
 use super::rows::Row;
 use super::schema::{self, Plan, Scale};
 use super::{Job, RunOptions, shard, write_outputs};
@@ -156,7 +156,7 @@ pub fn status(args: &StatusArgs, registry: &Registry) -> Result<()> {
                 done += 1;
                 lines.push(format!("done     {}", job.id));
             }
-            JobState::Running(who) if marker_is_stale(&who) => {
+            JobState::Stale(who) => {
                 stale += 1;
                 lines.push(format!(
                     "stale    {} ({who}: that process is gone; the job's shard, run again, redoes it)",
