@@ -5,9 +5,10 @@ use crate::params::{
     LpcaParams, MAX_CLUSTERS, MAX_COMPONENTS, MAX_ITERATIONS, MAX_REDUCED_DIMS, Precision,
 };
 use btf_codec::stream::{ByteReader, ByteWriter};
+use btf_codec::transform::Transform;
 use btf_codec::{Codec, CodecError, Decoded, EncodeInput, Result};
 use btf_core::BtfShape;
-use codec_pca_view::store::{read_header, read_vector, write_view_blocks};
+use codec_pca_view::store::{read_header_transform, read_vector, write_header, write_view_blocks};
 use faer::{MatMut, MatRef};
 
 /// Payload format version written and accepted.
@@ -70,15 +71,24 @@ impl Codec for Lpca {
             iterations: p.iterations,
             seed: input.seed,
         };
-        let model = fit(input, settings)
+        let transformed = p.transform.apply(input.values);
+        let input = match &transformed {
+            Some(values) => EncodeInput { values, ..*input },
+            None => *input,
+        };
+        let model = fit(&input, settings)
             .map_err(|e| CodecError::backend(Self::NAME, "fitting the local PCA", e))?;
-        write_model(out, &model, s, p.precision);
+        write_model(out, &model, s, p.precision, p.transform);
         Ok(())
     }
 
     fn decode_payload(shape: BtfShape, payload: &[u8]) -> Result<Box<dyn Decoded>> {
         let mut r = ByteReader::new(payload);
-        let p = read_header(&mut r, FORMAT, ["lpca format", "lpca precision"])?;
+        let (p, transform, _) = read_header_transform(
+            &mut r,
+            FORMAT,
+            ["lpca format", "lpca precision", "lpca transform"],
+        )?;
         let (n, views, d) = (shape.slice_texels(), shape.views, 3 * shape.lights);
         let cols = views.saturating_mul(d);
         let nc = r.u32_in("lpca clusters", 1..=n.min(MAX_CLUSTERS) as u32)? as usize;
@@ -151,19 +161,20 @@ impl Codec for Lpca {
             assignment: assignment.into_iter().map(|c| c as u32).collect(),
             basis,
             weights,
+            transform,
         }))
     }
 }
 
-/// Writes a model: `u8` format, `u8` precision, `u32` clusters, `u32` k, the cluster index of
+/// Writes a model: the header (`u8` format, `u8` precision, and the `u8` transform unless it is
+/// linear), `u32` clusters, `u32` k, the cluster index of
 /// every texel (u8 up to 256 clusters, else u16), then per cluster its mean per view, its
 /// basis per (component, view) and its weights per component.
-fn write_model(out: &mut ByteWriter, m: &LocalModel, s: BtfShape, p: Precision) {
+fn write_model(out: &mut ByteWriter, m: &LocalModel, s: BtfShape, p: Precision, t: Transform) {
     let d = 3 * s.lights;
     let nc = m.clusters.len();
     let k = m.clusters.first().map_or(0, |c| c.linear.components());
-    out.u8(FORMAT);
-    out.u8(p.tag());
+    write_header(out, FORMAT, p, t);
     out.u32(nc as u32);
     out.u32(k as u32);
     for &c in &m.assignment {
@@ -190,6 +201,8 @@ struct LpcaDecoded {
     basis: Vec<f32>,
     /// `texels × k`.
     weights: Vec<f32>,
+    /// Undone on every decoded view.
+    transform: Transform,
 }
 
 /// Texels per block of [`LpcaDecoded::decode_view`]: grouped by cluster, one product per
@@ -252,6 +265,7 @@ impl Decoded for LpcaDecoded {
                 }
             }
         }
+        self.transform.inverse_in_place(out);
         Ok(())
     }
 }

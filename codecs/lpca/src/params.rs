@@ -1,6 +1,7 @@
 //! Parameters of `lpca`. Its [`Precision`] and [`MaskMode`] choices are `pca-view`'s (the same
 //! TOML words and payload tags; what `mask = "weighted"` means for `lpca` is in the crate docs).
 
+use btf_codec::transform::Transform;
 pub use codec_pca_view::{MaskMode, Precision};
 use serde::{Deserialize, Serialize};
 
@@ -24,6 +25,10 @@ pub struct LpcaParams {
     /// Local-PCA iterations (refit every cluster's PCA, reassign every texel to the cluster
     /// that reconstructs it best), `0..=64` (default 8); stops early when no texel moves.
     pub iterations: usize,
+    /// The values clusters and PCAs are fitted to (default linear): `sqrt` fits the square
+    /// roots and squares the decoded values, so the fit's error lands where CIELAB sees it.
+    #[serde(skip_serializing_if = "Transform::is_linear")]
+    pub transform: Transform,
 }
 
 impl Default for LpcaParams {
@@ -36,6 +41,7 @@ impl Default for LpcaParams {
             reduced_dims: 32,
             kmeans_iterations: 4,
             iterations: 8,
+            transform: Transform::Linear,
         }
     }
 }

@@ -13,6 +13,7 @@ const BAD: &[(&str, &str)] = &[
     ("kmeans_iterations = 65", "kmeans_iterations"),
     ("precision = \"f64\"", "f64"),
     ("mask = \"none\"", "none"),
+    ("transform = \"log\"", "log"),
 ];
 
 fn params(clusters: usize, components: usize, precision: Precision) -> LpcaParams {
@@ -39,6 +40,23 @@ fn conformance_as_many_clusters_as_texels_f32_is_exact() {
     // 30 texels, 30 clusters: every cluster holds one texel, stored as its mean in f32.
     Kit::<Lpca>::new(params(30, 2, Precision::F32))
         .promise(Promise::Bounded { abs: 0.0, rel: 0.0 })
+        .bad_params(BAD)
+        .check();
+}
+
+#[test]
+fn conformance_sqrt_transform_as_many_clusters_as_texels_f32() {
+    // One texel per cluster, stored as its mean: the squares of the f32 roots come back
+    // within f32 rounding (not bit-exact, unlike linear).
+    let p = LpcaParams {
+        transform: btf_codec::transform::Transform::Sqrt,
+        ..params(30, 2, Precision::F32)
+    };
+    Kit::<Lpca>::new(p)
+        .promise(Promise::Bounded {
+            abs: 1e-30,
+            rel: 1e-6,
+        })
         .bad_params(BAD)
         .check();
 }

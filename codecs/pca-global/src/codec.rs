@@ -6,9 +6,12 @@ use crate::params::{
     PcaGlobalParams,
 };
 use btf_codec::stream::{ByteReader, ByteWriter};
+use btf_codec::transform::Transform;
 use btf_codec::{Codec, CodecError, Decoded, EncodeInput, Result};
 use btf_core::BtfShape;
-use codec_pca_view::store::{check_payload_length, read_header, read_vector, write_view_blocks};
+use codec_pca_view::store::{
+    check_payload_length, read_header_transform, read_vector, write_header, write_view_blocks,
+};
 use codec_pca_view::{LinearModel, Precision};
 use faer::Mat;
 
@@ -68,18 +71,27 @@ impl Codec for PcaGlobal {
                 ),
             ));
         }
-        let model = fit(input, self.0.fit_settings(k, input.seed))
+        let transformed = self.0.transform.apply(input.values);
+        let input = match &transformed {
+            Some(values) => EncodeInput { values, ..*input },
+            None => *input,
+        };
+        let model = fit(&input, self.0.fit_settings(k, input.seed))
             .map_err(|e| e.into_codec_error(Self::NAME))?;
-        write_model(out, &model.linear, s, self.0.precision);
+        write_model(out, &model.linear, s, self.0.precision, self.0.transform);
         Ok(())
     }
 
     fn decode_payload(shape: BtfShape, payload: &[u8]) -> Result<Box<dyn Decoded>> {
         let mut r = ByteReader::new(payload);
-        let p = read_header(
+        let (p, transform, header) = read_header_transform(
             &mut r,
             FORMAT,
-            ["pca-global format", "pca-global precision"],
+            [
+                "pca-global format",
+                "pca-global precision",
+                "pca-global transform",
+            ],
         )?;
         let (n, d, views) = (shape.slice_texels(), 3 * shape.lights, shape.views);
         let cols = views.saturating_mul(d);
@@ -90,7 +102,13 @@ impl Codec for PcaGlobal {
             .saturating_mul(k.saturating_add(1))
             .saturating_add(k.saturating_mul(p.vector_bytes(n)));
         let detail = format_args!("for {shape:?} with {k} components");
-        check_payload_length(&r, "pca-global payload length", 6, expected, detail)?;
+        check_payload_length(
+            &r,
+            "pca-global payload length",
+            header + 4,
+            expected,
+            detail,
+        )?;
         let mut mean = Vec::with_capacity(cols);
         for _ in 0..views {
             mean.extend(read_vector(&mut r, d, p, "pca-global mean")?);
@@ -115,21 +133,21 @@ impl Codec for PcaGlobal {
             basis,
             weights,
         };
-        Ok(Box::new(PcaGlobalDecoded(shape, model)))
+        Ok(Box::new(PcaGlobalDecoded(shape, model, transform)))
     }
 }
 
-/// Writes a model: `u8` format, `u8` precision, `u32` k, the mean per view, the basis per
-/// (component, view), the weights per component.
-fn write_model(out: &mut ByteWriter, m: &LinearModel, s: BtfShape, p: Precision) {
-    out.u8(FORMAT);
-    out.u8(p.tag());
+/// Writes a model: the header (`u8` format, `u8` precision, and the `u8` transform unless it is
+/// linear), `u32` k, the mean per view, the basis per (component, view), the weights per
+/// component.
+fn write_model(out: &mut ByteWriter, m: &LinearModel, s: BtfShape, p: Precision, t: Transform) {
+    write_header(out, FORMAT, p, t);
     out.u32(m.components() as u32);
     write_view_blocks(out, m, (s.views, 3 * s.lights), p);
 }
 
-/// A parsed `pca-global` stream: its shape and model.
-struct PcaGlobalDecoded(BtfShape, LinearModel);
+/// A parsed `pca-global` stream: its shape, model and transform.
+struct PcaGlobalDecoded(BtfShape, LinearModel, Transform);
 
 impl Decoded for PcaGlobalDecoded {
     fn shape(&self) -> BtfShape {
@@ -137,10 +155,11 @@ impl Decoded for PcaGlobalDecoded {
     }
 
     fn decode_view(&self, v: usize, out: &mut [f32]) -> Result<()> {
-        let PcaGlobalDecoded(s, model) = self;
+        let PcaGlobalDecoded(s, model, transform) = self;
         btf_codec::check_view_buffer(*s, v, out)?;
         let d = 3 * s.lights;
         model.reconstruct_columns(v * d, d, out, &mut Vec::new());
+        transform.inverse_in_place(out);
         Ok(())
     }
 }

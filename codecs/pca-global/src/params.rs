@@ -1,5 +1,6 @@
 //! Parameters of `pca-global`.
 
+use btf_codec::transform::Transform;
 use codec_pca_view::{MaskMode, Precision};
 use serde::{Deserialize, Serialize};
 
@@ -25,6 +26,10 @@ pub struct PcaGlobalParams {
     /// EM stops after a round that lowered the squared residual over the defined entries by
     /// less than this fraction, `0..=1` (default 0.001; 0 runs all `em_iterations` rounds).
     pub em_tolerance: f64,
+    /// The values the PCA is fitted to (default linear): `sqrt` fits the square roots and
+    /// squares the decoded values, so the fit's error lands where CIELAB sees it.
+    #[serde(skip_serializing_if = "Transform::is_linear")]
+    pub transform: Transform,
 }
 
 impl Default for PcaGlobalParams {
@@ -37,6 +42,7 @@ impl Default for PcaGlobalParams {
             mask: MaskMode::Weighted,
             em_iterations: 8,
             em_tolerance: 1e-3,
+            transform: Transform::Linear,
         }
     }
 }

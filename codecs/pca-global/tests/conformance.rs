@@ -13,6 +13,7 @@ const BAD: &[(&str, &str)] = &[
     ("em_tolerance = 1.5", "em_tolerance"),
     ("em_tolerance = -0.1", "em_tolerance"),
     ("precision = \"bf16\"", "bf16"),
+    ("transform = \"log\"", "log"),
 ];
 
 #[test]
@@ -47,6 +48,19 @@ fn conformance_few_components_no_power_iterations() {
     Kit::<PcaGlobal>::new(p)
         .promise(Promise::RelativeRmse(0.15))
         .check();
+}
+
+#[test]
+fn conformance_sqrt_transform_f32_full_rank_is_near_lossless() {
+    // Full rank in the square roots: the squares come back within f32 rounding, the blinding
+    // and the tiny values of the range fixture included.
+    let p = PcaGlobalParams {
+        components: 30,
+        precision: Precision::F32,
+        transform: btf_codec::transform::Transform::Sqrt,
+        ..Default::default()
+    };
+    Kit::<PcaGlobal>::new(p).f32_full_rank().check();
 }
 
 #[test]

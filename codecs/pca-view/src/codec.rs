@@ -3,8 +3,11 @@
 use crate::linalg::{LinalgError, centered_view_rows, gram, project, to_f32, top_eigen, view_mean};
 use crate::model::LinearModel;
 use crate::params::{MaskMode, PcaViewParams, Precision};
-use crate::store::{check_payload_length, read_header, read_vector, write_vector};
+use crate::store::{
+    check_payload_length, read_header_transform, read_vector, write_header, write_vector,
+};
 use btf_codec::stream::{ByteReader, ByteWriter, MAX_DIM};
+use btf_codec::transform::Transform;
 use btf_codec::{Codec, CodecError, Decoded, EncodeInput, Result};
 use btf_core::BtfShape;
 use faer::{Mat, Par};
@@ -96,9 +99,13 @@ impl Codec for PcaView {
             ));
         }
         let p = self.0.precision;
-        out.u8(FORMAT);
-        out.u8(p.tag());
+        write_header(out, FORMAT, p, self.0.transform);
         out.u32(k as u32);
+        let transformed = self.0.transform.apply(input.values);
+        let input = &match &transformed {
+            Some(values) => EncodeInput { values, ..*input },
+            None => *input,
+        };
         // Views in parallel (2 in flight at a time on 2 cores); products sequential inside.
         let models: Vec<ViewModel> = (0..s.views)
             .into_par_iter()
@@ -113,7 +120,15 @@ impl Codec for PcaView {
 
     fn decode_payload(shape: BtfShape, payload: &[u8]) -> Result<Box<dyn Decoded>> {
         let mut r = ByteReader::new(payload);
-        let p = read_header(&mut r, FORMAT, ["pca-view format", "pca-view precision"])?;
+        let (p, transform, header) = read_header_transform(
+            &mut r,
+            FORMAT,
+            [
+                "pca-view format",
+                "pca-view precision",
+                "pca-view transform",
+            ],
+        )?;
         let (n, d) = (shape.slice_texels(), 3 * shape.lights);
         let k = r.u32_in("pca-view components", 1..=d as u32)? as usize;
         let per_view = p
@@ -122,13 +137,17 @@ impl Codec for PcaView {
             .saturating_add(k.saturating_mul(p.vector_bytes(n)));
         let expected = shape.views.saturating_mul(per_view);
         let detail = format_args!("for {shape:?} with {k} components");
-        check_payload_length(&r, "pca-view payload length", 6, expected, detail)?;
+        check_payload_length(&r, "pca-view payload length", header + 4, expected, detail)?;
         let mut views = Vec::with_capacity(shape.views);
         for _ in 0..shape.views {
             views.push(read_model(&mut r, n, d, k, p)?);
         }
         r.finish("pca-view payload")?;
-        Ok(Box::new(PcaViewDecoded { shape, views }))
+        Ok(Box::new(PcaViewDecoded {
+            shape,
+            views,
+            transform,
+        }))
     }
 }
 
@@ -179,6 +198,8 @@ fn read_model(
 struct PcaViewDecoded {
     shape: BtfShape,
     views: Vec<LinearModel>,
+    /// Undone on every decoded view.
+    transform: Transform,
 }
 
 impl Decoded for PcaViewDecoded {
@@ -191,6 +212,7 @@ impl Decoded for PcaViewDecoded {
         btf_codec::check_view_buffer(self.shape, v, out)?;
         let m = &self.views[v];
         m.reconstruct_columns(0, m.mean.len(), out, &mut Vec::new());
+        self.transform.inverse_in_place(out);
         Ok(())
     }
 }

@@ -1,6 +1,7 @@
 //! Parameters of `pca-view` and the [`Precision`] / [`MaskMode`] choices shared with
 //! `pca-global`, `lpca` (both) and `tucker` (`Precision`).
 
+use btf_codec::transform::Transform;
 use serde::{Deserialize, Serialize};
 
 /// Number format of the stored mean, basis and weights.
@@ -64,6 +65,10 @@ pub struct PcaViewParams {
     pub precision: Precision,
     /// Treatment of undefined texels (default weighted).
     pub mask: MaskMode,
+    /// The values each view's PCA is fitted to (default linear): `sqrt` fits the square roots
+    /// and squares the decoded values, so the fit's error lands where CIELAB sees it.
+    #[serde(skip_serializing_if = "Transform::is_linear")]
+    pub transform: Transform,
 }
 
 impl Default for PcaViewParams {
@@ -72,6 +77,7 @@ impl Default for PcaViewParams {
             components: 8,
             precision: Precision::F16,
             mask: MaskMode::Weighted,
+            transform: Transform::Linear,
         }
     }
 }

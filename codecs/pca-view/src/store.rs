@@ -4,6 +4,7 @@
 use crate::model::LinearModel;
 use crate::params::Precision;
 use btf_codec::stream::{ByteReader, ByteWriter};
+use btf_codec::transform::Transform;
 use btf_codec::{CodecError, Result};
 
 /// Writes `xs` in `precision`.
@@ -54,6 +55,53 @@ pub fn write_view_blocks(
     for q in 0..k {
         write_vector(w, weights.col_as_slice(q), precision);
     }
+}
+
+/// Format byte of a payload whose precision tag is followed by a [`Transform`] tag. A payload
+/// in `linear` keeps its codec's format 1 and no transform byte, so its stream is the one the
+/// codec wrote before transforms existed.
+pub const FORMAT_TRANSFORM: u8 = 2;
+
+/// Writes the bytes that open a PCA payload: `format` and the precision tag for `linear`,
+/// else [`FORMAT_TRANSFORM`], the precision tag and the transform tag.
+pub fn write_header(w: &mut ByteWriter, format: u8, precision: Precision, transform: Transform) {
+    if transform == Transform::Linear {
+        w.u8(format);
+        w.u8(precision.tag());
+    } else {
+        w.u8(FORMAT_TRANSFORM);
+        w.u8(precision.tag());
+        w.u8(transform.tag());
+    }
+}
+
+/// Reads what [`write_header`] wrote: `format` (then `linear`) or [`FORMAT_TRANSFORM`] (then
+/// the transform tag). `what` names the format, precision and transform fields in errors.
+/// Returns the precision, the transform and the header's length in bytes.
+pub fn read_header_transform(
+    r: &mut ByteReader<'_>,
+    format: u8,
+    what: [&'static str; 3],
+) -> Result<(Precision, Transform, usize)> {
+    let found = r.u8(what[0])?;
+    if found != format && found != FORMAT_TRANSFORM {
+        return Err(CodecError::corrupt(
+            what[0],
+            found,
+            format!("{format} or {FORMAT_TRANSFORM}"),
+        ));
+    }
+    let tag = r.u8(what[1])?;
+    let precision = Precision::from_tag(tag)
+        .ok_or_else(|| CodecError::corrupt(what[1], tag, "0 (f32) or 1 (f16)"))?;
+    if found == format {
+        return Ok((precision, Transform::Linear, 2));
+    }
+    let tag = r.u8(what[2])?;
+    let transform = Transform::from_tag(tag)
+        .filter(|&t| t != Transform::Linear)
+        .ok_or_else(|| CodecError::corrupt(what[2], tag, "1 (sqrt)"))?;
+    Ok((precision, transform, 3))
 }
 
 /// Reads the two bytes that open a PCA payload: the format byte, which must be `format`, and

@@ -7,6 +7,7 @@ const BAD: &[(&str, &str)] = &[
     ("components = 0", "components"),
     ("precision = \"f64\"", "f64"),
     ("mask = \"none\"", "none"),
+    ("transform = \"log\"", "log"),
 ];
 
 #[test]
@@ -25,12 +26,19 @@ fn conformance_f32_all_components_is_near_lossless() {
         components: 12,
         precision: Precision::F32,
         mask: MaskMode::Weighted,
+        ..Default::default()
     };
-    Kit::<PcaView>::new(p)
+    Kit::<PcaView>::new(p.clone())
         // On the 1e-6..1e4 range fixture: measured rmse 1.1e-7 × rms.
         .f32_full_rank()
         .bad_params(BAD)
         .check();
+    // The same full-rank fit of the square roots: the squares come back within f32 rounding.
+    let sqrt = PcaViewParams {
+        transform: btf_codec::transform::Transform::Sqrt,
+        ..p
+    };
+    Kit::<PcaView>::new(sqrt).f32_full_rank().check();
 }
 
 #[test]

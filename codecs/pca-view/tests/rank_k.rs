@@ -12,6 +12,7 @@ fn params(k: usize, precision: Precision, mask: MaskMode) -> PcaViewParams {
         components: k,
         precision,
         mask,
+        transform: Default::default(),
     }
 }
 

@@ -6,9 +6,12 @@ use crate::params::{
     TuckerParams,
 };
 use btf_codec::stream::{ByteReader, ByteWriter};
+use btf_codec::transform::Transform;
 use btf_codec::{Codec, CodecError, Decoded, EncodeInput, Result};
 use btf_core::BtfShape;
-use codec_pca_view::store::{check_payload_length, read_header, read_vector, write_vector};
+use codec_pca_view::store::{
+    check_payload_length, read_header_transform, read_vector, write_header, write_vector,
+};
 use faer::Mat;
 
 /// Payload format version written and accepted.
@@ -84,15 +87,24 @@ impl Codec for Tucker {
 
     fn encode_payload(&self, input: &EncodeInput<'_>, out: &mut ByteWriter) -> Result<()> {
         let st = self.fit_settings(input.shape())?;
-        let (model, _) = fit(input, st)
+        let transformed = self.0.transform.apply(input.values);
+        let input = match &transformed {
+            Some(values) => EncodeInput { values, ..*input },
+            None => *input,
+        };
+        let (model, _) = fit(&input, st)
             .map_err(|e| CodecError::backend(Self::NAME, "fitting the Tucker model", e))?;
-        write_model(out, &model, self.0.precision);
+        write_model(out, &model, self.0.precision, self.0.transform);
         Ok(())
     }
 
     fn decode_payload(shape: BtfShape, payload: &[u8]) -> Result<Box<dyn Decoded>> {
         let mut r = ByteReader::new(payload);
-        let p = read_header(&mut r, FORMAT, ["tucker format", "tucker precision"])?;
+        let (p, transform, header) = read_header_transform(
+            &mut r,
+            FORMAT,
+            ["tucker format", "tucker precision", "tucker transform"],
+        )?;
         let (n, views, lights) = (shape.slice_texels(), shape.views, shape.lights);
         let cap = |x: usize| x.min(u32::MAX as usize) as u32;
         let rv = r.u32_in("tucker view rank", 1..=cap(views.min(MAX_MODE_RANK)))? as usize;
@@ -114,7 +126,7 @@ impl Codec for Tucker {
                 acc.saturating_add(k.saturating_mul(p.vector_bytes(len)))
             });
         let detail = format_args!("for {shape:?} with ranks {rt} × {rv} × {rl} × {rc}");
-        check_payload_length(&r, "tucker payload length", 18, expected, detail)?;
+        check_payload_length(&r, "tucker payload length", header + 16, expected, detail)?;
         let mut columns = |rows: usize, k: usize, what: &'static str| -> Result<Mat<f32>> {
             let mut m = Mat::<f32>::zeros(rows, k);
             for q in 0..k {
@@ -138,16 +150,17 @@ impl Codec for Tucker {
                 core: core_t.as_ref().transpose().to_owned(),
                 weights,
             },
+            transform,
         }))
     }
 }
 
-/// Writes a model: `u8` format, `u8` precision, `u32` r_v, r_l, r_c, r_t, then the columns
-/// of the view, light and colour factors, the rows of the core and the columns of the weights.
-fn write_model(out: &mut ByteWriter, m: &TuckerModel, p: Precision) {
+/// Writes a model: the header (`u8` format, `u8` precision, and the `u8` transform unless it is
+/// linear), `u32` r_v, r_l, r_c, r_t, then the columns of the view, light and colour factors,
+/// the rows of the core and the columns of the weights.
+fn write_model(out: &mut ByteWriter, m: &TuckerModel, p: Precision, t: Transform) {
     let r = m.ranks();
-    out.u8(FORMAT);
-    out.u8(p.tag());
+    write_header(out, FORMAT, p, t);
     for k in [r.views, r.lights, r.colours, r.texels] {
         out.u32(k as u32);
     }
@@ -172,6 +185,8 @@ fn write_model(out: &mut ByteWriter, m: &TuckerModel, p: Precision) {
 struct TuckerDecoded {
     shape: BtfShape,
     model: TuckerModel,
+    /// Undone on every decoded view.
+    transform: Transform,
 }
 
 impl Decoded for TuckerDecoded {
@@ -182,6 +197,7 @@ impl Decoded for TuckerDecoded {
     fn decode_view(&self, v: usize, out: &mut [f32]) -> Result<()> {
         btf_codec::check_view_buffer(self.shape, v, out)?;
         self.model.decode_view(v, out);
+        self.transform.inverse_in_place(out);
         Ok(())
     }
 }

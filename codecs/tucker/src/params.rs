@@ -1,6 +1,7 @@
 //! Parameters of `tucker`. Its [`Precision`] is `pca-view`'s (the same TOML words, payload
 //! tags and stored-vector layout).
 
+use btf_codec::transform::Transform;
 pub use codec_pca_view::Precision;
 use serde::{Deserialize, Serialize};
 
@@ -31,6 +32,10 @@ pub struct TuckerParams {
     /// the default, so the settings (and plan fingerprints) of earlier runs stay as they were.
     #[serde(skip_serializing_if = "EmRefit::is_all")]
     pub em_refit: EmRefit,
+    /// The values the decomposition is fitted to (default linear): `sqrt` fits the square
+    /// roots and squares the decoded values, so the fit's error lands where CIELAB sees it.
+    #[serde(skip_serializing_if = "Transform::is_linear")]
+    pub transform: Transform,
 }
 
 /// Which factors an EM round refits.
@@ -66,6 +71,7 @@ impl Default for TuckerParams {
             em_iterations: 8,
             em_tolerance: 1e-3,
             em_refit: EmRefit::All,
+            transform: Transform::Linear,
         }
     }
 }

@@ -16,6 +16,7 @@ const BAD: &[(&str, &str)] = &[
     ("em_tolerance = 1.5", "em_tolerance"),
     ("em_tolerance = -0.1", "em_tolerance"),
     ("precision = \"bf16\"", "bf16"),
+    ("transform = \"log\"", "log"),
 ];
 
 #[test]
@@ -27,6 +28,23 @@ fn conformance_full_ranks_f32_is_lossless() {
         views: 64,
         lights: 64,
         precision: Precision::F32,
+        ..Default::default()
+    };
+    Kit::<Tucker>::new(p)
+        .promise(Promise::F32_FULL_RANK)
+        .bad_params(BAD)
+        .check();
+}
+
+#[test]
+fn conformance_full_ranks_of_the_square_roots_f32_is_lossless() {
+    // Complete bases of the square roots: the squares come back within f32 rounding.
+    let p = TuckerParams {
+        texels: 64,
+        views: 64,
+        lights: 64,
+        precision: Precision::F32,
+        transform: btf_codec::transform::Transform::Sqrt,
         ..Default::default()
     };
     Kit::<Tucker>::new(p)

@@ -163,6 +163,32 @@ pub fn rank_k(shape: BtfShape, k: usize, seed: u64) -> Fixture {
     })
 }
 
+/// The squares of a rank-k fixture whose values all lie in [1, 3]: rank k (plus the mean) after
+/// a `sqrt` [transform](crate::transform::Transform), full rank before it.
+pub fn squared_rank_k(shape: BtfShape, k: usize, seed: u64) -> Fixture {
+    let mut rng = SplitMix64::new(seed);
+    let n = shape.slice_texels();
+    let cols = shape.views * shape.lights * 3;
+    // |Σ u w| ≤ k · 1 · (0.9 / k) < 1 around a mean of 2: every root in (1, 3).
+    let u: Vec<f64> = (0..n * k).map(|_| 2.0 * rng.uniform() - 1.0).collect();
+    let w: Vec<f64> = (0..k * cols)
+        .map(|_| (2.0 * rng.uniform() - 1.0) * 0.9 / k as f64)
+        .collect();
+    Fixture::from_fn("squared rank-k", shape, |v, l, r, c, _, _| {
+        let t = r * shape.cols + c;
+        let mut out = [0.0f32; 3];
+        for (ch, o) in out.iter_mut().enumerate() {
+            let j = (v * shape.lights + l) * 3 + ch;
+            let mut x = 2.0;
+            for q in 0..k {
+                x += u[t * k + q] * w[q * cols + j];
+            }
+            *o = (x * x) as f32;
+        }
+        out
+    })
+}
+
 /// Every value 0.
 pub fn black(shape: BtfShape) -> Fixture {
     Fixture::from_fn("all-black", shape, |_, _, _, _, _, _| [0.0; 3])

@@ -89,6 +89,7 @@ mod input;
 pub mod layout;
 mod metrics;
 pub mod stream;
+pub mod transform;
 
 pub use codec::{
     CheckedDecoded, Codec, Decoded, check_view_buffer, decode_all, decode_view_checked, view_len,
