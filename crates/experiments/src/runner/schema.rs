@@ -1093,6 +1093,31 @@ mod tests {
     }
 
     #[test]
+    fn every_experiment_file_of_the_repository_loads_at_both_scales() {
+        // A typo in a committed experiment file (an unknown key, a codec parameter a codec
+        // does not take) fails here, not hours into a paper-scale run.
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments");
+        let mut files: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+            .collect();
+        files.sort();
+        assert!(
+            files.len() >= 10,
+            "{} files in {}",
+            files.len(),
+            dir.display()
+        );
+        for f in &files {
+            for scale in [Scale::Paper, Scale::Quick] {
+                let plan = load(f, scale, &registry());
+                assert!(plan.is_ok(), "{}: {}", f.display(), plan.err().unwrap());
+            }
+        }
+    }
+
+    #[test]
     fn defaults_are_paper_scale() {
         let p = parse(
             "table = 'table3'\nmodels = ['isba']\n",

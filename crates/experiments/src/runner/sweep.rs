@@ -8,6 +8,7 @@ use super::schema::{self, Plan, Scale};
 use super::{Job, RunOptions, shard, write_outputs};
 use anyhow::{Context, Result, bail};
 use btf_codec::Registry;
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 /// Arguments of `experiments plan`.
@@ -60,6 +61,7 @@ pub fn plan(args: &PlanArgs, registry: &Registry) -> Result<()> {
     }
     let jobs = plan.experiment.experiment().jobs(&plan);
     let shards = args.shards.map(|n| shard::assign_jobs(&jobs, n));
+    let mut out = std::io::stdout().lock();
     for (i, job) in jobs.iter().enumerate() {
         let (codec, representation, setting) = describe(&plan, job);
         let line = PlanLine {
@@ -71,7 +73,11 @@ pub fn plan(args: &PlanArgs, registry: &Registry) -> Result<()> {
             cost: job.cost,
             shard: shards.as_ref().map(|s| s[i]),
         };
-        println!("{}", serde_json::to_string(&line)?);
+        match writeln!(out, "{}", serde_json::to_string(&line)?) {
+            // A reader that stops early (`plan FILE | head`) ends the listing, not an error.
+            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => return Ok(()),
+            r => r.context("writing the plan to standard output")?,
+        }
     }
     Ok(())
 }
