@@ -333,6 +333,57 @@ def rd_paper():
     return out
 
 
+def rd_paper_sqrt():
+    """The PCA codecs fitted to square roots (rd_paper_sqrt.csv) against rd_paper.csv's linear
+    points, and Button's lpca near 1:100 (rd_paper_lpca.csv): issue 11's ratios and issue 13's
+    best ΔE at ≥ 1:100, all on the same inputs."""
+    rows = load("rd_paper_sqrt")
+    lin, sq, lp = rd_points("rd_paper"), rd_points("rd_paper_sqrt"), rd_points("rd_paper_lpca")
+    raw8 = {r["model"]: float(r["value"]) for r in rows if r["metric"] == "raw8_bytes"}
+    label = {"btf": "BTF", "fbtf-vdim": "Flat-BTF"}
+    fmt = lambda x: "—" if x is None else f"{x:.2f}"  # noqa: E731
+
+    def transform(s):
+        return parse_setting(s).get("transform", "linear")
+
+    def lpca(c, m, rep):
+        return next(e for s, _, e in c[m, "lpca", rep] if "components=8" in s
+                    and "clusters=32" in s)
+
+    def best(m, ratio):
+        pts = [(e, codec, s, rep, b) for c in (lin, sq, lp) for (mm, codec, rep), curve
+               in c.items() if mm == m and codec != "none" for s, b, e in curve
+               if raw8[m] / b >= ratio]
+        e, codec, s, rep, b = min(pts)
+        extra = f", reduced_dims {parse_setting(s)['reduced_dims']}" if codec == "lpca" else ""
+        return (f"{e:.3f} ({short(codec, s)} {transform(s)}{extra}, {label[rep]}, "
+                f"1:{raw8[m] / b:.1f})")
+
+    out = ["| model | pca-global ratio fbtf / btf, k = 1, 2, 4, 8: sqrt (linear) "
+           "| lpca 32 × 8 ΔE Flat-BTF / BTF: sqrt (linear) | best ΔE at ≥ 1:100, any file |",
+           "| --- | --- | --- | --- |"]
+    for m in ALPHABETICAL:
+        r, q = dict(ratios("rd_paper_sqrt", "pca-global", m)), dict(ratios("rd_paper",
+                                                                          "pca-global", m))
+        cells = ", ".join(f"{fmt(r.get(k))} ({fmt(q.get(k))})" for k in (1, 2, 4, 8))
+        lpc = (f"{lpca(sq, m, 'fbtf-vdim'):.2f} / {lpca(sq, m, 'btf'):.2f} "
+               f"({lpca(lin, m, 'fbtf-vdim'):.2f} / {lpca(lin, m, 'btf'):.2f})")
+        out.append(f"| {cap(m)} | {cells} | {lpc} | {best(m, 100)} |")
+    job = [float(r["value"]) for r in rows if r["setting"].startswith("stage=job")]
+    points = [float(r["value"]) for r in rows if r["setting"].startswith("stage=job;job=")]
+    enc = [float(r["value"]) for r in rows if r["codec"] == "pca-global"
+           and r["representation"] == "btf" and r["metric"] == "encode_seconds"]
+    out += ["",
+            f"- rd_paper_sqrt job time: {sum(job) / 60:.1f} min for {len(points)} points and 4 "
+            f"model jobs; the slowest point {max(points):.1f} s; `pca-global` sqrt encode of "
+            f"the BTF, k = 1 … 16: {min(enc):.1f}–{max(enc):.1f} s.",
+            "- rd_paper_lpca (Button, Flat-BTF), ΔE mean at 1:ratio: "
+            + "; ".join(f"{short('lpca', s)} {transform(s)}, reduced_dims "
+                        f"{parse_setting(s)['reduced_dims']}: {e:.3f} at 1:{raw8['button'] / b:.1f}"
+                        for s, b, e in lp["button", "lpca", "fbtf-vdim"]) + "."]
+    return out
+
+
 def ratios_generic(c, m, codec):
     btf = c[m, codec, "btf"]
     res = []
@@ -367,7 +418,7 @@ def jobs():
 
 
 BLOCKS = {"table1": table1, "table2": table2, "table3": table3, "fig10": fig10, "rd": rd,
-          "rd_paper": rd_paper, "jobs": jobs}
+          "rd_paper": rd_paper, "rd_paper_sqrt": rd_paper_sqrt, "jobs": jobs}
 PATTERN = re.compile(r"(<!-- BEGIN generated: (\w+) -->\n)(.*?)(<!-- END generated -->)", re.S)
 
 

@@ -49,7 +49,7 @@
 //! | `reduced_dims` | integer | 32 | 1..=1024, capped at min(texels, views · lights · 3) | dimension r of the space the clustering runs in |
 //! | `kmeans_iterations` | integer | 4 | 0..=64 | Lloyd steps after k-means++ seeding (stops early when nothing moves) |
 //! | `iterations` | integer | 8 | 0..=64 | local-PCA rounds (refit + reassignment by reconstruction error; stops early when no texel moves) |
-//! | `transform` | `"linear"` \| `"sqrt"` | `"linear"` | — | the values clusters and PCAs are fitted to: sqrt fits `sqrt(max(x, 0))` (one copy of the input during the encode) and decodes `max(y, 0)²`, so the least-squares error lands where CIELAB sees it (shadows); linear streams keep payload format 1, sqrt writes format 2 with a transform byte. Measured at 64² (Button, 81 × 81, 32 × 8): ΔE76 −40 % on BTF and −30 % on Flat-BTF input (BENCHMARKS.md, "Value transforms") |
+//! | `transform` | `"linear"` \| `"sqrt"` \| `"cbrt"` | `"linear"` | — | the values clusters and PCAs are fitted to: sqrt fits `sqrt(max(x, 0))` (one copy of the input during the encode) and decodes `max(y, 0)²` (cbrt: the cube root and the cube), so the least-squares error lands where CIELAB sees it (shadows); linear streams keep payload format 1, sqrt and cbrt write format 2 with a transform byte. Measured at 64² (Button, 81 × 81, 32 × 8): ΔE76 −40 % on BTF and −30 % on Flat-BTF input (BENCHMARKS.md, "Value transforms") |
 //!
 //! The seed of the random matrices and of the k-means++ seeding is
 //! [`btf_codec::EncodeInput::seed`] (as for `pca-global`), so an encoding is deterministic;
@@ -57,7 +57,7 @@
 //!
 //! # Payload (format 1, or 2 with a transform; little endian)
 //!
-//! `u8` format, `u8` precision (0 = f32, 1 = f16), in format 2 `u8` transform (1 = sqrt),
+//! `u8` format, `u8` precision (0 = f32, 1 = f16), in format 2 `u8` transform (1 = sqrt, 2 = cbrt),
 //! `u32` clusters C, `u32` k; the cluster of every texel (row-major; u8 when C ≤ 256, else
 //! u16); then per cluster: its mean per view
 //! (`lights · 3` values each), its basis per (component, view) (`lights · 3` values each) and

@@ -2,6 +2,7 @@
 //! 6 × 5 texels, 36 values per ABRDF).
 
 use btf_codec::conformance::{Extreme, Kit, Promise, check_random_payloads};
+use btf_codec::transform::Transform;
 use codec_lpca::{Lpca, LpcaParams, MaskMode, Precision};
 
 const BAD: &[(&str, &str)] = &[
@@ -45,20 +46,22 @@ fn conformance_as_many_clusters_as_texels_f32_is_exact() {
 }
 
 #[test]
-fn conformance_sqrt_transform_as_many_clusters_as_texels_f32() {
-    // One texel per cluster, stored as its mean: the squares of the f32 roots come back
+fn conformance_root_transforms_as_many_clusters_as_texels_f32() {
+    // One texel per cluster, stored as its mean: the squares (cubes) of the f32 roots come back
     // within f32 rounding (not bit-exact, unlike linear).
-    let p = LpcaParams {
-        transform: btf_codec::transform::Transform::Sqrt,
-        ..params(30, 2, Precision::F32)
-    };
-    Kit::<Lpca>::new(p)
-        .promise(Promise::Bounded {
-            abs: 1e-30,
-            rel: 1e-6,
-        })
-        .bad_params(BAD)
-        .check();
+    for transform in [Transform::Sqrt, Transform::Cbrt] {
+        let p = LpcaParams {
+            transform,
+            ..params(30, 2, Precision::F32)
+        };
+        Kit::<Lpca>::new(p)
+            .promise(Promise::Bounded {
+                abs: 1e-30,
+                rel: 1e-6,
+            })
+            .bad_params(BAD)
+            .check();
+    }
 }
 
 #[test]

@@ -242,7 +242,7 @@ fn sqrt_transform_fits_the_square_roots_and_keeps_linear_streams_unchanged() {
     assert_eq!(sb.len(), lb.len() + 1);
     assert_eq!((lb[0], lb[1]), (1, 0));
     assert_eq!((sb[0], sb[1], sb[2]), (2, 0, 1));
-    for tag in [0u8, 2, 255] {
+    for tag in [0u8, 3, 255] {
         let mut bad = sb.clone();
         bad[2] = tag;
         let e = Lpca::decode_payload(shape, &bad).err().expect("accepted");

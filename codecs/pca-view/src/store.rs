@@ -100,7 +100,7 @@ pub fn read_header_transform(
     let tag = r.u8(what[2])?;
     let transform = Transform::from_tag(tag)
         .filter(|&t| t != Transform::Linear)
-        .ok_or_else(|| CodecError::corrupt(what[2], tag, "1 (sqrt)"))?;
+        .ok_or_else(|| CodecError::corrupt(what[2], tag, "1 (sqrt) or 2 (cbrt)"))?;
     Ok((precision, transform, 3))
 }
 

@@ -39,7 +39,7 @@
 //! | `em_iterations` | integer | 8 | 0..=32 | most EM rounds with a mask: undefined texel-views re-imputed by the current model and the decomposition refitted: `iterations` HOOI sweeps warm started from the current model (a new HOSVD when `iterations = 0`), 2 passes over the data per sweep; no effect without a mask |
 //! | `em_tolerance` | number | 0.001 | 0..=1 | EM stops after a round that lowered the residual `‖Z − Ẑ‖²` of the completed tensor by at most this fraction of its previous value (0: until a round no longer lowers it); a round that raised it is discarded |
 //! | `em_refit` | `"all"` \| `"texels"` | `"all"` | — | which factors an EM round refits: `all` (`iterations` HOOI sweeps of the completed tensor, 2 passes over the data per sweep) or `texels` (the view, light and colour factors of the first fit kept; the texel mode and core refitted from one projection of the defined values plus the imputation's projection, computed from the model: 1 pass over the data for all rounds) |
-//! | `transform` | `"linear"` \| `"sqrt"` | `"linear"` | — | the values the decomposition is fitted to: sqrt fits `sqrt(max(x, 0))` (one copy of the input during the encode) and decodes `max(y, 0)²`, so the least-squares error lands where CIELAB sees it (shadows); linear streams keep payload format 1, sqrt writes format 2 with a transform byte after the precision (BENCHMARKS.md, "Value transforms") |
+//! | `transform` | `"linear"` \| `"sqrt"` \| `"cbrt"` | `"linear"` | — | the values the decomposition is fitted to: sqrt fits `sqrt(max(x, 0))` (one copy of the input during the encode) and decodes `max(y, 0)²` (cbrt: the cube root and the cube), so the least-squares error lands where CIELAB sees it (shadows); linear streams keep payload format 1, sqrt and cbrt write format 2 with a transform byte after the precision (BENCHMARKS.md, "Value transforms") |
 //!
 //! Ranks larger than their mode are **clamped** (so one setting fits any sampling); a clamped
 //! product `r_v · r_l · r_c` above [`params::MAX_CORE_COLUMNS`] (4096) is rejected at encode
@@ -48,7 +48,7 @@
 //!
 //! # Payload (format 1, or 2 with a transform; little endian)
 //!
-//! `u8` format, `u8` precision (0 = f32, 1 = f16), in format 2 `u8` transform (1 = sqrt),
+//! `u8` format, `u8` precision (0 = f32, 1 = f16), in format 2 `u8` transform (1 = sqrt, 2 = cbrt),
 //! `u32` r_v, r_l, r_c, r_t; the r_v columns of `U_V` (views values each), the r_l columns of
 //! `U_L` (lights values), the r_c columns of `U_C` (3 values), the r_t rows of the core (r_v r_l r_c values, column `(a r_l + j) r_c +
 //! c`), the r_t columns of `W` (texels values). Every vector is f32 values, or an f32 scale

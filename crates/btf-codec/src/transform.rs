@@ -3,15 +3,16 @@
 //!
 //! CIELAB lightness grows like Y^(1/3) (and linearly, with slope 903, below Y = 0.0089): a
 //! linear-RGB error in a shadow costs many times the ΔE of the same error in a lit texel, yet
-//! a least-squares fit in linear RGB weighs both alike. `sqrt` compresses the range like the
-//! eye does (Y^(1/2) lies between linear and Y^(1/3), and its inverse, a square, is exact and
-//! cheap to decode). Measured on the rd at 64² (BENCHMARKS.md, "Value transforms"): `sqrt`
-//! lowers ΔE76 of `pca-global` and `lpca` by up to 30 %, `cbrt` (Y^(1/3)) gains about the same,
-//! so only `sqrt` is offered.
+//! a least-squares fit in linear RGB weighs both alike. `sqrt` compresses the range part of the
+//! way (its inverse, a square, is exact and cheap to decode); `cbrt` all the way to CIELAB's
+//! exponent. Measured on the rd at 64² and at paper scale (BENCHMARKS.md, "Value transforms"):
+//! both lower ΔE76 of the PCA codecs by up to 40 % at equal bytes; `sqrt` is the better of the
+//! two for `pca-global`, and for `lpca` at paper scale (`cbrt` was up to 1.5 % better at 64²,
+//! 2.7–3.1 % worse at 256² on Button).
 //!
 //! Invariants: `linear` is the identity (streams of codecs that default to it are unchanged);
-//! `sqrt` maps every finite value to a finite one (negative values and NaN to 0), and its
-//! inverse maps every decoded value to a finite value ≥ 0 (the inverse of a negative value is
+//! `sqrt` and `cbrt` map every finite value to a finite one (negative values and NaN to 0), and
+//! their inverses map every decoded value to a value ≥ 0 (the inverse of a negative value is
 //! 0: a square would turn a small undershoot into a positive reflectance).
 
 use btf_core::{Btf, Storage};
@@ -29,11 +30,13 @@ pub enum Transform {
     Linear,
     /// `sqrt(max(x, 0))` before the fit, `max(y, 0)²` after decoding.
     Sqrt,
+    /// `cbrt(max(x, 0))` before the fit, `max(y, 0)³` after decoding: CIELAB's own exponent.
+    Cbrt,
 }
 
 impl Transform {
     /// Every transform, in tag order.
-    pub const ALL: [Transform; 2] = [Transform::Linear, Transform::Sqrt];
+    pub const ALL: [Transform; 3] = [Transform::Linear, Transform::Sqrt, Transform::Cbrt];
 
     /// Whether this is `linear` (for `#[serde(skip_serializing_if = "Transform::is_linear")]`:
     /// a codec's settings, and so the plan fingerprints of earlier runs, stay as they were).
@@ -46,6 +49,7 @@ impl Transform {
         match self {
             Transform::Linear => 0,
             Transform::Sqrt => 1,
+            Transform::Cbrt => 2,
         }
     }
 
@@ -59,6 +63,7 @@ impl Transform {
         match self {
             Transform::Linear => "linear",
             Transform::Sqrt => "sqrt",
+            Transform::Cbrt => "cbrt",
         }
     }
 
@@ -69,6 +74,7 @@ impl Transform {
             Transform::Linear => x,
             // `max` maps NaN to 0.
             Transform::Sqrt => x.max(0.0).sqrt(),
+            Transform::Cbrt => x.max(0.0).cbrt(),
         }
     }
 
@@ -80,6 +86,10 @@ impl Transform {
             Transform::Sqrt => {
                 let t = y.max(0.0);
                 t * t
+            }
+            Transform::Cbrt => {
+                let t = y.max(0.0);
+                t * t * t
             }
         }
     }
@@ -138,17 +148,22 @@ mod tests {
         for t in Transform::ALL {
             assert_eq!(Transform::from_tag(t.tag()), Some(t));
         }
-        assert_eq!(Transform::from_tag(2), None);
+        assert_eq!(Transform::from_tag(3), None);
         assert_eq!(Transform::from_tag(255), None);
     }
 
     #[test]
     fn sqrt_inverts_exactly_on_squares_and_clamps_what_is_not_a_reflectance() {
-        let t = Transform::Sqrt;
-        for x in [0.0f32, 0.25, 1.0, 4.0, 1e-6, 1e4] {
-            let y = t.forward(x);
-            assert!((t.inverse(y) - x).abs() <= 1e-6 * x.max(1.0), "{x}");
+        for t in [Transform::Sqrt, Transform::Cbrt] {
+            for x in [0.0f32, 0.25, 1.0, 4.0, 1e-6, 1e4] {
+                let y = t.forward(x);
+                assert!((t.inverse(y) - x).abs() <= 1e-6 * x.max(1.0), "{t} {x}");
+            }
+            assert_eq!(t.forward(-1.0), 0.0);
+            assert_eq!(t.inverse(-0.5), 0.0);
         }
+        assert_eq!(Transform::Cbrt.inverse(2.0), 8.0);
+        let t = Transform::Sqrt;
         assert_eq!(t.forward(-1.0), 0.0);
         assert_eq!(t.forward(f32::NAN), 0.0);
         assert_eq!(t.inverse(-0.5), 0.0);
