@@ -2,8 +2,9 @@
 //! as many clusters as texels is lossless within the precision; rank-deficient, all-black and
 //! masked inputs; determinism on any thread count; parameter errors.
 
-use btf_codec::conformance::{assert_f32_overflow_refused, assert_rank_k_exact};
-use btf_codec::transform::Transform;
+use btf_codec::conformance::{
+    assert_f32_overflow_refused, assert_rank_k_exact, assert_sqrt_transform,
+};
 use btf_codec::{Codec, EncodeInput, compare, fixtures};
 use btf_core::BtfShape;
 use codec_lpca::{Lpca, LpcaParams, MaskMode, Precision};
@@ -214,38 +215,11 @@ fn thousands_of_clusters_use_u16_indices_and_decode_over_several_blocks() {
 
 #[test]
 fn sqrt_transform_fits_the_square_roots_and_keeps_linear_streams_unchanged() {
-    let shape = BtfShape::new(4, 5, 8, 7).unwrap();
-    let k = 3;
-    let f = fixtures::squared_rank_k(shape, k, 9);
-    let lin = params(1, k, Precision::F32, MaskMode::Weighted);
-    let sqrt = LpcaParams {
-        transform: Transform::Sqrt,
-        ..lin.clone()
-    };
-    let e_sqrt = f.error_of(&Lpca::new(sqrt.clone()).unwrap()).unwrap();
-    let e_lin = f.error_of(&Lpca::new(lin.clone()).unwrap()).unwrap();
-    println!(
-        "max_abs sqrt {:.3e}, linear {:.3e}",
-        e_sqrt.max_abs, e_lin.max_abs
-    );
-    assert!(e_sqrt.max_abs < 1e-4, "{}", e_sqrt.max_abs);
-    assert!(e_lin.max_abs > 100.0 * e_sqrt.max_abs, "{}", e_lin.max_abs);
-    let input = f.input().unwrap();
-    let body = |p: &LpcaParams| {
-        let stream = Lpca::new(p.clone()).unwrap().encode(&input).unwrap();
-        btf_codec::stream::read_container(&stream)
-            .unwrap()
-            .1
-            .to_vec()
-    };
-    let (lb, sb) = (body(&lin), body(&sqrt));
-    assert_eq!(sb.len(), lb.len() + 1);
-    assert_eq!((lb[0], lb[1]), (1, 0));
-    assert_eq!((sb[0], sb[1], sb[2]), (2, 0, 1));
-    for tag in [0u8, 3, 255] {
-        let mut bad = sb.clone();
-        bad[2] = tag;
-        let e = Lpca::decode_payload(shape, &bad).err().expect("accepted");
-        assert!(e.to_string().contains("lpca transform"), "{e}");
-    }
+    assert_sqrt_transform(BtfShape::new(4, 5, 8, 7).unwrap(), 3, 0, |transform| {
+        Lpca::new(LpcaParams {
+            transform,
+            ..params(1, 3, Precision::F32, MaskMode::Weighted)
+        })
+        .unwrap()
+    });
 }

@@ -233,46 +233,11 @@ fn em_stops_on_the_tolerance_near_the_converged_error() {
 #[test]
 fn sqrt_transform_fits_the_square_roots_and_keeps_linear_streams_unchanged() {
     let shape = BtfShape::new(4, 5, 8, 8).unwrap();
-    let k = 3;
-    let f = fixtures::squared_rank_k(shape, k, 5);
-    let sqrt = PcaGlobalParams {
-        transform: Transform::Sqrt,
-        ..params(k, 8, 2)
-    };
-    let e_sqrt = f.error_of(&PcaGlobal::new(sqrt.clone()).unwrap()).unwrap();
-    let e_lin = f
-        .error_of(&PcaGlobal::new(params(k, 8, 2)).unwrap())
-        .unwrap();
-    println!(
-        "max_abs sqrt {:.3e}, linear {:.3e}",
-        e_sqrt.max_abs, e_lin.max_abs
-    );
-    // Rank k in the square roots: exact up to f32 rounding (values in [1, 9]).
-    assert!(e_sqrt.max_abs < 1e-4, "{}", e_sqrt.max_abs);
-    // The squares are not rank k (plus the mean): linear PCA leaves a visible error.
-    assert!(e_lin.max_abs > 100.0 * e_sqrt.max_abs, "{}", e_lin.max_abs);
-    // Payloads: linear opens with format 1 and its precision tag; sqrt with format 2, the
-    // precision tag and the transform tag 1, one byte longer.
-    let input = f.input().unwrap();
-    let payload = |p: &PcaGlobalParams| {
-        let stream = PcaGlobal::new(p.clone()).unwrap().encode(&input).unwrap();
-        let header = btf_codec::stream::read_container(&stream).unwrap().0;
-        assert_eq!(header.codec, "pca-global");
-        stream
-    };
-    let (lin, sq) = (payload(&params(k, 8, 2)), payload(&sqrt));
-    assert_eq!(sq.len(), lin.len() + 1);
-    let body = |s: &[u8]| btf_codec::stream::read_container(s).unwrap().1.to_vec();
-    let (lb, sb) = (body(&lin), body(&sq));
-    assert_eq!((lb[0], lb[1]), (1, 0));
-    assert_eq!((sb[0], sb[1], sb[2]), (2, 0, 1));
-    // An unknown or a linear transform tag in a format-2 payload is an error, not a panic.
-    for tag in [0u8, 3, 255] {
-        let mut bad = sb.clone();
-        bad[2] = tag;
-        let e = PcaGlobal::decode_payload(shape, &bad)
-            .err()
-            .expect("accepted");
-        assert!(e.to_string().contains("pca-global transform"), "{e}");
-    }
+    btf_codec::conformance::assert_sqrt_transform(shape, 3, 0, |transform| {
+        PcaGlobal::new(PcaGlobalParams {
+            transform,
+            ..params(3, 8, 2)
+        })
+        .unwrap()
+    });
 }

@@ -102,3 +102,15 @@ fn input_that_overflows_the_f32_gram_is_an_error() {
         "{source:?}"
     );
 }
+
+#[test]
+fn sqrt_transform_fits_the_square_roots_and_keeps_linear_streams_unchanged() {
+    let shape = BtfShape::new(3, 5, 8, 7).unwrap();
+    btf_codec::conformance::assert_sqrt_transform(shape, 3, 0, |transform| {
+        PcaView::new(PcaViewParams {
+            transform,
+            ..params(3, Precision::F32, MaskMode::Weighted)
+        })
+        .unwrap()
+    });
+}

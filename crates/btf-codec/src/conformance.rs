@@ -565,6 +565,67 @@ pub fn assert_rank_k_exact<C: Codec>(
     }
 }
 
+/// Asserts the must-show of a codec's `sqrt` [transform](crate::transform::Transform) on
+/// `shape`: on [`fixtures::squared_rank_k`] (rank k after `sqrt`, full rank before),
+/// `codec(Sqrt)` with k components reproduces the values within 1e-4 (largest absolute
+/// error; values in [1, 9]) and `codec(Linear)` stays 100× further off; the linear payload
+/// opens with format 1 and the precision tag `precision_tag`, the sqrt one with format 2, the
+/// same tag and the transform tag 1 (one byte longer); and a format-2 payload whose transform
+/// tag is linear or unknown is an error naming `"{codec name} transform"`.
+pub fn assert_sqrt_transform<C: Codec>(
+    shape: BtfShape,
+    k: usize,
+    precision_tag: u8,
+    codec: impl Fn(crate::transform::Transform) -> C,
+) {
+    use crate::transform::Transform;
+    let f = crate::fixtures::squared_rank_k(shape, k, 9);
+    let (lin, sqrt) = (codec(Transform::Linear), codec(Transform::Sqrt));
+    let e_sqrt = f.error_of(&sqrt).expect("sqrt round trip").max_abs;
+    let e_lin = f.error_of(&lin).expect("linear round trip").max_abs;
+    println!(
+        "[{}] max_abs sqrt {e_sqrt:.3e}, linear {e_lin:.3e}",
+        C::NAME
+    );
+    assert!(e_sqrt < 1e-4, "[{}] sqrt: {e_sqrt}", C::NAME);
+    assert!(e_lin > 100.0 * e_sqrt, "[{}] linear: {e_lin}", C::NAME);
+    let input = f.input().expect("fixture input");
+    let body = |c: &C| {
+        let stream = c.encode(&input).expect("encode");
+        crate::stream::read_container(&stream)
+            .expect("container")
+            .1
+            .to_vec()
+    };
+    let (lb, sb) = (body(&lin), body(&sqrt));
+    assert_eq!(sb.len(), lb.len() + 1, "[{}] payload lengths", C::NAME);
+    assert_eq!(
+        (lb[0], lb[1]),
+        (1, precision_tag),
+        "[{}] linear header",
+        C::NAME
+    );
+    assert_eq!(
+        (sb[0], sb[1], sb[2]),
+        (2, precision_tag, 1),
+        "[{}] sqrt header",
+        C::NAME
+    );
+    for tag in [0u8, 3, 255] {
+        let mut bad = sb.clone();
+        bad[2] = tag;
+        let e = C::decode_payload(shape, &bad)
+            .err()
+            .expect("bad tag accepted");
+        let want = format!("{} transform", C::NAME);
+        assert!(
+            e.to_string().contains(&want),
+            "[{}] tag {tag}: {e}",
+            C::NAME
+        );
+    }
+}
+
 /// Asserts that `codec` refuses [`fixtures::f32_overflow`]
 /// with an error naming the codec and a non-finite value (instead of writing an arbitrary
 /// model); returns the error.
