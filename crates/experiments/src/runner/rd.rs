@@ -20,7 +20,7 @@
 //!
 //! Errors of every point and of the floor: `de_mean`, `de_max`, `de_var` (ΔE76) and `psnr`
 //! over every value; `de2000_mean`, `ssim` and `flip` on `image_slices` scored slices
-//! ([`slice_metrics`](super::slice_metrics), the metrics papers report).
+//! ([`super::slice_metrics`], the metrics papers report).
 //!
 
 use super::figures::Canvas;
