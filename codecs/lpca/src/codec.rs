@@ -8,7 +8,7 @@ use btf_codec::stream::{ByteReader, ByteWriter};
 use btf_codec::transform::Transform;
 use btf_codec::{Codec, CodecError, Decoded, EncodeInput, Result};
 use btf_core::BtfShape;
-use codec_pca_view::store::{read_header_transform, read_vector, write_header, write_view_blocks};
+use codec_pca_view::store::{read_header, read_vector, write_header, write_view_blocks};
 use faer::{MatMut, MatRef};
 
 /// Payload format version written and accepted.
@@ -71,12 +71,9 @@ impl Codec for Lpca {
             iterations: p.iterations,
             seed: input.seed,
         };
-        let transformed = p.transform.apply(input.values);
-        let input = match &transformed {
-            Some(values) => EncodeInput { values, ..*input },
-            None => *input,
-        };
-        let model = fit(&input, settings)
+        let model = p
+            .transform
+            .fit_on(input, |input| fit(input, settings))
             .map_err(|e| CodecError::backend(Self::NAME, "fitting the local PCA", e))?;
         write_model(out, &model, s, p.precision, p.transform);
         Ok(())
@@ -84,7 +81,7 @@ impl Codec for Lpca {
 
     fn decode_payload(shape: BtfShape, payload: &[u8]) -> Result<Box<dyn Decoded>> {
         let mut r = ByteReader::new(payload);
-        let (p, transform, _) = read_header_transform(
+        let (p, transform, _) = read_header(
             &mut r,
             FORMAT,
             ["lpca format", "lpca precision", "lpca transform"],

@@ -10,7 +10,7 @@ use btf_codec::transform::Transform;
 use btf_codec::{Codec, CodecError, Decoded, EncodeInput, Result};
 use btf_core::BtfShape;
 use codec_pca_view::store::{
-    check_payload_length, read_header_transform, read_vector, write_header, write_view_blocks,
+    check_payload_length, read_header, read_vector, write_header, write_view_blocks,
 };
 use codec_pca_view::{LinearModel, Precision};
 use faer::Mat;
@@ -71,12 +71,11 @@ impl Codec for PcaGlobal {
                 ),
             ));
         }
-        let transformed = self.0.transform.apply(input.values);
-        let input = match &transformed {
-            Some(values) => EncodeInput { values, ..*input },
-            None => *input,
-        };
-        let model = fit(&input, self.0.fit_settings(k, input.seed))
+        let settings = self.0.fit_settings(k, input.seed);
+        let model = self
+            .0
+            .transform
+            .fit_on(input, |input| fit(input, settings))
             .map_err(|e| e.into_codec_error(Self::NAME))?;
         write_model(out, &model.linear, s, self.0.precision, self.0.transform);
         Ok(())
@@ -84,7 +83,7 @@ impl Codec for PcaGlobal {
 
     fn decode_payload(shape: BtfShape, payload: &[u8]) -> Result<Box<dyn Decoded>> {
         let mut r = ByteReader::new(payload);
-        let (p, transform, header) = read_header_transform(
+        let (p, transform, header) = read_header(
             &mut r,
             FORMAT,
             [

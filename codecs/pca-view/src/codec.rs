@@ -3,9 +3,7 @@
 use crate::linalg::{LinalgError, centered_view_rows, gram, project, to_f32, top_eigen, view_mean};
 use crate::model::LinearModel;
 use crate::params::{MaskMode, PcaViewParams, Precision};
-use crate::store::{
-    check_payload_length, read_header_transform, read_vector, write_header, write_vector,
-};
+use crate::store::{check_payload_length, read_header, read_vector, write_header, write_vector};
 use btf_codec::stream::{ByteReader, ByteWriter, MAX_DIM};
 use btf_codec::transform::Transform;
 use btf_codec::{Codec, CodecError, Decoded, EncodeInput, Result};
@@ -101,16 +99,16 @@ impl Codec for PcaView {
         let p = self.0.precision;
         write_header(out, FORMAT, p, self.0.transform);
         out.u32(k as u32);
-        let transformed = self.0.transform.apply(input.values);
-        let input = &match &transformed {
-            Some(values) => EncodeInput { values, ..*input },
-            None => *input,
-        };
         // Views in parallel (2 in flight at a time on 2 cores); products sequential inside.
-        let models: Vec<ViewModel> = (0..s.views)
-            .into_par_iter()
-            .map(|v| fit_view(input, v, k, self.0.mask, Par::Seq))
-            .collect::<std::result::Result<_, _>>()
+        let models: Vec<ViewModel> = self
+            .0
+            .transform
+            .fit_on(input, |input| {
+                (0..s.views)
+                    .into_par_iter()
+                    .map(|v| fit_view(input, v, k, self.0.mask, Par::Seq))
+                    .collect::<std::result::Result<_, _>>()
+            })
             .map_err(|e| e.into_codec_error(Self::NAME))?;
         for m in &models {
             write_model(out, &m.linear, p);
@@ -120,7 +118,7 @@ impl Codec for PcaView {
 
     fn decode_payload(shape: BtfShape, payload: &[u8]) -> Result<Box<dyn Decoded>> {
         let mut r = ByteReader::new(payload);
-        let (p, transform, header) = read_header_transform(
+        let (p, transform, header) = read_header(
             &mut r,
             FORMAT,
             [

@@ -78,7 +78,7 @@ pub fn write_header(w: &mut ByteWriter, format: u8, precision: Precision, transf
 /// Reads what [`write_header`] wrote: `format` (then `linear`) or [`FORMAT_TRANSFORM`] (then
 /// the transform tag). `what` names the format, precision and transform fields in errors.
 /// Returns the precision, the transform and the header's length in bytes.
-pub fn read_header_transform(
+pub fn read_header(
     r: &mut ByteReader<'_>,
     format: u8,
     what: [&'static str; 3],
@@ -102,22 +102,6 @@ pub fn read_header_transform(
         .filter(|&t| t != Transform::Linear)
         .ok_or_else(|| CodecError::corrupt(what[2], tag, "1 (sqrt) or 2 (cbrt)"))?;
     Ok((precision, transform, 3))
-}
-
-/// Reads the two bytes that open a PCA payload: the format byte, which must be `format`, and
-/// the [`Precision`] tag. `what` names both fields in errors (`["pca-view format",
-/// "pca-view precision"]`).
-pub fn read_header(
-    r: &mut ByteReader<'_>,
-    format: u8,
-    what: [&'static str; 2],
-) -> Result<Precision> {
-    let found = r.u8(what[0])?;
-    if found != format {
-        return Err(CodecError::corrupt(what[0], found, format));
-    }
-    let tag = r.u8(what[1])?;
-    Precision::from_tag(tag).ok_or_else(|| CodecError::corrupt(what[1], tag, "0 (f32) or 1 (f16)"))
 }
 
 /// `Ok` when exactly `expected` payload bytes remain after a header of `header` bytes, else a

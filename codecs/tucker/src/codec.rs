@@ -10,7 +10,7 @@ use btf_codec::transform::Transform;
 use btf_codec::{Codec, CodecError, Decoded, EncodeInput, Result};
 use btf_core::BtfShape;
 use codec_pca_view::store::{
-    check_payload_length, read_header_transform, read_vector, write_header, write_vector,
+    check_payload_length, read_header, read_vector, write_header, write_vector,
 };
 use faer::Mat;
 
@@ -87,12 +87,10 @@ impl Codec for Tucker {
 
     fn encode_payload(&self, input: &EncodeInput<'_>, out: &mut ByteWriter) -> Result<()> {
         let st = self.fit_settings(input.shape())?;
-        let transformed = self.0.transform.apply(input.values);
-        let input = match &transformed {
-            Some(values) => EncodeInput { values, ..*input },
-            None => *input,
-        };
-        let (model, _) = fit(&input, st)
+        let (model, _) = self
+            .0
+            .transform
+            .fit_on(input, |input| fit(input, st))
             .map_err(|e| CodecError::backend(Self::NAME, "fitting the Tucker model", e))?;
         write_model(out, &model, self.0.precision, self.0.transform);
         Ok(())
@@ -100,7 +98,7 @@ impl Codec for Tucker {
 
     fn decode_payload(shape: BtfShape, payload: &[u8]) -> Result<Box<dyn Decoded>> {
         let mut r = ByteReader::new(payload);
-        let (p, transform, header) = read_header_transform(
+        let (p, transform, header) = read_header(
             &mut r,
             FORMAT,
             ["tucker format", "tucker precision", "tucker transform"],

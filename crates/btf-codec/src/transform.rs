@@ -15,6 +15,7 @@
 //! their inverses map every decoded value to a value ≥ 0 (the inverse of a negative value is
 //! 0: a square would turn a small undershoot into a positive reflectance).
 
+use crate::input::EncodeInput;
 use btf_core::{Btf, Storage};
 use half::f16;
 use half::slice::HalfFloatSliceExt;
@@ -102,6 +103,18 @@ impl Transform {
         values
             .par_chunks_mut(1 << 15)
             .for_each(|c| c.iter_mut().for_each(|y| *y = self.inverse(*y)));
+    }
+
+    /// Runs `fit` on `input` with its values transformed (`input` itself for `linear`): the one
+    /// place a codec's encode applies its transform. The transformed copy lives for the call.
+    pub fn fit_on<R>(self, input: &EncodeInput<'_>, fit: impl FnOnce(&EncodeInput<'_>) -> R) -> R {
+        match self.apply(input.values) {
+            Some(values) => fit(&EncodeInput {
+                values: &values,
+                ..*input
+            }),
+            None => fit(input),
+        }
     }
 
     /// The transformed copy of `values` in the same storage (f16 stays f16), or `None` for
