@@ -6,8 +6,10 @@
 //! `tucker`'s chunks): 8 texels at a time with AVX2 blends and permutes where the processor
 //! has them (pulp's safe intrinsics, through faer), bit-identical to the scalar reference.
 //! f16 storage is converted inside the same loop on AVX2 ([`deinterleave_rgb_f16`]: integer
-//! ops, exact, no F16C call per 8 values; `half`'s slice conversion calls a non-inlined F16C
-//! function per 8 values, which was 12 % of a 256² `pca-global` encode in perf), or first in
+//! ops and one exact multiply, no F16C call per 8 values; `half`'s slice conversion calls a
+//! non-inlined F16C function per 8 values, which was 12 % of a 256² `pca-global` encode in
+//! perf; the conversion was most of the de-interleave's time, which was 28 % of a paper-scale
+//! `pca-global` encode: 3.6 GiB/s of f16 a core against a 16 GiB/s read, `benches/layout.rs`), or first in
 //! bulk ([`btf_core::f16_to_f32`]) elsewhere: `half`'s per-value `to_f32` dispatches on the
 //! CPU at every call, and that dispatch was most of a pass (perf of `pca-global` and `tucker`
 //! on f16 input).
@@ -19,8 +21,8 @@ pub fn deinterleave_rgb(src: &[f32], cols: [&mut [f32]; 3], mean: [f32; 3]) {
 }
 
 /// [`deinterleave_rgb`] of f16 values, bit-identical to converting them first: on AVX2 the
-/// conversion is fused into the de-interleave (integer ops, exact for every finite value;
-/// infinities and NaNs stay non-finite, so they read as 0); elsewhere values are converted in
+/// conversion is fused into the de-interleave (exact for every finite value; infinities and
+/// NaNs load as +0, so no finiteness test follows); elsewhere values are converted in
 /// blocks of 768 on the stack (F16C where the processor has it), then de-interleaved.
 pub fn deinterleave_rgb_f16(src: &[half::f16], cols: [&mut [f32]; 3], mean: [f32; 3]) {
     deinterleave("deinterleave_rgb_f16", src, cols, mean)
@@ -49,12 +51,17 @@ trait Stored: Copy {
     /// [`deinterleave_scalar`] of these values (f16: converted in blocks of 768 on the stack).
     fn scalar(src: &[Self], cols: [&mut [f32]; 3], mean: [f32; 3]);
 
+    /// Whether [`Stored::load8`] can give non-finite lanes (then the de-interleave zeroes them).
+    const NON_FINITE: bool;
+
     /// The 8 values of `src` (8 long) as f32 lanes.
     #[cfg(target_arch = "x86_64")]
     fn load8(simd: faer::traits::pulp::x86::V3, src: &[Self]) -> core::arch::x86_64::__m256;
 }
 
 impl Stored for f32 {
+    const NON_FINITE: bool = true;
+
     fn scalar(src: &[f32], cols: [&mut [f32]; 3], mean: [f32; 3]) {
         deinterleave_scalar(src, cols, mean)
     }
@@ -68,6 +75,9 @@ impl Stored for f32 {
 }
 
 impl Stored for half::f16 {
+    // Infinities and NaNs load as +0.
+    const NON_FINITE: bool = false;
+
     fn scalar(src: &[half::f16], [c0, c1, c2]: [&mut [f32]; 3], mean: [f32; 3]) {
         const TEXELS: usize = 256;
         let mut tmp = [0.0f32; 3 * TEXELS];
@@ -120,8 +130,10 @@ fn deinterleave_scalar(src: &[f32], [c0, c1, c2]: [&mut [f32]; 3], [m0, m1, m2]:
 }
 
 /// 8 f16 values (their bits) as f32, exactly for every finite value; infinities and NaNs give
-/// non-finite values (exponent 255). Integer ops only: the exponent rebiased by 112, zeros and
-/// subnormals renormalized by one exact subtraction, the sign put back.
+/// +0 (what the de-interleave reads them as), so every lane is finite. Integer ops and one
+/// multiply: the magnitude's bits shifted into an f32's place (a normal f16 becomes a normal
+/// f32 2^112 too small, a subnormal one a subnormal f32 of the same ratio), scaled by 2^112
+/// exactly, the sign put back, exponent-31 lanes cleared.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
 fn f16x8_to_f32(simd: faer::traits::pulp::x86::V3, bits: [u16; 8]) -> core::arch::x86_64::__m256 {
@@ -131,23 +143,13 @@ fn f16x8_to_f32(simd: faer::traits::pulp::x86::V3, bits: [u16; 8]) -> core::arch
     let splat = |x: u32| -> __m256i { cast([x; 8]) };
     let h = avx2._mm256_cvtepu16_epi32(cast(bits));
     let shifted = avx2._mm256_slli_epi32::<13>(avx2._mm256_and_si256(h, splat(0x7fff)));
-    let exp = avx2._mm256_and_si256(shifted, splat(0x7c00 << 13));
-    let normal = avx2._mm256_add_epi32(shifted, splat((127 - 15) << 23));
-    // Infinity and NaN (exponent 31): exponent 255.
-    let special = avx2._mm256_cmpeq_epi32(exp, splat(0x7c00 << 13));
-    let normal = avx2._mm256_add_epi32(
-        normal,
-        avx2._mm256_and_si256(special, splat((128 - 16) << 23)),
-    );
-    // Zero and subnormals (exponent 0): 2^-14 · (1 + m / 1024) − 2^-14, exact.
-    let tiny = avx2._mm256_cmpeq_epi32(exp, splat(0));
-    let renormed = avx._mm256_sub_ps(
-        cast(avx2._mm256_add_epi32(normal, splat(1 << 23))),
-        cast::<__m256i, __m256>(splat(113 << 23)),
-    );
-    let magnitude = avx._mm256_blendv_ps(cast(normal), renormed, cast(tiny));
+    // 2^112 = 2^(127 − 15): the exponent bias of f32 less that of f16.
+    let magnitude = avx._mm256_mul_ps(cast(shifted), cast::<__m256i, __m256>(splat(239 << 23)));
     let sign = avx2._mm256_slli_epi32::<16>(avx2._mm256_and_si256(h, splat(0x8000)));
-    avx._mm256_or_ps(magnitude, cast(sign))
+    let value = avx._mm256_or_ps(magnitude, cast(sign));
+    // Infinity and NaN (exponent 31): +0.
+    let special = avx2._mm256_cmpgt_epi32(shifted, splat((0x7c00 << 13) - 1));
+    avx._mm256_andnot_ps(cast(special), value)
 }
 
 /// The AVX2 body of [`deinterleave_rgb`] and [`deinterleave_rgb_f16`]: whole groups of 8
@@ -175,10 +177,13 @@ fn deinterleave_v3<T: Stored>(
     let zero: __m256 = cast([0.0f32; 8]);
     let whole = c0.len() / 8 * 8;
     let store = |out: &mut [f32], y: __m256, k: usize| {
-        let y = avx2._mm256_permutevar8x32_ps(y, idx[k]);
-        // y − y is 0 exactly when y is finite (inf − inf and NaN give NaN).
-        let finite = avx._mm256_cmp_ps::<_CMP_EQ_OQ>(avx._mm256_sub_ps(y, y), zero);
-        let y = avx._mm256_sub_ps(avx._mm256_and_ps(y, finite), mean[k]);
+        let mut y = avx2._mm256_permutevar8x32_ps(y, idx[k]);
+        if T::NON_FINITE {
+            // y − y is 0 exactly when y is finite (inf − inf and NaN give NaN).
+            let finite = avx._mm256_cmp_ps::<_CMP_EQ_OQ>(avx._mm256_sub_ps(y, y), zero);
+            y = avx._mm256_and_ps(y, finite);
+        }
+        let y = avx._mm256_sub_ps(y, mean[k]);
         out.copy_from_slice(&cast::<__m256, [f32; 8]>(y));
     };
     for (g, (a, (b, c))) in c0[..whole]
