@@ -23,7 +23,7 @@ use crate::error::{Result, SynthError, check_len, check_light_images};
 use crate::fill_view::PushPullPlan;
 use crate::flat::{FlatBtfBuilder, FlatViewData};
 use crate::parallax::{self, ParallaxMode};
-use crate::reconstruct::{reconstruct_view, reconstruct_view_into};
+use crate::reconstruct::{FitProblem, fit_view, reconstruct_view, reconstruct_view_into};
 use crate::scene::Scene;
 use crate::vdim::{VdimEncoding, VdimParams, VdimView, vdim_view};
 use crate::vdim_store::{self, VdimStorage};
@@ -187,6 +187,28 @@ impl<'a> FlatPipeline<'a> {
             None,
         )?;
         Ok(filled)
+    }
+
+    /// Fits the filled view `filled` of `flat` to the BTF view `reference` through the VDIM
+    /// `vdim` ([`fit_view`] with this pipeline's push-pull re-fill of `flat`'s mask).
+    pub fn fit(
+        &self,
+        flat: &FlatViewData,
+        filled: &mut [Rgb],
+        vdim: &[[f64; 2]],
+        reference: &[Rgb],
+        iterations: usize,
+    ) -> Result<[f64; 2]> {
+        let m = self.flat_resolution();
+        let problem = FitProblem {
+            defined: &flat.mask,
+            m,
+            vdim,
+            n: self.resolution(),
+        };
+        fit_view(filled, problem, reference, iterations, |x| {
+            fill(&self.filler, m, &flat.mask, x, None).map(|_| ())
+        })
     }
 
     /// The encode side of view `v`.
@@ -445,6 +467,32 @@ impl FlatDecoder {
     pub fn reconstruct_into(&self, v: usize, values: &[Rgb], out: &mut [Rgb]) -> Result<()> {
         self.check_view(v, values)?;
         reconstruct_view_into(values, self.m, &self.coords[v], self.n, out)
+    }
+
+    /// Fits the re-filled Flat-BTF view `values` (`lights · M · M`) to the BTF view
+    /// `reference` (`lights · N · N`) through this decoder: [`fit_view`] with the decoder's
+    /// mask, VDIM and re-fill, so the fitted values are what the decoder reconstructs best.
+    /// Returns the residual RMS before the first step and after the last.
+    ///
+    /// Errors: a view index or value count unlike the side information's, a reference of
+    /// another light count.
+    pub fn fit_view(
+        &self,
+        v: usize,
+        values: &mut [Rgb],
+        reference: &[Rgb],
+        iterations: usize,
+    ) -> Result<[f64; 2]> {
+        self.check_view(v, values)?;
+        let problem = FitProblem {
+            defined: &self.defined[v],
+            m: self.m,
+            vdim: &self.coords[v],
+            n: self.n,
+        };
+        fit_view(values, problem, reference, iterations, |x| {
+            self.refill(v, x)
+        })
     }
 
     /// [`FlatDecoder::refill`] then [`FlatDecoder::reconstruct`].

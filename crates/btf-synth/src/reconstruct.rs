@@ -4,7 +4,7 @@
 use btf_core::Rgb;
 use rayon::prelude::*;
 
-use crate::error::{Result, SynthError};
+use crate::error::{Result, SynthError, check_len};
 
 /// Bilinear sample of an M x M periodic image (row-major, texel (c, r) centred at
 /// ((c + 0.5) / M, (r + 0.5) / M)) at unwrapped (s, t); wraps across the seam.
@@ -43,6 +43,18 @@ impl Tap {
             fx,
             fy,
         }
+    }
+
+    /// The bilinear weights of the four texels of [`Tap::at`] (they sum to 1).
+    #[inline]
+    fn weights(&self) -> [f32; 4] {
+        let (fx, fy) = (self.fx, self.fy);
+        [
+            (1.0 - fx) * (1.0 - fy),
+            fx * (1.0 - fy),
+            (1.0 - fx) * fy,
+            fx * fy,
+        ]
     }
 
     #[inline]
@@ -127,6 +139,165 @@ pub fn reconstruct_view_into(
     Ok(())
 }
 
+/// The adjoint of [`reconstruct_view_into`]: `out[l][i] = Σ_p w_pi · residual[l][p]`, every
+/// reference texel's value scattered back to the four Flat-BTF texels of its lookup with the
+/// lookup's bilinear weights (`lights · M · M` values, every one written), and
+/// `coverage[i] = Σ_p w_pi` (`M · M`, the same for every light): the two halves of a
+/// least-squares step on the Flat-BTF ([`crate::flat_pipeline::FlatDecoder::fit_view`]).
+/// Lights in parallel; within a light the texels are summed in reference-texel order.
+///
+/// Errors: a VDIM of other than `N · N` entries or with non-finite entries, a residual of
+/// other than `lights · N · N` values, an `out` or `coverage` of the wrong length.
+pub fn scatter_view_into(
+    residual: &[Rgb],
+    m: usize,
+    vdim: &[[f64; 2]],
+    n: usize,
+    out: &mut [Rgb],
+    coverage: &mut [f32],
+) -> Result<()> {
+    check_len("VDIM", vdim.len(), n * n)?;
+    if let Some((k, c)) = vdim
+        .iter()
+        .enumerate()
+        .find(|(_, c)| !c[0].is_finite() || !c[1].is_finite())
+    {
+        return Err(SynthError::NonFinite {
+            vertex: k,
+            what: "uv",
+            value: [c[0], c[1], 0.0],
+        });
+    }
+    if m == 0 || u32::try_from(m * m).is_err() {
+        return Err(SynthError::Length {
+            what: "Flat-BTF slice texels (1 to 2^32)",
+            found: m * m,
+            expected: u32::MAX as usize,
+        });
+    }
+    let lights = residual.len() / (n * n).max(1);
+    check_len("residual view", residual.len(), lights * n * n)?;
+    check_len("scattered Flat-BTF view", out.len(), lights * m * m)?;
+    check_len("coverage", coverage.len(), m * m)?;
+    let taps: Vec<(Tap, [f32; 4])> = vdim
+        .par_iter()
+        .map(|c| {
+            let t = Tap::new(m, c[0], c[1]);
+            (t, t.weights())
+        })
+        .collect();
+    coverage.fill(0.0);
+    for (t, w) in &taps {
+        for (&i, &wi) in t.at.iter().zip(w) {
+            coverage[i as usize] += wi;
+        }
+    }
+    out.par_chunks_mut(m * m)
+        .zip(residual.par_chunks(n * n))
+        .for_each(|(img, r)| {
+            img.fill([0.0; 3]);
+            for ((t, w), rp) in taps.iter().zip(r) {
+                for (&i, &wi) in t.at.iter().zip(w) {
+                    let o = &mut img[i as usize];
+                    for k in 0..3 {
+                        o[k] += wi * rp[k];
+                    }
+                }
+            }
+        });
+    Ok(())
+}
+
+/// What [`fit_view`] fits through: a view's mask (`M · M`, true = defined), M, its VDIM
+/// (`N · N` unwrapped (s, t)) and N.
+#[derive(Debug, Clone, Copy)]
+pub struct FitProblem<'a> {
+    /// The defined texels of the view.
+    pub defined: &'a [bool],
+    /// M.
+    pub m: usize,
+    /// The view's VDIM.
+    pub vdim: &'a [[f64; 2]],
+    /// N.
+    pub n: usize,
+}
+
+/// Fits the filled Flat-BTF view `values` (`lights · M · M`) to the BTF view `reference`
+/// (`lights · N · N`) it is to reconstruct: `iterations` projected SIRT steps on
+/// `min Σ_p |A f − b|²` over the defined texels, A being the VDIM's bilinear lookups of the
+/// re-filled view. A step adds to each defined texel the residual scattered back by the
+/// lookups' weights over the weight it receives ([`scatter_view_into`]: a weighted mean of the
+/// residuals of the reference texels that read it, so a step is bounded by the largest
+/// residual), clamps at 0 (radiance), then re-fills the undefined texels with `refill` (as the
+/// decoder will); texels no lookup reaches keep their values. The point-shaded Flat-BTF is
+/// sampled at M where the lookups interpolate it, so its reconstruction is blurred and
+/// aliased; the fit moves it to values whose reconstruction is nearer the reference (the
+/// encoder knows the decoder). Returns the residual RMS before the first step and after the
+/// last (linear RGB, over every reference value).
+///
+/// Errors: lengths unlike the problem's (see [`scatter_view_into`]), a failed re-fill.
+pub fn fit_view(
+    values: &mut [Rgb],
+    problem: FitProblem<'_>,
+    reference: &[Rgb],
+    iterations: usize,
+    mut refill: impl FnMut(&mut [Rgb]) -> Result<()>,
+) -> Result<[f64; 2]> {
+    let FitProblem {
+        defined,
+        m,
+        vdim,
+        n,
+    } = problem;
+    check_len("Flat-BTF mask", defined.len(), m * m)?;
+    let lights = values.len() / (m * m).max(1);
+    check_len("Flat-BTF view", values.len(), lights * m * m)?;
+    check_len("reference view", reference.len(), lights * n * n)?;
+    let mut residual = vec![[0.0f32; 3]; lights * n * n];
+    let mut step = vec![[0.0f32; 3]; lights * m * m];
+    let mut coverage = vec![0.0f32; m * m];
+    let mut rms = [0.0f64; 2];
+    for it in 0..=iterations {
+        reconstruct_view_into(values, m, vdim, n, &mut residual)?;
+        let se: f64 = residual
+            .par_iter_mut()
+            .zip(reference)
+            .map(|(r, b)| {
+                (0..3)
+                    .map(|k| {
+                        r[k] = b[k] - r[k];
+                        f64::from(r[k]).powi(2)
+                    })
+                    .sum::<f64>()
+            })
+            .sum();
+        let now = (se / (3 * residual.len()).max(1) as f64).sqrt();
+        if it == 0 {
+            rms[0] = now;
+        }
+        rms[1] = now;
+        if it == iterations {
+            break;
+        }
+        scatter_view_into(&residual, m, vdim, n, &mut step, &mut coverage)?;
+        values
+            .par_chunks_mut(m * m)
+            .zip(step.par_chunks(m * m))
+            .for_each(|(img, g)| {
+                for (i, (x, g)) in img.iter_mut().zip(g).enumerate() {
+                    let c = coverage[i];
+                    if defined[i] && c > 0.0 {
+                        for k in 0..3 {
+                            x[k] = (x[k] + g[k] / c).max(0.0);
+                        }
+                    }
+                }
+            });
+        refill(values)?;
+    }
+    Ok(rms)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -157,5 +328,60 @@ mod tests {
             reconstruct_view_into(&flat, m, &vdim, n, &mut short),
             Err(SynthError::Length { .. })
         ));
+    }
+
+    #[test]
+    fn scatter_is_the_adjoint_of_reconstruction() {
+        // <A f, r> = <f, Aᵀ r> for the periodic bilinear lookups, and the coverage is Aᵀ 1.
+        let (m, n, lights) = (6, 5, 2);
+        let flat: Vec<Rgb> = (0..lights * m * m)
+            .map(|i| {
+                let x = i as f32;
+                [(x * 0.31).sin(), (x * 0.17).cos(), 0.01 * x]
+            })
+            .collect();
+        let r: Vec<Rgb> = (0..lights * n * n)
+            .map(|i| {
+                let x = i as f32;
+                [(x * 0.23).cos(), 0.5 - 0.02 * x, (x * 0.41).sin()]
+            })
+            .collect();
+        let vdim: Vec<[f64; 2]> = (0..n * n)
+            .map(|k| [k as f64 * 0.113 - 0.4, 1.7 - k as f64 * 0.067])
+            .collect();
+        let af = reconstruct_view(&flat, m, &vdim, n).unwrap();
+        let (mut atr, mut cov) = (vec![[0.0f32; 3]; lights * m * m], vec![0.0f32; m * m]);
+        scatter_view_into(&r, m, &vdim, n, &mut atr, &mut cov).unwrap();
+        let dot = |a: &[Rgb], b: &[Rgb]| -> f64 {
+            a.iter()
+                .zip(b)
+                .map(|(x, y)| {
+                    (0..3)
+                        .map(|k| f64::from(x[k]) * f64::from(y[k]))
+                        .sum::<f64>()
+                })
+                .sum()
+        };
+        let (lhs, rhs) = (dot(&af, &r), dot(&flat, &atr));
+        assert!(
+            (lhs - rhs).abs() < 1e-5 * lhs.abs().max(1.0),
+            "{lhs} against {rhs}"
+        );
+        // Every lookup's weights sum to 1: the coverage sums to N².
+        let total: f64 = cov.iter().map(|&c| f64::from(c)).sum();
+        assert!((total - (n * n) as f64).abs() < 1e-4, "{total}");
+        let ones = vec![[1.0f32; 3]; lights * n * n];
+        let mut at1 = vec![[0.0f32; 3]; lights * m * m];
+        scatter_view_into(&ones, m, &vdim, n, &mut at1, &mut cov).unwrap();
+        assert!(
+            at1[m * m..]
+                .iter()
+                .zip(&cov)
+                .all(|(a, &c)| (a[1] - c).abs() < 1e-6)
+        );
+        // Wrong lengths are errors.
+        assert!(scatter_view_into(&r[1..], m, &vdim, n, &mut atr, &mut cov).is_err());
+        assert!(scatter_view_into(&r, m, &vdim[1..], n, &mut atr, &mut cov).is_err());
+        assert!(scatter_view_into(&r, m, &vdim, n, &mut atr[1..], &mut cov).is_err());
     }
 }

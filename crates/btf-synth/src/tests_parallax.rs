@@ -246,3 +246,73 @@ fn a_sampled_vdim_at_fewer_views_costs_fewer_bytes_and_interpolation_error() {
     assert!(fewer.vdim_error.1 < 4.0, "{:?}", fewer.vdim_error);
     assert_eq!(fewer.decoder.views(), views().len());
 }
+
+#[test]
+fn fitting_the_flat_btf_to_the_reference_lowers_the_reconstruction_error() {
+    use crate::reference::{ReferenceParams, reference_view};
+    use btf_core::Rgb;
+    let tile = build(
+        Model::Pulli,
+        &ModelParams {
+            resolution: 12,
+            seed: 1,
+        },
+    )
+    .unwrap();
+    let param = btf_param::ParamMethod::default()
+        .parameterize(&tile.mesh)
+        .unwrap();
+    let gi = geometry_image(&tile.mesh, &param, &tile.material.albedo, N, 2).unwrap();
+    let scene = Scene::new(&tile.mesh, tile.material.clone()).unwrap();
+    let input = TileInput {
+        mesh: &tile.mesh,
+        material: &tile.material,
+        scene: &scene,
+        gi: &gi,
+        uv: &param.uv,
+    };
+    let lights = [
+        Direction::from_degrees(30.0, 40.0),
+        Direction::from_degrees(60.0, 200.0),
+    ];
+    let p = prepare(input, &views(), &lights, vdim(), &ParallaxConfig::default()).unwrap();
+    let rp = ReferenceParams {
+        resolution: N,
+        samples_per_axis: 3,
+        ..ReferenceParams::default()
+    };
+    let rgb = |x: Vec<f32>| -> Vec<Rgb> { x.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect() };
+    for (v, &dir) in views().iter().enumerate() {
+        let reference = reference_view(&scene, dir, &lights, &rp).unwrap().values;
+        let shaded = rgb(p.fbtf.view_f32(v).into_owned());
+        // No step: the values stay, before and after are the same residual.
+        let mut same = shaded.clone();
+        let [a, b] = p.decoder.fit_view(v, &mut same, &reference, 0).unwrap();
+        assert_eq!(same, shaded);
+        assert_eq!(a, b);
+        let mut fitted = shaded.clone();
+        let [before, after] = p.decoder.fit_view(v, &mut fitted, &reference, 8).unwrap();
+        assert!(after < 0.8 * before, "view {v}: rms {before} -> {after}");
+        assert!(fitted.iter().flatten().all(|x| x.is_finite() && *x >= 0.0));
+        // The undefined texels are the decoder's re-fill of the defined ones.
+        let mut refilled = fitted.clone();
+        p.decoder.refill(v, &mut refilled).unwrap();
+        assert_eq!(refilled, fitted, "view {v}");
+        // The reconstruction of what it returns has the residual it reports.
+        let recon = p.decoder.reconstruct(v, &fitted).unwrap();
+        let se: f64 = recon
+            .iter()
+            .zip(&reference)
+            .flat_map(|(x, y)| (0..3).map(move |k| f64::from(y[k] - x[k]).powi(2)))
+            .sum();
+        let rms = (se / (3 * recon.len()) as f64).sqrt();
+        assert!(
+            (rms - after).abs() < 1e-6 * before.max(1e-3),
+            "{rms} against {after}"
+        );
+    }
+    // A reference of another light count is an error, not a panic.
+    let mut x = rgb(p.fbtf.view_f32(0).into_owned());
+    let short = vec![[0.0f32; 3]; N * N];
+    assert!(p.decoder.fit_view(0, &mut x, &short, 2).is_err());
+}

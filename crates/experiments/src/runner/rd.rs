@@ -11,6 +11,10 @@
 //! values by push-pull from the decoder's mask), reconstruct through the decoder's VDIM, and
 //! compare with the reference in CIELAB, streamed over views.
 //!
+//! With `flat_fit = K` the Flat-BTF is fitted view by view to the reference through the decoder
+//! before any codec sees it (K least-squares steps; stage row `flat_fit`, rows
+//! `flat_fit_rms_before` / `flat_fit_rms_after` with setting `flat_fit=K`).
+//!
 //! Rows: per model one `fbtf-vdim` row set with an empty codec and setting `parallax=MODE`
 //! (the mode chosen): `side_bytes` (everything the decoder reads besides the codec stream),
 //! `vdim_err_mean` / `vdim_err_p99` (texels of N, against the exact VDIMs of the tile) and
@@ -73,6 +77,16 @@ pub struct Rd {
     /// Slices scored with ΔE2000, SSIM and ꟻLIP per point (`image_slices`, default 64; 0:
     /// none, the three metrics are NaN).
     pub image_slices: usize,
+    /// Least-squares steps fitting the Flat-BTF to the reference through the decoder before
+    /// any codec sees it (`flat_fit`, default 0: the point-shaded Flat-BTF;
+    /// [`btf_synth::flat_pipeline::FlatDecoder::fit_view`]). Not serialized when 0, so that
+    /// plans without it keep their fingerprints.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub flat_fit: usize,
+}
+
+fn is_zero(x: &usize) -> bool {
+    *x == 0
 }
 
 fn as_name<S: serde::Serializer>(m: &ParallaxMode, s: S) -> Result<S::Ok, S::Error> {
@@ -155,11 +169,12 @@ fn build_measured(
                 storage: cfg.vdim,
                 ..Default::default()
             };
-            let p = btf_synth::from_data::prepare_from_btf(
+            let mut p = btf_synth::from_data::prepare_from_btf(
                 &btf, &views, &lights, &heights, &params, None,
             )
             .with_context(|| format!("{}: the Flat-BTF from its height map", m.spec))?;
             rows.push(stage_row(plan, job, "fbtf-vdim", "flat_btf", clock));
+            fit_flat(cfg, plan, job, &mut p, &btf, &mut rows, bar)?;
             Some(p)
         }
     };
@@ -192,7 +207,9 @@ fn build(cfg: &Rd, plan: &Plan, job: &Job, bar: &ProgressBar) -> Result<Data> {
     }
     rows.push(stage_row(plan, job, "btf", "reference", clock));
     if cfg.heights_from_data {
-        let prepared = prepare_estimated(cfg, plan, job, &s, (&btf, &views, &lights), rows, bar)?;
+        let mut prepared =
+            prepare_estimated(cfg, plan, job, &s, (&btf, &views, &lights), rows, bar)?;
+        fit_flat(cfg, plan, job, &mut prepared, &btf, rows, bar)?;
         return Ok(Data::new((views, lights), btf, Some(prepared), build_rows));
     }
     bar.set_message("Flat-BTF and parallax side information");
@@ -211,9 +228,60 @@ fn build(cfg: &Rd, plan: &Plan, job: &Job, bar: &ProgressBar) -> Result<Data> {
         parameterization: plan.parameterization.method(),
         ..ParallaxConfig::default()
     };
-    let prepared = prepare(tile, &views, &lights, vparams, &config)?;
+    let mut prepared = prepare(tile, &views, &lights, vparams, &config)?;
     rows.push(stage_row(plan, job, "fbtf-vdim", "flat_btf", clock));
+    fit_flat(cfg, plan, job, &mut prepared, &btf, rows, bar)?;
     Ok(Data::new((views, lights), btf, Some(prepared), build_rows))
+}
+
+/// `flat_fit = K`: the Flat-BTF fitted view by view to the reference through the decoder
+/// (K least-squares steps, [`btf_synth::flat_pipeline::FlatDecoder::fit_view`]), with a
+/// stage row `flat_fit` and the residual RMS over all views before and after
+/// (`flat_fit_rms_before`, `flat_fit_rms_after`, linear RGB). Nothing when K = 0.
+fn fit_flat(
+    cfg: &Rd,
+    plan: &Plan,
+    job: &Job,
+    p: &mut Prepared,
+    btf: &Btf,
+    rows: &mut Vec<Row>,
+    bar: &ProgressBar,
+) -> Result<()> {
+    if cfg.flat_fit == 0 {
+        return Ok(());
+    }
+    bar.set_message("Flat-BTF fitted to the reference");
+    let clock = Instant::now();
+    let m = p.fbtf.shape().rows;
+    let (mut before, mut after) = (0.0f64, 0.0f64);
+    for v in 0..p.fbtf.shape().views {
+        let mut values = view_rgb(&p.fbtf, v);
+        let reference = view_rgb(btf, v);
+        let [b, a] = p
+            .decoder
+            .fit_view(v, &mut values, &reference, cfg.flat_fit)
+            .with_context(|| format!("fitting view {v} of the Flat-BTF"))?;
+        before += b * b;
+        after += a * a;
+        set_view(&mut p.fbtf, v, &values, m)?;
+    }
+    let views = p.fbtf.shape().views.max(1) as f64;
+    rows.push(stage_row(plan, job, "fbtf-vdim", "flat_fit", clock));
+    for (metric, value) in [
+        ("flat_fit_rms_before", (before / views).sqrt()),
+        ("flat_fit_rms_after", (after / views).sqrt()),
+    ] {
+        rows.push(row(
+            plan,
+            job,
+            "fbtf-vdim",
+            "",
+            Setting::of("flat_fit", cfg.flat_fit),
+            metric,
+            value,
+        ));
+    }
+    Ok(())
 }
 
 /// `parallax = "estimated"`: the Flat-BTF + VDIM from the reference BTF and heights
@@ -1101,6 +1169,46 @@ mod tests {
         let md = std::fs::read_to_string(out.join("rd.md")).unwrap();
         assert!(md.contains("at equal bytes") && md.contains("| pulli | pca-view |"));
         let _ = std::fs::remove_dir_all(out);
+    }
+
+    #[test]
+    fn a_fitted_flat_btf_lowers_the_floor_and_reports_its_residual() {
+        let text = |fit: usize| {
+            format!(
+                "experiment = 'rd'\nmodels = ['pulli']\nresolution = 16\nmesh_resolution = 16\n\
+                 views = 'grid:3x6@60'\nlights = 'grid:2x4@45'\nvdim_spp = 1\nflat_fit = {fit}\n\
+                 [[codecs]]\nname = 'raw'\nparams = {{ precision = 'f16' }}\n"
+            )
+        };
+        let (out0, shaded) = crate::runner::run_text("rd_fit0", &text(0));
+        let (out8, fitted) = crate::runner::run_text("rd_fit8", &text(8));
+        let floor =
+            |rows: &[Row]| value(rows, "pulli", "fbtf-vdim", "none", "", "de_mean").unwrap();
+        let (a, b) = (floor(&shaded), floor(&fitted));
+        assert!(b < 0.8 * a, "floor fitted {b} against shaded {a}");
+        let rms = |metric: &str| value(&fitted, "pulli", "fbtf-vdim", "", "flat_fit=8", metric);
+        let (before, after) = (
+            rms("flat_fit_rms_before").unwrap(),
+            rms("flat_fit_rms_after").unwrap(),
+        );
+        assert!(after < before && after > 0.0, "{before} -> {after}");
+        assert!(!shaded.iter().any(|r| r.metric.starts_with("flat_fit")));
+        // The codec sees the fitted Flat-BTF: its point is as near the reference as the floor.
+        let raw = value(
+            &fitted,
+            "pulli",
+            "fbtf-vdim",
+            "raw",
+            "precision=f16",
+            "de_mean",
+        )
+        .unwrap();
+        assert!(
+            (raw - b).abs() < 0.05 * b,
+            "raw f16 {raw} against the floor {b}"
+        );
+        std::fs::remove_dir_all(&out0).ok();
+        std::fs::remove_dir_all(&out8).ok();
     }
 
     #[test]

@@ -77,6 +77,7 @@ struct RawExperiment {
     parallax: Option<Spanned<String>>,
     vdim_views: Option<Spanned<String>>,
     image_slices: Option<Spanned<i64>>,
+    flat_fit: Option<Spanned<i64>>,
     codecs: Option<Spanned<Vec<RawCodec>>>,
     frames: Option<Spanned<i64>>,
     image_size: Option<Spanned<i64>>,
@@ -229,9 +230,10 @@ impl ExperimentConfig {
 pub const KINDS: [&str; 6] = ["table1", "table2", "table3", "fig10", "rd", "gpu"];
 
 /// The kind-specific keys and the kinds that take them (every other key is common to all).
-const KIND_KEYS: [(&str, &[&str]); 14] = [
+const KIND_KEYS: [(&str, &[&str]); 15] = [
     ("parallax", &["rd"]),
     ("image_slices", &["rd"]),
+    ("flat_fit", &["rd", "table1"]),
     ("vdim_views", &["rd"]),
     ("texel1", &["table3"]),
     ("texel2", &["table3"]),
@@ -548,6 +550,7 @@ fn present_kind_keys(raw: &RawExperiment) -> Vec<(&'static str, Range<usize>)> {
         at("parallax", &raw.parallax),
         at("vdim_views", &raw.vdim_views),
         at("image_slices", &raw.image_slices),
+        at("flat_fit", &raw.flat_fit),
         at("codecs", &raw.codecs),
         at("frames", &raw.frames),
         at("image_size", &raw.image_size),
@@ -736,6 +739,7 @@ pub fn parse(
     let experiment = match kind.as_str() {
         "table1" => ExperimentConfig::Table1(Table1 {
             vdim_spp: vdim_spp()?,
+            flat_fit: flat_fit(&ctx, &raw)?,
         }),
         "table2" => ExperimentConfig::Table2(Table2),
         "table3" => ExperimentConfig::Table3(table3_config(&ctx, &raw)?),
@@ -864,6 +868,15 @@ fn fig10_config(
     })
 }
 
+/// `flat_fit` (rd, table1): least-squares steps fitting the Flat-BTF to the reference, 0..=64,
+/// default 0.
+fn flat_fit(ctx: &Ctx<'_>, raw: &RawExperiment) -> Result<usize, PlanError> {
+    match &raw.flat_fit {
+        Some(v) => ctx.int(v, "flat_fit", 0..=64),
+        None => Ok(0),
+    }
+}
+
 fn rd_config(
     ctx: &Ctx<'_>,
     raw: &RawExperiment,
@@ -923,6 +936,7 @@ fn rd_config(
         Some(v) => ctx.int(v, "image_slices", 0..=1_000_000)?,
         None => super::slice_metrics::DEFAULT_SLICES,
     };
+    let flat_fit = flat_fit(ctx, raw)?;
     Ok(Rd {
         vdim_spp,
         vdim,
@@ -931,6 +945,7 @@ fn rd_config(
         vdim_views,
         heights_from_data,
         image_slices,
+        flat_fit,
     })
 }
 

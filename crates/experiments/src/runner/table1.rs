@@ -30,6 +30,15 @@ pub struct Table1 {
     /// Samples per axis of the VDIMs (S × S unwrapped coordinates averaged per texel; the
     /// report oversamples: default 2, quick 1).
     pub vdim_spp: usize,
+    /// Least-squares steps fitting each Flat-BTF view to its reference view through the VDIM
+    /// before the comparison (`flat_fit`, default 0: the point-shaded Flat-BTF of the
+    /// report; [`btf_synth::reconstruct::fit_view`]). Not serialized when 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub flat_fit: usize,
+}
+
+fn is_zero(x: &usize) -> bool {
+    *x == 0
 }
 
 /// The report's Table 1: (model, average, max, variance) of ΔE.
@@ -114,11 +123,22 @@ impl Experiment for Table1 {
             let data = pipeline.builder().view(v)?;
             timed("flat", clock);
             let clock = Instant::now();
-            let filled = pipeline.fill(&data)?;
+            let mut filled = pipeline.fill(&data)?;
             timed("fill", clock);
             let clock = Instant::now();
             let vdim = pipeline.vdim_view(v)?;
             timed("vdim", clock);
+            if self.flat_fit > 0 {
+                let clock = Instant::now();
+                pipeline.fit(
+                    &data,
+                    &mut filled,
+                    &vdim.coords,
+                    &reference.values,
+                    self.flat_fit,
+                )?;
+                timed("flat_fit", clock);
+            }
             let clock = Instant::now();
             let recon = reconstruct(&filled, m, &vdim, n, nl)?;
             timed("reconstruct", clock);
@@ -159,9 +179,12 @@ impl Experiment for Table1 {
         let row = |setting: Setting, metric: &str, value: f64| {
             Row::new(plan.kind(), &model, "fbtf-vdim", "", setting, metric, value)
         };
-        let setting = Setting::of("vdim_spp", self.vdim_spp)
+        let mut setting = Setting::of("vdim_spp", self.vdim_spp)
             .with("flat_resolution", m)
             .with("filter", "bilinear");
+        if self.flat_fit > 0 {
+            setting = setting.with("flat_fit", self.flat_fit);
+        }
         rows.push(row(setting.clone(), "de_mean", total.de_mean));
         rows.push(row(setting.clone(), "de_max", total.de_max));
         rows.push(row(setting.clone(), "de_var", total.de_var));
@@ -246,7 +269,7 @@ impl Experiment for Table1 {
              filled Flat-BTF and the VDIMs, over every (view, light, texel): {} views ({}) × {} \
              lights ({}) × {}×{} texels, reference {}×{} sample(s) per texel with exact shadow \
              rays, VDIM oversampled {}×{} per texel, periodic bilinear lookup of the Flat-BTF \
-             (report §4.1). Report values in parentheses.\n\n\
+             (report §4.1){}. Report values in parentheses.\n\n\
              | model | ΔE mean (report) | ΔE max (report) | ΔE variance (report) | seconds |\n\
              | --- | ---: | ---: | ---: | ---: |\n",
             views.len(),
@@ -258,7 +281,16 @@ impl Experiment for Table1 {
             plan.spp,
             plan.spp,
             self.vdim_spp,
-            self.vdim_spp
+            self.vdim_spp,
+            if self.flat_fit > 0 {
+                format!(
+                    "; each Flat-BTF view fitted to its reference view through the VDIM by {} \
+                     least-squares steps (`flat_fit`)",
+                    self.flat_fit
+                )
+            } else {
+                String::new()
+            }
         );
         for m in &plan.models {
             let model = m.to_string();
@@ -410,5 +442,31 @@ mod tests {
         }
         let _ = std::fs::remove_dir_all(out_fine);
         let _ = std::fs::remove_dir_all(out_coarse);
+    }
+
+    #[test]
+    fn fitting_the_flat_btf_lowers_the_reconstruction_error() {
+        // flat_fit: the Flat-BTF fitted to each reference view through the VDIM; the same
+        // plan without it is the point-shaded Flat-BTF.
+        let text = |fit: usize| {
+            format!(
+                "experiment = 'table1'\nmodels = ['pulli']\nresolution = 32\n\
+                 flat_resolution = 32\nmesh_resolution = 24\nviews = 'grid:3x6@60'\n\
+                 lights = 'grid:2x4@45'\nvdim_spp = 1\nflat_fit = {fit}\n"
+            )
+        };
+        let (out0, shaded) = super::super::run_text("t1_fit0", &text(0));
+        let (out8, fitted) = super::super::run_text("t1_fit8", &text(8));
+        let get = |rows: &[super::Row]| {
+            rows.iter()
+                .find(|r| r.metric == "de_mean" && r.setting.get("filter").is_some())
+                .map(|r| (r.value, r.setting.get("flat_fit").map(str::to_owned)))
+                .unwrap()
+        };
+        let ((a, fa), (b, fb)) = (get(&shaded), get(&fitted));
+        assert_eq!((fa, fb.as_deref()), (None, Some("8")));
+        assert!(b < 0.8 * a, "ΔE mean fitted {b} against shaded {a}");
+        let _ = std::fs::remove_dir_all(out0);
+        let _ = std::fs::remove_dir_all(out8);
     }
 }
