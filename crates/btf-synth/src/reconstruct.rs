@@ -70,6 +70,31 @@ impl Tap {
     }
 }
 
+/// The checks of a view's lookups: a VDIM of `N · N` finite entries, and M² ≤ 2³² texels (so
+/// the taps' u32 indices cannot wrap).
+fn check_lookups(m: usize, vdim: &[[f64; 2]], n: usize) -> Result<()> {
+    check_len("VDIM", vdim.len(), n * n)?;
+    if let Some((k, c)) = vdim
+        .iter()
+        .enumerate()
+        .find(|(_, c)| !c[0].is_finite() || !c[1].is_finite())
+    {
+        return Err(SynthError::NonFinite {
+            vertex: k,
+            what: "uv",
+            value: [c[0], c[1], 0.0],
+        });
+    }
+    if u32::try_from(m * m).is_err() {
+        return Err(SynthError::Length {
+            what: "Flat-BTF slice texels (at most 2^32)",
+            found: m * m,
+            expected: u32::MAX as usize,
+        });
+    }
+    Ok(())
+}
+
 /// Reconstructs the `lights * N * N` BTF block of one view from its `lights * M * M` (filled)
 /// Flat-BTF block and its N x N VDIM (unwrapped (s, t) per reference texel).
 pub fn reconstruct_view(flat: &[Rgb], m: usize, vdim: &[[f64; 2]], n: usize) -> Result<Vec<Rgb>> {
@@ -95,32 +120,7 @@ pub fn reconstruct_view_into(
             expected: m * m,
         });
     }
-    if vdim.len() != n * n {
-        return Err(SynthError::Length {
-            what: "VDIM",
-            found: vdim.len(),
-            expected: n * n,
-        });
-    }
-    if let Some((k, c)) = vdim
-        .iter()
-        .enumerate()
-        .find(|(_, c)| !c[0].is_finite() || !c[1].is_finite())
-    {
-        return Err(SynthError::NonFinite {
-            vertex: k,
-            what: "uv",
-            value: [c[0], c[1], 0.0],
-        });
-    }
-    // M² ≤ 2³² texels: checked so the taps' u32 indices cannot wrap.
-    if u32::try_from(m * m).is_err() {
-        return Err(SynthError::Length {
-            what: "Flat-BTF slice texels (at most 2^32)",
-            found: m * m,
-            expected: u32::MAX as usize,
-        });
-    }
+    check_lookups(m, vdim, n)?;
     let lights = flat.len() / (m * m);
     if out.len() != lights * n * n {
         return Err(SynthError::Length {
@@ -156,25 +156,14 @@ pub fn scatter_view_into(
     out: &mut [Rgb],
     coverage: &mut [f32],
 ) -> Result<()> {
-    check_len("VDIM", vdim.len(), n * n)?;
-    if let Some((k, c)) = vdim
-        .iter()
-        .enumerate()
-        .find(|(_, c)| !c[0].is_finite() || !c[1].is_finite())
-    {
-        return Err(SynthError::NonFinite {
-            vertex: k,
-            what: "uv",
-            value: [c[0], c[1], 0.0],
-        });
-    }
-    if m == 0 || u32::try_from(m * m).is_err() {
+    if m == 0 {
         return Err(SynthError::Length {
-            what: "Flat-BTF slice texels (1 to 2^32)",
-            found: m * m,
-            expected: u32::MAX as usize,
+            what: "Flat-BTF slice texels",
+            found: 0,
+            expected: 1,
         });
     }
+    check_lookups(m, vdim, n)?;
     let lights = residual.len() / (n * n).max(1);
     check_len("residual view", residual.len(), lights * n * n)?;
     check_len("scattered Flat-BTF view", out.len(), lights * m * m)?;

@@ -48,6 +48,17 @@ fn prepared_with(
     model: Model,
     config: &ParallaxConfig,
 ) -> (crate::flat_pipeline::Prepared, btf_meso::Mesh) {
+    let lights = [Direction::from_degrees(30.0, 40.0)];
+    let (p, mesh, _) = prepared_lit(model, config, &lights);
+    (p, mesh)
+}
+
+/// [`prepared_with`] under `lights`, with the tile's scene.
+fn prepared_lit(
+    model: Model,
+    config: &ParallaxConfig,
+    lights: &[Direction],
+) -> (crate::flat_pipeline::Prepared, btf_meso::Mesh, Scene) {
     let tile = build(
         model,
         &ModelParams {
@@ -67,9 +78,8 @@ fn prepared_with(
         gi: &gi,
         uv: &param.uv,
     };
-    let lights = [Direction::from_degrees(30.0, 40.0)];
-    let p = prepare(input, &views(), &lights, vdim(), config).unwrap();
-    (p, tile.mesh)
+    let p = prepare(input, &views(), lights, vdim(), config).unwrap();
+    (p, tile.mesh, scene)
 }
 
 #[test]
@@ -251,31 +261,11 @@ fn a_sampled_vdim_at_fewer_views_costs_fewer_bytes_and_interpolation_error() {
 fn fitting_the_flat_btf_to_the_reference_lowers_the_reconstruction_error() {
     use crate::reference::{ReferenceParams, reference_view};
     use btf_core::Rgb;
-    let tile = build(
-        Model::Pulli,
-        &ModelParams {
-            resolution: 12,
-            seed: 1,
-        },
-    )
-    .unwrap();
-    let param = btf_param::ParamMethod::default()
-        .parameterize(&tile.mesh)
-        .unwrap();
-    let gi = geometry_image(&tile.mesh, &param, &tile.material.albedo, N, 2).unwrap();
-    let scene = Scene::new(&tile.mesh, tile.material.clone()).unwrap();
-    let input = TileInput {
-        mesh: &tile.mesh,
-        material: &tile.material,
-        scene: &scene,
-        gi: &gi,
-        uv: &param.uv,
-    };
     let lights = [
         Direction::from_degrees(30.0, 40.0),
         Direction::from_degrees(60.0, 200.0),
     ];
-    let p = prepare(input, &views(), &lights, vdim(), &ParallaxConfig::default()).unwrap();
+    let (p, _, scene) = prepared_lit(Model::Pulli, &ParallaxConfig::default(), &lights);
     let rp = ReferenceParams {
         resolution: N,
         samples_per_axis: 3,
