@@ -472,7 +472,7 @@ impl FlatDecoder {
     /// Fits the re-filled Flat-BTF view `values` (`lights · M · M`) to the BTF view
     /// `reference` (`lights · N · N`) through this decoder: [`fit_view`] with the decoder's
     /// mask, VDIM and re-fill, so the fitted values are what the decoder reconstructs best.
-    /// Returns the residual RMS before the first step and after the last.
+    /// Returns the weighted residual RMS before the first step and after the last.
     ///
     /// Errors: a view index or value count unlike the side information's, a reference of
     /// another light count.

@@ -197,6 +197,9 @@ pub fn scatter_view_into(
     Ok(())
 }
 
+/// The ε of [`fit_view`]'s CIELAB weights `(y + ε)^(-4/3)`.
+const LAB_EPSILON: f32 = 0.02;
+
 /// What [`fit_view`] fits through: a view's mask (`M · M`, true = defined), M, its VDIM
 /// (`N · N` unwrapped (s, t)) and N.
 #[derive(Debug, Clone, Copy)]
@@ -212,17 +215,20 @@ pub struct FitProblem<'a> {
 }
 
 /// Fits the filled Flat-BTF view `values` (`lights · M · M`) to the BTF view `reference`
-/// (`lights · N · N`) it is to reconstruct: `iterations` projected SIRT steps on
-/// `min Σ_p |A f − b|²` over the defined texels, A being the VDIM's bilinear lookups of the
-/// re-filled view. A step adds to each defined texel the residual scattered back by the
-/// lookups' weights over the weight it receives ([`scatter_view_into`]: a weighted mean of the
-/// residuals of the reference texels that read it, so a step is bounded by the largest
-/// residual), clamps at 0 (radiance), then re-fills the undefined texels with `refill` (as the
-/// decoder will); texels no lookup reaches keep their values. The point-shaded Flat-BTF is
-/// sampled at M where the lookups interpolate it, so its reconstruction is blurred and
-/// aliased; the fit moves it to values whose reconstruction is nearer the reference (the
-/// encoder knows the decoder). Returns the residual RMS before the first step and after the
-/// last (linear RGB, over every reference value).
+/// (`lights · N · N`) it is to reconstruct: `iterations` projected SIRT steps on the weighted
+/// least squares `min Σ_p ω_p |A f − b|²_p` over the defined texels, A being the VDIM's
+/// bilinear lookups of the re-filled view and `ω = (b + ε)^(-4/3)` per value (CIELAB: L*
+/// grows like Y^(1/3), so an error at a dark value costs more ΔE; ε = 0.02). A step adds to
+/// each defined texel the weighted residuals scattered back by the lookups' weights over the
+/// weight it receives ([`scatter_view_into`]: a weighted mean of the residuals of the
+/// reference texels that read it, so a step is bounded by the largest residual), clamps at 0
+/// (radiance), then re-fills the undefined texels with `refill` (as the decoder will); texels
+/// no lookup reaches keep their values. The point-shaded Flat-BTF is sampled at M where the
+/// lookups interpolate it, so its reconstruction is blurred and aliased; the fit moves it to
+/// values whose reconstruction is nearer the reference (the encoder knows the decoder).
+/// Unweighted, a linear-RGB fit raised Button's ΔE floor while lowering its RMS (BENCHMARKS.md).
+/// Returns the weighted residual RMS, `sqrt(Σ ω e² / values)`, before the first step and
+/// after the last.
 ///
 /// Errors: lengths unlike the problem's (see [`scatter_view_into`]), a failed re-fill.
 pub fn fit_view(
@@ -242,20 +248,30 @@ pub fn fit_view(
     let lights = values.len() / (m * m).max(1);
     check_len("Flat-BTF view", values.len(), lights * m * m)?;
     check_len("reference view", reference.len(), lights * n * n)?;
+    // CIELAB weights: an error at value y counts like (y + ε)^(-2/3) in ΔE, its square weighs
+    // the residual (ε caps the weight of black at about 190× that of white).
+    let weights: Vec<Rgb> = reference
+        .par_iter()
+        .map(|b| b.map(|y| (y.max(0.0) + LAB_EPSILON).powf(-4.0 / 3.0)))
+        .collect();
+    let mut denominator = vec![[0.0f32; 3]; lights * m * m];
+    let mut coverage = vec![0.0f32; m * m];
+    scatter_view_into(&weights, m, vdim, n, &mut denominator, &mut coverage)?;
     let mut residual = vec![[0.0f32; 3]; lights * n * n];
     let mut step = vec![[0.0f32; 3]; lights * m * m];
-    let mut coverage = vec![0.0f32; m * m];
     let mut rms = [0.0f64; 2];
     for it in 0..=iterations {
         reconstruct_view_into(values, m, vdim, n, &mut residual)?;
         let se: f64 = residual
             .par_iter_mut()
             .zip(reference)
-            .map(|(r, b)| {
+            .zip(&weights)
+            .map(|((r, b), w)| {
                 (0..3)
                     .map(|k| {
-                        r[k] = b[k] - r[k];
-                        f64::from(r[k]).powi(2)
+                        let e = b[k] - r[k];
+                        r[k] = w[k] * e;
+                        f64::from(w[k]) * f64::from(e).powi(2)
                     })
                     .sum::<f64>()
             })
@@ -271,13 +287,14 @@ pub fn fit_view(
         scatter_view_into(&residual, m, vdim, n, &mut step, &mut coverage)?;
         values
             .par_chunks_mut(m * m)
-            .zip(step.par_chunks(m * m))
-            .for_each(|(img, g)| {
-                for (i, (x, g)) in img.iter_mut().zip(g).enumerate() {
-                    let c = coverage[i];
-                    if defined[i] && c > 0.0 {
+            .zip(step.par_chunks(m * m).zip(denominator.par_chunks(m * m)))
+            .for_each(|(img, (g, den))| {
+                for (i, ((x, g), d)) in img.iter_mut().zip(g).zip(den).enumerate() {
+                    if defined[i] {
                         for k in 0..3 {
-                            x[k] = (x[k] + g[k] / c).max(0.0);
+                            if d[k] > 0.0 {
+                                x[k] = (x[k] + g[k] / d[k]).max(0.0);
+                            }
                         }
                     }
                 }

@@ -288,12 +288,14 @@ fn fitting_the_flat_btf_to_the_reference_lowers_the_reconstruction_error() {
         let mut refilled = fitted.clone();
         p.decoder.refill(v, &mut refilled).unwrap();
         assert_eq!(refilled, fitted, "view {v}");
-        // The reconstruction of what it returns has the residual it reports.
+        // The reconstruction of what it returns has the residual it reports (weighted by
+        // (y + 0.02)^(-4/3), as the fit's CIELAB weights).
         let recon = p.decoder.reconstruct(v, &fitted).unwrap();
+        let weight = |y: f32| f64::from((y.max(0.0) + 0.02).powf(-4.0 / 3.0));
         let se: f64 = recon
             .iter()
             .zip(&reference)
-            .flat_map(|(x, y)| (0..3).map(move |k| f64::from(y[k] - x[k]).powi(2)))
+            .flat_map(|(x, y)| (0..3).map(move |k| weight(y[k]) * f64::from(y[k] - x[k]).powi(2)))
             .sum();
         let rms = (se / (3 * recon.len()) as f64).sqrt();
         assert!(

@@ -12,7 +12,7 @@
 //! compare with the reference in CIELAB, streamed over views.
 //!
 //! With `flat_fit = K` the Flat-BTF is fitted view by view to the reference through the decoder
-//! before any codec sees it (K least-squares steps; stage row `flat_fit`, rows
+//! before any codec sees it (K CIELAB-weighted least-squares steps; stage row `flat_fit`, rows
 //! `flat_fit_rms_before` / `flat_fit_rms_after` with setting `flat_fit=K`).
 //!
 //! Rows: per model one `fbtf-vdim` row set with an empty codec and setting `parallax=MODE`
@@ -237,7 +237,8 @@ fn build(cfg: &Rd, plan: &Plan, job: &Job, bar: &ProgressBar) -> Result<Data> {
 /// `flat_fit = K`: the Flat-BTF fitted view by view to the reference through the decoder
 /// (K least-squares steps, [`btf_synth::flat_pipeline::FlatDecoder::fit_view`]), with a
 /// stage row `flat_fit` and the residual RMS over all views before and after
-/// (`flat_fit_rms_before`, `flat_fit_rms_after`, linear RGB). Nothing when K = 0.
+/// (`flat_fit_rms_before`, `flat_fit_rms_after`: the CIELAB-weighted RMS of the fit). Nothing
+/// when K = 0.
 fn fit_flat(
     cfg: &Rd,
     plan: &Plan,
