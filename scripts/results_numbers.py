@@ -384,6 +384,62 @@ def rd_paper_sqrt():
     return out
 
 
+def rd_paper_q8():
+    """Pulli and Sponge with the fitted Flat-BTF (`flat_fit = 8`) and q8 factors
+    (rd_paper_q8.csv, rd_paper_q8b.csv) against the unfitted f16 runs: the floor, lpca 32 × 8,
+    and issue 13's best ΔE at ≥ 1:100 and ≥ 1:500 over every paper-scale file."""
+    files = ["rd_paper", "rd_paper_sqrt", "rd_paper_lpca", "rd_paper_q8", "rd_paper_q8b"]
+    curves = {f: rd_points(f) for f in files}
+    rows = load("rd_paper_q8")
+    raw8 = {r["model"]: float(r["value"]) for r in rows if r["metric"] == "raw8_bytes"}
+    label = {"btf": "BTF", "fbtf-vdim": "Flat-BTF"}
+
+    def floor(name, m):
+        return next(float(r["value"]) for r in load(name) if r["model"] == m
+                    and r["codec"] == "none" and r["metric"] == "de_mean")
+
+    def lpca32x8(name, m):
+        return next(e for s, _, e in curves[name][m, "lpca", "fbtf-vdim"]
+                    if parse_setting(s)["components"] == "8"
+                    and parse_setting(s)["clusters"] == "32"
+                    and parse_setting(s)["precision"] == "f16")
+
+    def words(codec, s):
+        kv = parse_setting(s)
+        return f"{short(codec, s)} {kv.get('precision', 'f16')} {kv.get('transform', 'linear')}"
+
+    def best(m, ratio):
+        pts = [(e, f, codec, s, rep, b) for f in files for (mm, codec, rep), curve
+               in curves[f].items() if mm == m and codec != "none" for s, b, e in curve
+               if raw8[m] / b >= ratio]
+        e, f, codec, s, rep, b = min(pts)
+        return f"{e:.3f} ({words(codec, s)}, {label[rep]}, 1:{raw8[m] / b:.1f}, {f})"
+
+    models = sorted({m for (m, _, _) in curves["rd_paper_q8"]})
+    out = ["| model | floor ΔE: point-shaded → fitted | lpca 32 × 8 f16 sqrt, Flat-BTF: "
+           "point-shaded → fitted | best ΔE at ≥ 1:100, any file | best ΔE at ≥ 1:500, any "
+           "file |", "| --- | --- | --- | --- | --- |"]
+    for m in models:
+        out.append(f"| {cap(m)} | {floor('rd_paper', m):.2f} → {floor('rd_paper_q8', m):.2f} | "
+                   f"{lpca32x8('rd_paper_sqrt', m):.3f} → {lpca32x8('rd_paper_q8', m):.3f} | "
+                   f"{best(m, 100)} | {best(m, 500)} |")
+    out.append("")
+    enc = {(f, r["model"], r["codec"], r["setting"], r["representation"]): float(r["value"])
+           for f in ("rd_paper_q8", "rd_paper_q8b") for r in load(f)
+           if r["metric"] == "encode_seconds"}
+    for m in models:
+        pts = sorted((b, e, codec, s, rep, enc[f, m, codec, s, rep])
+                     for f in ("rd_paper_q8", "rd_paper_q8b")
+                     for (mm, codec, rep), curve in curves[f].items() if mm == m
+                     and codec != "none" for s, b, e in curve)
+        out.append(f"- {cap(m)}, ΔE mean at 1:ratio, encode seconds (fitted Flat-BTF; BTF "
+                   "input marked): "
+                   + "; ".join(f"{words(codec, s)}{' BTF' if rep == 'btf' else ''}: {e:.3f} "
+                               f"at 1:{raw8[m] / b:.0f}, {t:.0f} s"
+                               for b, e, codec, s, rep, t in pts) + ".")
+    return out
+
+
 def ratios_generic(c, m, codec):
     btf = c[m, codec, "btf"]
     res = []
@@ -418,7 +474,8 @@ def jobs():
 
 
 BLOCKS = {"table1": table1, "table2": table2, "table3": table3, "fig10": fig10, "rd": rd,
-          "rd_paper": rd_paper, "rd_paper_sqrt": rd_paper_sqrt, "jobs": jobs}
+          "rd_paper": rd_paper, "rd_paper_sqrt": rd_paper_sqrt, "rd_paper_q8": rd_paper_q8,
+          "jobs": jobs}
 PATTERN = re.compile(r"(<!-- BEGIN generated: (\w+) -->\n)(.*?)(<!-- END generated -->)", re.S)
 
 

@@ -113,8 +113,9 @@ impl Codec for Lpca {
             members[c].push(t as u32);
         }
         let per_cluster = views
-            .saturating_mul(k.saturating_add(1))
-            .saturating_mul(p.vector_bytes(d));
+            .saturating_mul(k)
+            .saturating_mul(p.vector_bytes(d))
+            .saturating_add(views.saturating_mul(p.of_means().vector_bytes(d)));
         let expected = members.iter().fold(0usize, |a, m| {
             a.saturating_add(per_cluster)
                 .saturating_add(k.saturating_mul(p.vector_bytes(m.len())))
@@ -135,7 +136,12 @@ impl Codec for Lpca {
         for (c, m) in members.iter().enumerate() {
             for v in 0..views {
                 let at = (c * views + v) * kk * d;
-                basis[at..at + d].copy_from_slice(&read_vector(&mut r, d, p, "lpca mean")?);
+                basis[at..at + d].copy_from_slice(&read_vector(
+                    &mut r,
+                    d,
+                    p.of_means(),
+                    "lpca mean",
+                )?);
             }
             for q in 0..k {
                 for v in 0..views {

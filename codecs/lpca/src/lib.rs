@@ -44,7 +44,7 @@
 //! | --- | --- | --- | --- | --- |
 //! | `clusters` | integer | 32 | 1..=65536 and ≤ texels | clusters of texels, one PCA each |
 //! | `components` | integer | 8 | 1..=1024 and ≤ views · lights · 3 | principal components per cluster |
-//! | `precision` | `"f16"` \| `"f32"` | `"f16"` | — | number format of stored means, bases and weights (f16: one f32 scale per stored vector, values in [−1, 1]) |
+//! | `precision` | `"f16"` \| `"f32"` \| `"q8"` | `"f16"` | — | number format of stored means, bases and weights (f16: one f32 scale per stored vector, values in [−1, 1]; q8: 8-bit integers `round(127 · x / scale)` with one f32 scale per vector, half the bytes of f16; the means stay f16) |
 //! | `mask` | `"weighted"` \| `"fill"` | `"weighted"` | — | weighted: each cluster's mean of view v from the texels defined in v (the view's mean over all defined texels when none is); undefined values are imputed by the mean (zero after centering) in the reduced space and the PCA fit; a texel with undefined views gets least-squares weights over its defined views, `(Σ_{v defined} B_c,v B_c,vᵀ + 1e-6 I) w = Σ_{v defined} B_c,v (x_v − m_c,v)`, and its undefined views decode to `mean + w · basis`. fill: every value enters as given (e.g. push-pull filled) |
 //! | `reduced_dims` | integer | 32 | 1..=1024, capped at min(texels, views · lights · 3) | dimension r of the space the clustering runs in |
 //! | `kmeans_iterations` | integer | 4 | 0..=64 | Lloyd steps after k-means++ seeding (stops early when nothing moves) |
@@ -57,7 +57,7 @@
 //!
 //! # Payload (format 1, or 2 with a transform; little endian)
 //!
-//! `u8` format, `u8` precision (0 = f32, 1 = f16), in format 2 `u8` transform (1 = sqrt, 2 = cbrt),
+//! `u8` format, `u8` precision (0 = f32, 1 = f16, 2 = q8), in format 2 `u8` transform (1 = sqrt, 2 = cbrt),
 //! `u32` clusters C, `u32` k; the cluster of every texel (row-major; u8 when C ≤ 256, else
 //! u16); then per cluster: its mean per view
 //! (`lights · 3` values each), its basis per (component, view) (`lights · 3` values each) and

@@ -106,3 +106,18 @@ fn fuzzed_payloads_never_panic() {
     // the header: format 1, f32, C = 1, k = 1, index 0.
     check_random_payloads::<Lpca>(11, 400, 40, &[0, 1, 0, 1, 0, 0, 0, 1, 0, 0, 0, 0], 100);
 }
+
+#[test]
+fn conformance_four_clusters_four_components_q8() {
+    Kit::<Lpca>::new(params(4, 4, Precision::Q8))
+        .promise(Promise::RelativeRmse(PROMISE_Q8))
+        .extreme(Extreme::Range, Promise::RelativeRmse(PROMISE_Q8_RANGE))
+        .masked_promise(Promise::RelativeRmse(PROMISE_F16_MASKED))
+        .bad_params(BAD)
+        .check();
+}
+
+/// 4 clusters × 4 components in q8 on the smooth fixture (measured 8.9e-4).
+const PROMISE_Q8: f64 = 3e-3;
+/// The same on 1e-6..1e4 per-texel scales (measured 8.5e-4).
+const PROMISE_Q8_RANGE: f64 = 3e-3;

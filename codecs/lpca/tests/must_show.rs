@@ -85,28 +85,33 @@ fn as_many_clusters_as_texels_is_lossless_within_the_precision() {
         let e = f.error_of(&c).unwrap();
         assert_eq!(e.max_abs, 0.0, "{}: f32", f.name);
         // f16: one scale per stored (cluster, view) mean vector, so each value is within half
-        // an f16 step (2⁻¹¹) of that vector's largest magnitude.
-        let c = Lpca::new(params(30, 3, Precision::F16, MaskMode::Weighted)).unwrap();
+        // an f16 step (2⁻¹¹) of that vector's largest magnitude; q8 within half of 1/127.
         let input = f.input().unwrap();
-        let d = Lpca::decode(&c.encode(&input).unwrap()).unwrap();
-        let mut worst = 0.0f64;
-        for v in 0..3 {
-            for r in 0..5 {
-                for col in 0..6 {
-                    let max = (0..4)
-                        .flat_map(|l| f.values.get(v, l, r, col))
-                        .fold(0.0f32, |m, x| m.max(x.abs()));
-                    for l in 0..4 {
-                        let (a, b) = (f.values.get(v, l, r, col), d.get(v, l, r, col));
-                        for ch in 0..3 {
-                            worst = worst.max(f64::from((a[ch] - b[ch]).abs() / max));
+        for (p, bound) in [
+            (Precision::F16, 4.9e-4),
+            (Precision::Q8, 0.5 / 127.0 + 1e-6),
+        ] {
+            let c = Lpca::new(params(30, 3, p, MaskMode::Weighted)).unwrap();
+            let d = Lpca::decode(&c.encode(&input).unwrap()).unwrap();
+            let mut worst = 0.0f64;
+            for v in 0..3 {
+                for r in 0..5 {
+                    for col in 0..6 {
+                        let max = (0..4)
+                            .flat_map(|l| f.values.get(v, l, r, col))
+                            .fold(0.0f32, |m, x| m.max(x.abs()));
+                        for l in 0..4 {
+                            let (a, b) = (f.values.get(v, l, r, col), d.get(v, l, r, col));
+                            for ch in 0..3 {
+                                worst = worst.max(f64::from((a[ch] - b[ch]).abs() / max));
+                            }
                         }
                     }
                 }
             }
+            println!("{}: {p:?} worst error / vector max {worst:.3e}", f.name);
+            assert!(worst <= bound, "{} {p:?}: {worst}", f.name);
         }
-        println!("{}: f16 worst error / vector max {worst:.3e}", f.name);
-        assert!(worst <= 4.9e-4, "{}: {worst}", f.name);
     }
 }
 
@@ -119,7 +124,7 @@ fn rank_deficient_black_and_constant_inputs_are_exact() {
     let e = f.error_of(&c).unwrap();
     assert!(e.max_abs < 1e-5, "rank 2: {}", e.max_abs);
     for f in [fixtures::black(shape), fixtures::constant(shape, 0.37)] {
-        for p in [Precision::F32, Precision::F16] {
+        for p in [Precision::F32, Precision::F16, Precision::Q8] {
             let c = Lpca::new(params(4, 3, p, MaskMode::Weighted)).unwrap();
             assert_eq!(f.error_of(&c).unwrap().max_abs, 0.0, "{} {p:?}", f.name);
         }

@@ -98,7 +98,8 @@ impl Codec for PcaGlobal {
         let k = r.u32_in("pca-global components", 1..=kmax)? as usize;
         let expected = views
             .saturating_mul(p.vector_bytes(d))
-            .saturating_mul(k.saturating_add(1))
+            .saturating_mul(k)
+            .saturating_add(views.saturating_mul(p.of_means().vector_bytes(d)))
             .saturating_add(k.saturating_mul(p.vector_bytes(n)));
         let detail = format_args!("for {shape:?} with {k} components");
         check_payload_length(
@@ -110,7 +111,7 @@ impl Codec for PcaGlobal {
         )?;
         let mut mean = Vec::with_capacity(cols);
         for _ in 0..views {
-            mean.extend(read_vector(&mut r, d, p, "pca-global mean")?);
+            mean.extend(read_vector(&mut r, d, p.of_means(), "pca-global mean")?);
         }
         let mut basis = Mat::<f32>::zeros(k, cols);
         for q in 0..k {

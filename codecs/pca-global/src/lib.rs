@@ -20,7 +20,7 @@
 //! | `components` | integer | 16 | 1..=1024 and ≤ min(texels, views · lights · 3) | principal components k |
 //! | `oversampling` | integer | 8 | 0..=256 | extra random directions p (the range finder uses k + p) |
 //! | `power_iterations` | integer | 2 | 0..=16 | power iterations q (each costs two passes over the data) |
-//! | `precision` | `"f16"` \| `"f32"` | `"f16"` | — | number format of stored mean, basis and weights (f16: one f32 scale per vector) |
+//! | `precision` | `"f16"` \| `"f32"` \| `"q8"` | `"f16"` | — | number format of stored mean, basis and weights (f16: one f32 scale per vector; q8: 8-bit integers `round(127 · x / scale)` with one f32 scale per vector, half the bytes of f16; the means stay f16) |
 //! | `mask` | `"weighted"` \| `"fill"` | `"weighted"` | — | weighted: the mean of each column over the texels defined in that view; undefined entries are imputed by the mean (zero after centering) for the SVD, and a texel with undefined views gets least-squares weights over its defined views only, `(Σ_v B_v B_vᵀ + 1e-6 I) w = Σ_v B_v x_v`; its undefined views decode to `mean + w · basis`. fill: every value enters as given |
 //! | `em_iterations` | integer | 8 | 0..=32 | most EM-PCA rounds (Roweis 1998) in weighted mode with a mask: undefined entries re-imputed by the current reconstruction, mean, components and weights refitted, warm started from the previous round's range; each round costs 2 more passes; no effect without a mask |
 //! | `em_tolerance` | number | 0.001 | 0..=1 | EM stops after a round that lowered the squared residual over the defined entries by less than this fraction of its previous value (0: always `em_iterations` rounds). Measured (81 × 81 × 64², 20 % of the texel-views undefined): 2, 4, 7, 7 rounds at k = 1, 8, 16, 32, rmse within 0.2 % of 32 rounds; 0.01 stops after 1, 3, 6, 5 rounds at ≤ 0.3 % more rmse |
@@ -28,7 +28,7 @@
 //!
 //! # Payload (format 1, or 2 with a transform; little endian)
 //!
-//! `u8` format, `u8` precision (0 = f32, 1 = f16), in format 2 `u8` transform (1 = sqrt, 2 = cbrt),
+//! `u8` format, `u8` precision (0 = f32, 1 = f16, 2 = q8), in format 2 `u8` transform (1 = sqrt, 2 = cbrt),
 //! `u32` k; the mean per view (d values each); the basis per component and view (d values
 //! each); the weights per component (texels values each). Every vector is f32 values, or an f32 scale followed by f16 values. d = lights · 3.
 //!

@@ -85,3 +85,26 @@ fn fuzzed_payloads_never_panic() {
     // after the header: shape 1 × 1 × 1 × 1, format 1, f32, k = 1.
     check_random_payloads::<PcaGlobal>(12, 400, 35, &[0, 1, 0, 1, 0, 0, 0], 150);
 }
+
+#[test]
+fn conformance_q8_full_rank() {
+    // All 30 components: only the 8-bit basis and weights (and the f16 means) are lost.
+    let p = PcaGlobalParams {
+        components: 30,
+        precision: Precision::Q8,
+        ..Default::default()
+    };
+    Kit::<PcaGlobal>::new(p)
+        .promise(Promise::RelativeRmse(PROMISE_Q8))
+        .extreme(
+            btf_codec::conformance::Extreme::Range,
+            Promise::RelativeRmse(PROMISE_Q8_RANGE),
+        )
+        .bad_params(BAD)
+        .check();
+}
+
+/// Promised relative rmse of the full-rank q8 model (measured 1.9e-3 on the smooth fixture).
+const PROMISE_Q8: f64 = 5e-3;
+/// The same on 1e-6..1e4 per-texel scales (measured 8.7e-3).
+const PROMISE_Q8_RANGE: f64 = 0.02;

@@ -129,8 +129,7 @@ impl Codec for PcaView {
         )?;
         let (n, d) = (shape.slice_texels(), 3 * shape.lights);
         let k = r.u32_in("pca-view components", 1..=d as u32)? as usize;
-        let per_view = p
-            .vector_bytes(d)
+        let per_view = (p.of_means().vector_bytes(d))
             .saturating_add(k.saturating_mul(p.vector_bytes(d)))
             .saturating_add(k.saturating_mul(p.vector_bytes(n)));
         let expected = shape.views.saturating_mul(per_view);
@@ -151,7 +150,7 @@ impl Codec for PcaView {
 
 /// Writes one view model: mean, basis rows, weight columns.
 fn write_model(out: &mut ByteWriter, m: &LinearModel, p: Precision) {
-    write_vector(out, &m.mean, p);
+    write_vector(out, &m.mean, p.of_means());
     let (k, d) = (m.basis.nrows(), m.basis.ncols());
     let mut row = vec![0.0f32; d];
     for q in 0..k {
@@ -172,7 +171,7 @@ fn read_model(
     k: usize,
     p: Precision,
 ) -> Result<LinearModel> {
-    let mean = read_vector(r, d, p, "pca-view mean")?;
+    let mean = read_vector(r, d, p.of_means(), "pca-view mean")?;
     let mut basis = Mat::<f32>::zeros(k, d);
     for q in 0..k {
         let row = read_vector(r, d, p, "pca-view basis")?;

@@ -20,13 +20,13 @@
 //! | key | type | default | unit / range | meaning |
 //! | --- | --- | --- | --- | --- |
 //! | `components` | integer | 8 | 1..=lights · 3 | principal components per view |
-//! | `precision` | `"f16"` \| `"f32"` | `"f16"` | — | number format of stored mean, basis and weights (f16: one f32 scale per vector, values in [−1, 1]) |
+//! | `precision` | `"f16"` \| `"f32"` \| `"q8"` | `"f16"` | — | number format of stored mean, basis and weights (f16: one f32 scale per vector, values in [−1, 1]; q8: 8-bit integers `round(127 · x / scale)` with one f32 scale per vector, half the bytes of f16; the means stay f16) |
 //! | `mask` | `"weighted"` \| `"fill"` | `"weighted"` | — | weighted: mean and Gram from the defined texels of the view only; the weights of undefined texels are stored as 0, so they decode to the view's mean ABRDF. fill: every texel enters as given (e.g. push-pull filled) |
 //! | `transform` | `"linear"` \| `"sqrt"` \| `"cbrt"` | `"linear"` | — | the values each view's PCA is fitted to: sqrt fits `sqrt(max(x, 0))` (one copy of the input during the encode) and decodes `max(y, 0)²` (cbrt: the cube root and the cube), so the least-squares error lands where CIELAB sees it (shadows); linear streams keep payload format 1, sqrt and cbrt write format 2 with a transform byte after the precision (BENCHMARKS.md, "Value transforms") |
 //!
 //! # Payload (format 1, or 2 with a transform; little endian)
 //!
-//! `u8` format, `u8` precision (0 = f32, 1 = f16), in format 2 `u8` transform (1 = sqrt, 2 = cbrt),
+//! `u8` format, `u8` precision (0 = f32, 1 = f16, 2 = q8), in format 2 `u8` transform (1 = sqrt, 2 = cbrt),
 //! `u32` k; then per view: the mean (d values), k basis rows (d values each), k weight columns
 //! (texels values each), every vector stored as f32 values or as an f32 scale followed by f16
 //! values. d = lights · 3.

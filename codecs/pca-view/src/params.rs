@@ -14,6 +14,11 @@ pub enum Precision {
     F16,
     /// IEEE single floats, stored as they are.
     F32,
+    /// Signed 8-bit integers, each vector scaled by its largest magnitude (one f32 per vector):
+    /// `round(127 · x / max)`, so the error of a value is at most `max / 254`. Half the bytes
+    /// of f16, as the published BTF codecs store their factors; the means of the PCA codecs
+    /// stay f16 ([`Precision::of_means`]).
+    Q8,
 }
 
 impl Precision {
@@ -22,6 +27,7 @@ impl Precision {
         match self {
             Precision::F32 => 0,
             Precision::F16 => 1,
+            Precision::Q8 => 2,
         }
     }
 
@@ -30,7 +36,18 @@ impl Precision {
         match tag {
             0 => Some(Precision::F32),
             1 => Some(Precision::F16),
+            2 => Some(Precision::Q8),
             _ => None,
+        }
+    }
+
+    /// The precision of the mean vectors of a model stored in `self`: a q8 model keeps its
+    /// means in f16 (they carry the signal itself, not a variation of it: 1/127 of a view's
+    /// peak is visible in its shadows), which costs `views · lights · 3` bytes more per mean.
+    pub fn of_means(self) -> Self {
+        match self {
+            Precision::Q8 => Precision::F16,
+            p => p,
         }
     }
 
@@ -39,6 +56,7 @@ impl Precision {
         match self {
             Precision::F32 => n.saturating_mul(4),
             Precision::F16 => n.saturating_mul(2).saturating_add(4),
+            Precision::Q8 => n.saturating_add(4),
         }
     }
 }

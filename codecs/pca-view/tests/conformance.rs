@@ -76,3 +76,24 @@ fn fuzzed_payloads_never_panic() {
     // after the header: shape 1 × 1 × 1 × 1, format 1, f32, k = 1.
     check_random_payloads::<PcaView>(11, 400, 35, &[0, 1, 0, 1, 0, 0, 0], 150);
 }
+
+#[test]
+fn conformance_q8_all_components() {
+    // Every component kept: only the 8-bit basis and weights (and the f16 means) are lost;
+    // each value is within 1/254 of its vector's largest magnitude.
+    let p = PcaViewParams {
+        components: 12,
+        precision: Precision::Q8,
+        ..Default::default()
+    };
+    Kit::<PcaView>::new(p)
+        .promise(Promise::RelativeRmse(PROMISE_Q8))
+        .extreme(Extreme::Range, Promise::RelativeRmse(PROMISE_Q8_RANGE))
+        .bad_params(BAD)
+        .check();
+}
+
+/// Promised relative rmse of all 12 components in q8 (measured 1.9e-3 on the smooth fixture).
+const PROMISE_Q8: f64 = 5e-3;
+/// The same on 1e-6..1e4 per-texel scales (measured 9.0e-3).
+const PROMISE_Q8_RANGE: f64 = 0.02;

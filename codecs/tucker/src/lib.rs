@@ -34,7 +34,7 @@
 //! | `views` | integer | 8 | 1..=1024 | view rank r_v; clamped to the input's views |
 //! | `lights` | integer | 16 | 1..=1024 | light rank r_l; clamped to the input's lights |
 //! | `colours` | integer | 3 | 1..=3 | colour rank r_c |
-//! | `precision` | `"f16"` \| `"f32"` | `"f16"` | — | number format of the stored factors, core and weights (f16: one f32 scale per stored vector, values in [−1, 1]) |
+//! | `precision` | `"f16"` \| `"f32"` \| `"q8"` | `"f16"` | — | number format of the stored factors, core and weights (f16: one f32 scale per stored vector, values in [−1, 1]; q8: 8-bit integers `round(127 · x / scale)` with one f32 scale per vector, half the bytes of f16) |
 //! | `iterations` | integer | 1 | 0..=16 | HOOI sweeps after the truncated HOSVD (0: truncated HOSVD); each costs 2 passes over the data |
 //! | `em_iterations` | integer | 8 | 0..=32 | most EM rounds with a mask: undefined texel-views re-imputed by the current model and the decomposition refitted: `iterations` HOOI sweeps warm started from the current model (a new HOSVD when `iterations = 0`), 2 passes over the data per sweep; no effect without a mask |
 //! | `em_tolerance` | number | 0.001 | 0..=1 | EM stops after a round that lowered the residual `‖Z − Ẑ‖²` of the completed tensor by at most this fraction of its previous value (0: until a round no longer lowers it); a round that raised it is discarded |
@@ -48,7 +48,7 @@
 //!
 //! # Payload (format 1, or 2 with a transform; little endian)
 //!
-//! `u8` format, `u8` precision (0 = f32, 1 = f16), in format 2 `u8` transform (1 = sqrt, 2 = cbrt),
+//! `u8` format, `u8` precision (0 = f32, 1 = f16, 2 = q8), in format 2 `u8` transform (1 = sqrt, 2 = cbrt),
 //! `u32` r_v, r_l, r_c, r_t; the r_v columns of `U_V` (views values each), the r_l columns of
 //! `U_L` (lights values), the r_c columns of `U_C` (3 values), the r_t rows of the core (r_v r_l r_c values, column `(a r_l + j) r_c +
 //! c`), the r_t columns of `W` (texels values). Every vector is f32 values, or an f32 scale

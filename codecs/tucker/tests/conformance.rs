@@ -105,3 +105,23 @@ fn fuzzed_payloads_never_panic() {
     let header = [0, 1, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0];
     check_random_payloads::<Tucker>(13, 400, 47, &header, 150);
 }
+
+#[test]
+fn conformance_default_q8() {
+    // Full ranks on the kit shape, every factor, the core and the weights in 8 bits.
+    let p = TuckerParams {
+        precision: Precision::Q8,
+        ..Default::default()
+    };
+    Kit::<Tucker>::new(p)
+        .promise(Promise::RelativeRmse(PROMISE_Q8))
+        .extreme(Extreme::Range, Promise::RelativeRmse(PROMISE_Q8_RANGE))
+        .bad_params(BAD)
+        .check();
+}
+
+/// Full ranks in q8 on the smooth fixture (measured 1.2e-2: the core and every factor are
+/// rounded, and their errors multiply).
+const PROMISE_Q8: f64 = 0.03;
+/// The same on 1e-6..1e4 per-texel scales (measured 1.2e-2).
+const PROMISE_Q8_RANGE: f64 = 0.03;
