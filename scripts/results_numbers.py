@@ -385,14 +385,17 @@ def rd_paper_sqrt():
 
 
 def rd_paper_q8():
-    """Pulli and Sponge with the fitted Flat-BTF (`flat_fit = 8`) and q8 factors
-    (rd_paper_q8.csv, rd_paper_q8b.csv) against the unfitted f16 runs: the floor, lpca 32 × 8,
+    """The fitted Flat-BTF (`flat_fit = 8`) with q8 factors (rd_paper_q8{,b,c}.csv: Pulli and
+    Sponge, then Button and Isba) against the point-shaded f16 runs: the floor, lpca 32 × 8,
     and issue 13's best ΔE at ≥ 1:100 and ≥ 1:500 over every paper-scale file."""
-    files = ["rd_paper", "rd_paper_sqrt", "rd_paper_lpca", "rd_paper_q8", "rd_paper_q8b"]
+    q8 = ["rd_paper_q8", "rd_paper_q8b", "rd_paper_q8c"]
+    files = ["rd_paper", "rd_paper_sqrt", "rd_paper_lpca"] + q8
     curves = {f: rd_points(f) for f in files}
-    rows = load("rd_paper_q8")
-    raw8 = {r["model"]: float(r["value"]) for r in rows if r["metric"] == "raw8_bytes"}
+    raw8 = {r["model"]: float(r["value"]) for r in load("rd_paper")
+            if r["metric"] == "raw8_bytes"}
     label = {"btf": "BTF", "fbtf-vdim": "Flat-BTF"}
+    # The file that built each model's fitted inputs (its floor and lpca 32 × 8 f16).
+    home = {m: f for f in ("rd_paper_q8", "rd_paper_q8c") for (m, _, _) in curves[f]}
 
     def floor(name, m):
         return next(float(r["value"]) for r in load(name) if r["model"] == m
@@ -415,21 +418,18 @@ def rd_paper_q8():
         e, f, codec, s, rep, b = min(pts)
         return f"{e:.3f} ({words(codec, s)}, {label[rep]}, 1:{raw8[m] / b:.1f}, {f})"
 
-    models = sorted({m for (m, _, _) in curves["rd_paper_q8"]})
     out = ["| model | floor ΔE: point-shaded → fitted | lpca 32 × 8 f16 sqrt, Flat-BTF: "
            "point-shaded → fitted | best ΔE at ≥ 1:100, any file | best ΔE at ≥ 1:500, any "
            "file |", "| --- | --- | --- | --- | --- |"]
-    for m in models:
-        out.append(f"| {cap(m)} | {floor('rd_paper', m):.2f} → {floor('rd_paper_q8', m):.2f} | "
-                   f"{lpca32x8('rd_paper_sqrt', m):.3f} → {lpca32x8('rd_paper_q8', m):.3f} | "
+    for m in ALPHABETICAL:
+        out.append(f"| {cap(m)} | {floor('rd_paper', m):.2f} → {floor(home[m], m):.2f} | "
+                   f"{lpca32x8('rd_paper_sqrt', m):.3f} → {lpca32x8(home[m], m):.3f} | "
                    f"{best(m, 100)} | {best(m, 500)} |")
     out.append("")
-    enc = {(f, r["model"], r["codec"], r["setting"], r["representation"]): float(r["value"])
-           for f in ("rd_paper_q8", "rd_paper_q8b") for r in load(f)
-           if r["metric"] == "encode_seconds"}
-    for m in models:
-        pts = sorted((b, e, codec, s, rep, enc[f, m, codec, s, rep])
-                     for f in ("rd_paper_q8", "rd_paper_q8b")
+    enc = {(r["model"], r["codec"], r["setting"], r["representation"]): float(r["value"])
+           for f in q8 for r in load(f) if r["metric"] == "encode_seconds"}
+    for m in ALPHABETICAL:
+        pts = sorted((b, e, codec, s, rep, enc[m, codec, s, rep]) for f in q8
                      for (mm, codec, rep), curve in curves[f].items() if mm == m
                      and codec != "none" for s, b, e in curve)
         out.append(f"- {cap(m)}, ΔE mean at 1:ratio, encode seconds (fitted Flat-BTF; BTF "

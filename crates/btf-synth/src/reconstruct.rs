@@ -120,81 +120,88 @@ pub fn reconstruct_view_into(
             expected: m * m,
         });
     }
-    check_lookups(m, vdim, n)?;
-    let lights = flat.len() / (m * m);
-    if out.len() != lights * n * n {
-        return Err(SynthError::Length {
-            what: "reconstructed view",
-            found: out.len(),
-            expected: lights * n * n,
-        });
-    }
-    let taps: Vec<Tap> = vdim.par_iter().map(|c| Tap::new(m, c[0], c[1])).collect();
-    out.par_chunks_mut(n * n).enumerate().for_each(|(l, img)| {
-        let src = &flat[l * m * m..(l + 1) * m * m];
-        for (o, tap) in img.iter_mut().zip(&taps) {
-            *o = tap.sample(src);
-        }
-    });
-    Ok(())
+    Lookups::new(m, vdim, n)?.reconstruct_into(flat, out)
 }
 
 /// The adjoint of [`reconstruct_view_into`]: `out[l][i] = Σ_p w_pi · residual[l][p]`, every
 /// reference texel's value scattered back to the four Flat-BTF texels of its lookup with the
-/// lookup's bilinear weights (`lights · M · M` values, every one written), and
-/// `coverage[i] = Σ_p w_pi` (`M · M`, the same for every light): the two halves of a
-/// least-squares step on the Flat-BTF ([`crate::flat_pipeline::FlatDecoder::fit_view`]).
-/// Lights in parallel; within a light the texels are summed in reference-texel order.
+/// lookup's bilinear weights (`lights · M · M` values, every one written); of a residual of
+/// ones it is each texel's coverage `Σ_p w_pi`. The two together make a least-squares step on
+/// the Flat-BTF ([`fit_view`]). Lights in parallel; within a light the texels are summed in
+/// reference-texel order.
 ///
 /// Errors: a VDIM of other than `N · N` entries or with non-finite entries, a residual of
-/// other than `lights · N · N` values, an `out` or `coverage` of the wrong length.
+/// other than `lights · N · N` values, an `out` of the wrong length.
 pub fn scatter_view_into(
     residual: &[Rgb],
     m: usize,
     vdim: &[[f64; 2]],
     n: usize,
     out: &mut [Rgb],
-    coverage: &mut [f32],
 ) -> Result<()> {
-    if m == 0 {
-        return Err(SynthError::Length {
-            what: "Flat-BTF slice texels",
-            found: 0,
-            expected: 1,
-        });
-    }
-    check_lookups(m, vdim, n)?;
-    let lights = residual.len() / (n * n).max(1);
-    check_len("residual view", residual.len(), lights * n * n)?;
-    check_len("scattered Flat-BTF view", out.len(), lights * m * m)?;
-    check_len("coverage", coverage.len(), m * m)?;
-    let taps: Vec<(Tap, [f32; 4])> = vdim
-        .par_iter()
-        .map(|c| {
-            let t = Tap::new(m, c[0], c[1]);
-            (t, t.weights())
-        })
-        .collect();
-    coverage.fill(0.0);
-    for (t, w) in &taps {
-        for (&i, &wi) in t.at.iter().zip(w) {
-            coverage[i as usize] += wi;
+    Lookups::new(m, vdim, n)?.scatter_into(residual, out)
+}
+
+/// One view's bilinear lookups into its M × M Flat-BTF view (four texels and their weights
+/// per reference texel), built once for the reconstruction and its adjoint, which a fit
+/// runs 2K + 1 times a view.
+struct Lookups {
+    m: usize,
+    n: usize,
+    taps: Vec<Tap>,
+}
+
+impl Lookups {
+    /// The lookups of `vdim` (`N · N` unwrapped (s, t)) into M × M texels.
+    fn new(m: usize, vdim: &[[f64; 2]], n: usize) -> Result<Self> {
+        if m == 0 {
+            return Err(SynthError::Length {
+                what: "Flat-BTF slice texels",
+                found: 0,
+                expected: 1,
+            });
         }
+        check_lookups(m, vdim, n)?;
+        let taps = vdim.par_iter().map(|c| Tap::new(m, c[0], c[1])).collect();
+        Ok(Lookups { m, n, taps })
     }
-    out.par_chunks_mut(m * m)
-        .zip(residual.par_chunks(n * n))
-        .for_each(|(img, r)| {
-            img.fill([0.0; 3]);
-            for ((t, w), rp) in taps.iter().zip(r) {
-                for (&i, &wi) in t.at.iter().zip(w) {
-                    let o = &mut img[i as usize];
-                    for k in 0..3 {
-                        o[k] += wi * rp[k];
-                    }
-                }
+
+    /// [`reconstruct_view_into`] through these lookups.
+    fn reconstruct_into(&self, flat: &[Rgb], out: &mut [Rgb]) -> Result<()> {
+        let (m, n) = (self.m, self.n);
+        let lights = flat.len() / (m * m);
+        check_len("Flat-BTF view block", flat.len(), lights * m * m)?;
+        check_len("reconstructed view", out.len(), lights * n * n)?;
+        out.par_chunks_mut(n * n).enumerate().for_each(|(l, img)| {
+            let src = &flat[l * m * m..(l + 1) * m * m];
+            for (o, tap) in img.iter_mut().zip(&self.taps) {
+                *o = tap.sample(src);
             }
         });
-    Ok(())
+        Ok(())
+    }
+
+    /// [`scatter_view_into`] through these lookups.
+    fn scatter_into(&self, residual: &[Rgb], out: &mut [Rgb]) -> Result<()> {
+        let (m, n) = (self.m, self.n);
+        let lights = residual.len() / (n * n).max(1);
+        check_len("residual view", residual.len(), lights * n * n)?;
+        check_len("scattered Flat-BTF view", out.len(), lights * m * m)?;
+        out.par_chunks_mut(m * m)
+            .zip(residual.par_chunks(n * n))
+            .for_each(|(img, r)| {
+                img.fill([0.0; 3]);
+                for (t, rp) in self.taps.iter().zip(r) {
+                    for (&i, wi) in t.at.iter().zip(t.weights()) {
+                        let o = &mut img[i as usize];
+                        for k in 0..3 {
+                            o[k] += wi * rp[k];
+                        }
+                    }
+                }
+            });
+        Ok(())
+    }
 }
 
 /// The ε of [`fit_view`]'s CIELAB weights `(y + ε)^(-4/3)`.
@@ -254,14 +261,14 @@ pub fn fit_view(
         .par_iter()
         .map(|b| b.map(|y| (y.max(0.0) + LAB_EPSILON).powf(-4.0 / 3.0)))
         .collect();
+    let lookups = Lookups::new(m, vdim, n)?;
     let mut denominator = vec![[0.0f32; 3]; lights * m * m];
-    let mut coverage = vec![0.0f32; m * m];
-    scatter_view_into(&weights, m, vdim, n, &mut denominator, &mut coverage)?;
+    lookups.scatter_into(&weights, &mut denominator)?;
     let mut residual = vec![[0.0f32; 3]; lights * n * n];
     let mut step = vec![[0.0f32; 3]; lights * m * m];
     let mut rms = [0.0f64; 2];
     for it in 0..=iterations {
-        reconstruct_view_into(values, m, vdim, n, &mut residual)?;
+        lookups.reconstruct_into(values, &mut residual)?;
         let se: f64 = residual
             .par_iter_mut()
             .zip(reference)
@@ -284,7 +291,7 @@ pub fn fit_view(
         if it == iterations {
             break;
         }
-        scatter_view_into(&residual, m, vdim, n, &mut step, &mut coverage)?;
+        lookups.scatter_into(&residual, &mut step)?;
         values
             .par_chunks_mut(m * m)
             .zip(step.par_chunks(m * m).zip(denominator.par_chunks(m * m)))
@@ -356,8 +363,8 @@ mod tests {
             .map(|k| [k as f64 * 0.113 - 0.4, 1.7 - k as f64 * 0.067])
             .collect();
         let af = reconstruct_view(&flat, m, &vdim, n).unwrap();
-        let (mut atr, mut cov) = (vec![[0.0f32; 3]; lights * m * m], vec![0.0f32; m * m]);
-        scatter_view_into(&r, m, &vdim, n, &mut atr, &mut cov).unwrap();
+        let mut atr = vec![[0.0f32; 3]; lights * m * m];
+        scatter_view_into(&r, m, &vdim, n, &mut atr).unwrap();
         let dot = |a: &[Rgb], b: &[Rgb]| -> f64 {
             a.iter()
                 .zip(b)
@@ -373,21 +380,25 @@ mod tests {
             (lhs - rhs).abs() < 1e-5 * lhs.abs().max(1.0),
             "{lhs} against {rhs}"
         );
-        // Every lookup's weights sum to 1: the coverage sums to N².
-        let total: f64 = cov.iter().map(|&c| f64::from(c)).sum();
-        assert!((total - (n * n) as f64).abs() < 1e-4, "{total}");
+        // Every lookup's weights sum to 1: the coverage Aᵀ 1 sums to N² in every light and
+        // channel, and is the same in every light.
         let ones = vec![[1.0f32; 3]; lights * n * n];
-        let mut at1 = vec![[0.0f32; 3]; lights * m * m];
-        scatter_view_into(&ones, m, &vdim, n, &mut at1, &mut cov).unwrap();
-        assert!(
-            at1[m * m..]
-                .iter()
-                .zip(&cov)
-                .all(|(a, &c)| (a[1] - c).abs() < 1e-6)
-        );
+        let mut cov = vec![[0.0f32; 3]; lights * m * m];
+        scatter_view_into(&ones, m, &vdim, n, &mut cov).unwrap();
+        for l in 0..lights {
+            for k in 0..3 {
+                let total: f64 = cov[l * m * m..(l + 1) * m * m]
+                    .iter()
+                    .map(|c| f64::from(c[k]))
+                    .sum();
+                assert!((total - (n * n) as f64).abs() < 1e-4, "{total}");
+            }
+        }
+        assert_eq!(cov[..m * m], cov[m * m..]);
         // Wrong lengths are errors.
-        assert!(scatter_view_into(&r[1..], m, &vdim, n, &mut atr, &mut cov).is_err());
-        assert!(scatter_view_into(&r, m, &vdim[1..], n, &mut atr, &mut cov).is_err());
-        assert!(scatter_view_into(&r, m, &vdim, n, &mut atr[1..], &mut cov).is_err());
+        assert!(scatter_view_into(&r[1..], m, &vdim, n, &mut atr).is_err());
+        assert!(scatter_view_into(&r, m, &vdim[1..], n, &mut atr).is_err());
+        assert!(scatter_view_into(&r, m, &vdim, n, &mut atr[1..]).is_err());
+        assert!(scatter_view_into(&r, 0, &vdim, n, &mut atr).is_err());
     }
 }
