@@ -75,6 +75,9 @@ fn fuzzed_payloads_never_panic() {
     // k = 1 (1 shape byte + 6 header bytes + mean 12 + basis 12 + weight 4), random values
     // after the header: shape 1 × 1 × 1 × 1, format 1, f32, k = 1.
     check_random_payloads::<PcaView>(11, 400, 35, &[0, 1, 0, 1, 0, 0, 0], 150);
+    // The same in q8 (precision tag 2): an f16 mean (scale + 3 values, 10 bytes), a q8 basis
+    // row (scale + 3 bytes) and a q8 weight (scale + 1 byte): 1 + 6 + 10 + 7 + 5 bytes.
+    check_random_payloads::<PcaView>(12, 400, 29, &[0, 1, 2, 1, 0, 0, 0], 150);
 }
 
 #[test]
