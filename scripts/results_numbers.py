@@ -192,6 +192,14 @@ def rd_points(name):
     return curves
 
 
+def best_point(named, m, ratio, raw8):
+    """Model m's lowest-ΔE codec point at ≥ 1:ratio of raw 8-bit over the curve sets `named`
+    ({file: rd_points(file)}): (ΔE, codec, setting, representation, bytes, file)."""
+    return min((e, codec, s, rep, b, name) for name, c in named.items()
+               for (mm, codec, rep), curve in c.items() if mm == m and codec != "none"
+               for s, b, e in curve if raw8[m] / b >= ratio)
+
+
 def at_equal_bytes(curve, x):
     """The BTF curve's ΔE at `x` bytes, linear in log bytes; None outside its range."""
     for (_, b0, e0), (_, b1, e1) in zip(curve, curve[1:]):
@@ -302,9 +310,7 @@ def rd_paper():
     label = {"btf": "BTF", "fbtf-vdim": "Flat-BTF"}
 
     def best_at(m, ratio):
-        pts = [(e, codec, s, rep, b) for (mm, codec, rep), curve in c.items() if mm == m
-               and codec != "none" for s, b, e in curve if raw8[m] / b >= ratio]
-        e, codec, s, rep, b = min(pts)
+        e, codec, s, rep, b, _ = best_point({"rd_paper": c}, m, ratio, raw8)
         return f"{e:.2f} ({short(codec, s)}, {label[rep]}, 1:{raw8[m] / b:.0f})"
 
     out = ["| model | pca-global ratio fbtf / btf at equal bytes, k = 1, 2, 4, 8 | floor ΔE "
@@ -351,10 +357,8 @@ def rd_paper_sqrt():
                     and "clusters=32" in s)
 
     def best(m, ratio):
-        pts = [(e, codec, s, rep, b) for c in (lin, sq, lp) for (mm, codec, rep), curve
-               in c.items() if mm == m and codec != "none" for s, b, e in curve
-               if raw8[m] / b >= ratio]
-        e, codec, s, rep, b = min(pts)
+        named = {"rd_paper": lin, "rd_paper_sqrt": sq, "rd_paper_lpca": lp}
+        e, codec, s, rep, b, _ = best_point(named, m, ratio, raw8)
         extra = f", reduced_dims {parse_setting(s)['reduced_dims']}" if codec == "lpca" else ""
         return (f"{e:.3f} ({short(codec, s)} {transform(s)}{extra}, {label[rep]}, "
                 f"1:{raw8[m] / b:.1f})")
@@ -412,10 +416,7 @@ def rd_paper_q8():
         return f"{short(codec, s)} {kv.get('precision', 'f16')} {kv.get('transform', 'linear')}"
 
     def best(m, ratio):
-        pts = [(e, f, codec, s, rep, b) for f in files for (mm, codec, rep), curve
-               in curves[f].items() if mm == m and codec != "none" for s, b, e in curve
-               if raw8[m] / b >= ratio]
-        e, f, codec, s, rep, b = min(pts)
+        e, codec, s, rep, b, f = best_point(curves, m, ratio, raw8)
         return f"{e:.3f} ({words(codec, s)}, {label[rep]}, 1:{raw8[m] / b:.1f}, {f})"
 
     out = ["| model | floor ΔE: point-shaded → fitted | lpca 32 × 8 f16 sqrt, Flat-BTF: "

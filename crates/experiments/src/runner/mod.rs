@@ -184,6 +184,12 @@ pub fn run(args: &RunArgs, registry: &Registry) -> Result<()> {
     run_file(&args.file, &options, registry).map(|_| ())
 }
 
+/// `#[serde(skip_serializing_if = "is_zero")]` for a knob whose default 0 is left out of a
+/// plan's canonical text, so that plans written before the knob keep their fingerprints.
+pub(crate) fn is_zero(x: &usize) -> bool {
+    *x == 0
+}
+
 /// The default cost estimate of a per-model job: the reference's texel-values times its
 /// samples per texel.
 pub fn base_cost(plan: &Plan) -> f64 {

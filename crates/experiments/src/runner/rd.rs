@@ -81,12 +81,8 @@ pub struct Rd {
     /// any codec sees it (`flat_fit`, default 0: the point-shaded Flat-BTF;
     /// [`btf_synth::flat_pipeline::FlatDecoder::fit_view`]). Not serialized when 0, so that
     /// plans without it keep their fingerprints.
-    #[serde(skip_serializing_if = "is_zero")]
+    #[serde(skip_serializing_if = "super::is_zero")]
     pub flat_fit: usize,
-}
-
-fn is_zero(x: &usize) -> bool {
-    *x == 0
 }
 
 fn as_name<S: serde::Serializer>(m: &ParallaxMode, s: S) -> Result<S::Ok, S::Error> {

@@ -33,12 +33,8 @@ pub struct Table1 {
     /// Least-squares steps fitting each Flat-BTF view to its reference view through the VDIM
     /// before the comparison (`flat_fit`, default 0: the point-shaded Flat-BTF of the
     /// report; [`btf_synth::reconstruct::fit_view`]). Not serialized when 0.
-    #[serde(skip_serializing_if = "is_zero")]
+    #[serde(skip_serializing_if = "super::is_zero")]
     pub flat_fit: usize,
-}
-
-fn is_zero(x: &usize) -> bool {
-    *x == 0
 }
 
 /// The report's Table 1: (model, average, max, variance) of ΔE.
