@@ -206,6 +206,12 @@ impl<'a> FlatBtfBuilder<'a> {
         self.m
     }
 
+    /// The texel points, the per-light shadow masks and the light vectors (for the geometric
+    /// term of `crate::shading`).
+    pub(crate) fn shading_parts(&self) -> (&[Option<SurfacePoint>], &[Vec<bool>], &[DVec3]) {
+        (&self.points, &self.lit, &self.lights)
+    }
+
     /// Number of lights.
     pub fn light_count(&self) -> usize {
         self.lights.len()

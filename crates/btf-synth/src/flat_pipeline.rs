@@ -25,6 +25,7 @@ use crate::flat::{FlatBtfBuilder, FlatViewData};
 use crate::parallax::{self, ParallaxMode};
 use crate::reconstruct::{FitProblem, fit_view, reconstruct_view, reconstruct_view_into};
 use crate::scene::Scene;
+use crate::shading::GeometricTerm;
 use crate::vdim::{VdimEncoding, VdimParams, VdimView, vdim_view};
 use crate::vdim_store::{self, VdimStorage};
 
@@ -310,6 +311,8 @@ pub struct FlatDecoder {
     coords: Vec<Vec<[f64; 2]>>,
     defined: Vec<Vec<bool>>,
     filler: PushPull,
+    /// With `flat_shading = "geometric"`: the term decoded views are multiplied by.
+    shading: Option<GeometricTerm>,
 }
 
 impl FlatDecoder {
@@ -382,7 +385,33 @@ impl FlatDecoder {
             coords,
             defined,
             filler: PushPull::default(),
+            shading: None,
         }
+    }
+
+    /// The geometric term decoded views are multiplied by ([`FlatDecoder::finish`]), if the
+    /// codec was given the normalized Flat-BTF.
+    pub fn shading(&self) -> Option<&GeometricTerm> {
+        self.shading.as_ref()
+    }
+
+    /// Makes [`FlatDecoder::finish`] multiply decoded views by `term`. Errors: a term of
+    /// another M.
+    pub fn set_shading(&mut self, term: GeometricTerm) -> Result<()> {
+        check_len("geometric term resolution", term.resolution(), self.m)?;
+        self.shading = Some(term);
+        Ok(())
+    }
+
+    /// A codec's decoded view `v` made the Flat-BTF the VDIM reads: multiplied by the
+    /// geometric term where defined (with `flat_shading = "geometric"`), then re-filled
+    /// ([`FlatDecoder::refill`]).
+    pub fn finish(&self, v: usize, values: &mut [Rgb]) -> Result<()> {
+        self.check_view(v, values)?;
+        if let Some(term) = &self.shading {
+            term.shade_view(values, &self.defined[v])?;
+        }
+        self.refill(v, values)
     }
 
     /// The mask of view `v` (true = defined), row-major M × M.
@@ -495,9 +524,9 @@ impl FlatDecoder {
         })
     }
 
-    /// [`FlatDecoder::refill`] then [`FlatDecoder::reconstruct`].
+    /// [`FlatDecoder::finish`] then [`FlatDecoder::reconstruct`].
     pub fn decode_view(&self, v: usize, values: &mut [Rgb]) -> Result<Vec<Rgb>> {
-        self.refill(v, values)?;
+        self.finish(v, values)?;
         self.reconstruct(v, values)
     }
 }
@@ -574,6 +603,47 @@ pub struct Prepared {
     pub side_decode_seconds: f64,
     /// Why modes were skipped or fell back (empty when the first choice was taken).
     pub notes: Vec<String>,
+}
+
+impl Prepared {
+    /// `flat_shading = "geometric"`: computes the geometric term from the side information as
+    /// the decoder does ([`GeometricTerm::of_side`]), replaces the defined values of every
+    /// Flat-BTF view by their reflectance and re-fills the holes from it, and makes the decoder
+    /// multiply by the term. Call it after any fit of the Flat-BTF. Returns the seconds the
+    /// term took (decode-side work, like [`Prepared::side_decode_seconds`]).
+    ///
+    /// Errors: `sampled` side information, a Flat-BTF of other lights, a second call.
+    pub fn normalize_shading(&mut self, lights: &[Direction]) -> Result<f64> {
+        if self.decoder.shading.is_some() {
+            return Err(SynthError::Parameter {
+                name: "flat_shading",
+                value: "geometric".into(),
+                expected: "one normalization of a Flat-BTF (it is normalized already)",
+            });
+        }
+        let shape = self.fbtf.shape();
+        check_len(
+            "Flat-BTF lights (geometric term)",
+            shape.lights,
+            lights.len(),
+        )?;
+        let clock = std::time::Instant::now();
+        let term = GeometricTerm::of_side(&self.side, lights, shape.rows)?;
+        let seconds = clock.elapsed().as_secs_f64();
+        let m = shape.rows;
+        for v in 0..shape.views {
+            let defined = self.decoder.defined(v).to_vec();
+            let mut values: Vec<Rgb> = self.fbtf.view_f32(v).as_chunks::<3>().0.to_vec();
+            term.normalize_view(&mut values, &defined)?;
+            fill(&self.decoder.filler, m, &defined, &mut values, Some(v))?;
+            for l in 0..shape.lights {
+                let slice = values[l * m * m..(l + 1) * m * m].to_vec();
+                self.fbtf.set_slice(v, l, &Image::from_data(m, m, slice)?)?;
+            }
+        }
+        self.decoder.set_shading(term)?;
+        Ok(seconds)
+    }
 }
 
 /// Chooses the parallax side information of `tile` for `views` (see [`ParallaxMode`]):

@@ -25,6 +25,9 @@
 //! - [`vdim`]: the VDIM per view (unwrapped (s, t) of the first hit), its `R + d δ` encoding
 //!   and its interpolation at any direction; [`packed`]: the GPU texture of Figure 7;
 //! - [`reconstruct`]: `BTF = FBTF ∘ VDIM` with periodic bilinear filtering;
+//! - [`shading`]: the geometric term `max(0, n·l) · lit` a decoder computes from geometric side
+//!   information, by which the Flat-BTF a codec is given may be divided
+//!   ([`flat_pipeline::Prepared::normalize_shading`]; rd's `flat_shading = "geometric"`);
 //! - [`from_data`]: the same preconditioning from BTF data alone, for height-field samples:
 //!   heights by photometric stereo on the top view and Frankot–Chellappa integration, their
 //!   constant from the oblique views' parallax, `height-map` side information from them, and
@@ -104,6 +107,7 @@ pub mod pipeline;
 pub mod reconstruct;
 pub mod reference;
 pub mod scene;
+pub mod shading;
 pub mod shadow_map;
 pub mod trace;
 pub mod vdim;
@@ -121,6 +125,8 @@ mod tests_from_data;
 mod tests_parallax;
 #[cfg(test)]
 mod tests_pipeline;
+#[cfg(test)]
+mod tests_shading;
 #[cfg(test)]
 mod tests_speed;
 

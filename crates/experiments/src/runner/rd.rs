@@ -15,6 +15,13 @@
 //! before any codec sees it (K CIELAB-weighted least-squares steps; stage row `flat_fit`, rows
 //! `flat_fit_rms_before` / `flat_fit_rms_after` with setting `flat_fit=K`).
 //!
+//! With `flat_shading = "geometric"` (after any fit) the codecs are given the Flat-BTF divided
+//! by the geometric term `max(0, n·l) · lit` that the decoder computes from the parallax side
+//! information ([`btf_synth::shading`]: for a Lambertian the albedo), and every decoded view is
+//! multiplied by it before the re-fill; no byte is added. Stage row `flat_shading`, row
+//! `shading_decode_seconds` (setting `flat_shading=geometric`; also counted in
+//! `side_decode_seconds`). Needs a parallax mode with geometry (not `sampled`).
+//!
 //! Rows: per model one `fbtf-vdim` row set with an empty codec and setting `parallax=MODE`
 //! (the mode chosen): `side_bytes` (everything the decoder reads besides the codec stream),
 //! `vdim_err_mean` / `vdim_err_p99` (texels of N, against the exact VDIMs of the tile) and
@@ -42,6 +49,7 @@ use btf_synth::flat_pipeline::{ParallaxConfig, Prepared, TileInput, prepare};
 use btf_synth::parallax::ParallaxMode;
 use btf_synth::pipeline::{ViewError, compare_lab};
 use btf_synth::reference::reference_view;
+use btf_synth::shading::FlatShading;
 use btf_synth::vdim::{VdimParams, vdim_view};
 use btf_synth::vdim_store;
 use indicatif::ProgressBar;
@@ -83,6 +91,19 @@ pub struct Rd {
     /// plans without it keep their fingerprints.
     #[serde(skip_serializing_if = "super::is_zero")]
     pub flat_fit: usize,
+    /// `flat_shading = "geometric"`: the codecs are given the Flat-BTF divided by the
+    /// geometric term the decoder computes from the parallax side information
+    /// ([`btf_synth::shading`]), and decoded views are multiplied by it. Not serialized when
+    /// `none`, so that plans without it keep their fingerprints.
+    #[serde(
+        skip_serializing_if = "FlatShading::is_none",
+        serialize_with = "shading_name"
+    )]
+    pub flat_shading: FlatShading,
+}
+
+fn shading_name<S: serde::Serializer>(m: &FlatShading, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(m.name())
 }
 
 fn as_name<S: serde::Serializer>(m: &ParallaxMode, s: S) -> Result<S::Ok, S::Error> {
@@ -206,6 +227,7 @@ fn build(cfg: &Rd, plan: &Plan, job: &Job, bar: &ProgressBar) -> Result<Data> {
         let mut prepared =
             prepare_estimated(cfg, plan, job, &s, (&btf, &views, &lights), rows, bar)?;
         fit_flat(cfg, plan, job, &mut prepared, &btf, rows, bar)?;
+        normalize_shading(cfg, plan, job, &mut prepared, &lights, rows, bar)?;
         return Ok(Data::new((views, lights), btf, Some(prepared), build_rows));
     }
     bar.set_message("Flat-BTF and parallax side information");
@@ -227,6 +249,7 @@ fn build(cfg: &Rd, plan: &Plan, job: &Job, bar: &ProgressBar) -> Result<Data> {
     let mut prepared = prepare(tile, &views, &lights, vparams, &config)?;
     rows.push(stage_row(plan, job, "fbtf-vdim", "flat_btf", clock));
     fit_flat(cfg, plan, job, &mut prepared, &btf, rows, bar)?;
+    normalize_shading(cfg, plan, job, &mut prepared, &lights, rows, bar)?;
     Ok(Data::new((views, lights), btf, Some(prepared), build_rows))
 }
 
@@ -278,6 +301,41 @@ fn fit_flat(
             value,
         ));
     }
+    Ok(())
+}
+
+/// `flat_shading = "geometric"`: the Flat-BTF divided by the decoder's geometric term
+/// ([`Prepared::normalize_shading`]), with a stage row `flat_shading` and a row
+/// `shading_decode_seconds` (the term's time at the decoder, also added to
+/// `side_decode_seconds`). Nothing for `none`.
+fn normalize_shading(
+    cfg: &Rd,
+    plan: &Plan,
+    job: &Job,
+    p: &mut Prepared,
+    lights: &[Direction],
+    rows: &mut Vec<Row>,
+    bar: &ProgressBar,
+) -> Result<()> {
+    if cfg.flat_shading.is_none() {
+        return Ok(());
+    }
+    bar.set_message("Flat-BTF divided by the geometric term");
+    let clock = Instant::now();
+    let seconds = p
+        .normalize_shading(lights)
+        .with_context(|| format!("{}: flat_shading = \"geometric\"", job.model))?;
+    p.side_decode_seconds += seconds;
+    rows.push(stage_row(plan, job, "fbtf-vdim", "flat_shading", clock));
+    rows.push(row(
+        plan,
+        job,
+        "fbtf-vdim",
+        "",
+        Setting::of("flat_shading", cfg.flat_shading.name()),
+        "shading_decode_seconds",
+        seconds,
+    ));
     Ok(())
 }
 
@@ -423,7 +481,7 @@ fn measure(
         decode(v, &mut buf)?;
         let decoded = buf.as_chunks_mut::<3>().0;
         if let Some(p) = flat {
-            p.decoder.refill(v, decoded)?;
+            p.decoder.finish(v, decoded)?;
         }
         decode_s += clock.elapsed().as_secs_f64();
         let recon: &[Rgb] = match flat {
@@ -1206,6 +1264,62 @@ mod tests {
         );
         std::fs::remove_dir_all(&out0).ok();
         std::fs::remove_dir_all(&out8).ok();
+    }
+
+    #[test]
+    fn geometric_shading_brings_three_global_components_to_the_floor() {
+        let text = |shading: &str| {
+            format!(
+                "experiment = 'rd'\nmodels = ['pulli']\nresolution = 16\nmesh_resolution = 16\n\
+                 views = 'grid:3x6@60'\nlights = 'grid:2x4@45'\nvdim_spp = 1\n\
+                 flat_shading = '{shading}'\n\
+                 [[codecs]]\nname = 'pca-global'\nsweep = {{ components = [3] }}\n\
+                 representations = ['fbtf-vdim']\n"
+            )
+        };
+        let (out0, plain) = crate::runner::run_text("rd_shading_none", &text("none"));
+        let (out1, shaded) = crate::runner::run_text("rd_shading_geometric", &text("geometric"));
+        let get = |rows: &[Row], codec: &str, metric: &str| {
+            rows.iter()
+                .find(|r| {
+                    r.representation == "fbtf-vdim"
+                        && r.codec == codec
+                        && r.metric == metric
+                        && (codec == "none" || r.setting.to_string().starts_with("components=3"))
+                })
+                .map(|r| r.value)
+                .unwrap_or_else(|| panic!("no {codec} {metric}"))
+        };
+        // The geometric term costs no byte and does not move the floor (the decoder multiplies
+        // back what the encoder divided out).
+        let (f0, f1) = (
+            get(&plain, "none", "de_mean"),
+            get(&shaded, "none", "de_mean"),
+        );
+        assert!((f1 - f0).abs() < 0.02 * f0, "floor {f0} -> {f1}");
+        assert_eq!(
+            get(&plain, "pca-global", "bytes"),
+            get(&shaded, "pca-global", "bytes")
+        );
+        // Pulli is Lambertian: once divided by the term, what is left is the albedo (two yarn
+        // colours with a per-stitch variation) and three components reach the floor; without
+        // it they are far from it.
+        let (k0, k1) = (
+            get(&plain, "pca-global", "de_mean"),
+            get(&shaded, "pca-global", "de_mean"),
+        );
+        assert!(
+            k1 < 1.005 * f1 && k0 > 1.1 * f0,
+            "k = 3: {k0} -> {k1}, floor {f0}"
+        );
+        assert!(
+            shaded
+                .iter()
+                .any(|r| r.metric == "shading_decode_seconds" && r.value > 0.0)
+        );
+        assert!(!plain.iter().any(|r| r.metric == "shading_decode_seconds"));
+        std::fs::remove_dir_all(&out0).ok();
+        std::fs::remove_dir_all(&out1).ok();
     }
 
     #[test]

@@ -17,6 +17,7 @@ use anyhow::{Context, Result, bail};
 use btf_core::{Btf, BtfShape, Direction, Storage};
 use btf_synth::flat_pipeline::{FlatDecoder, Prepared, SideInfo};
 use btf_synth::parallax::ParallaxMode;
+use btf_synth::shading::GeometricTerm;
 use btf_synth::vdim_store;
 use half::f16;
 use std::io::{BufReader, BufWriter, Read, Write};
@@ -95,8 +96,8 @@ impl Data {
 }
 
 const MAGIC: &[u8; 8] = b"FBTFRDIN";
-/// The layout with the Flat-BTF sections.
-const VERSION: u32 = 1;
+/// The layout with the Flat-BTF sections (3: with the shading flag; 1 was without it).
+const VERSION: u32 = 3;
 /// The layout without them (BTF input only): the reference, then the checksum.
 const VERSION_BTF_ONLY: u32 = 2;
 
@@ -306,6 +307,9 @@ fn save_flat<W: Write>(o: &mut Out<W>, p: &Prepared) -> Result<()> {
     o.f64(p.vdim_error.1)?;
     o.f64(p.side_decode_seconds)?;
     o.block(p.notes.join("\n").as_bytes())?;
+    // Whether the Flat-BTF is divided by the geometric term (the term itself is derived
+    // state: the reader recomputes it from the side information).
+    o.u64(u64::from(p.decoder.shading().is_some()))?;
     Ok(())
 }
 
@@ -363,7 +367,7 @@ fn load(
         bail!("bytes after the checksum");
     }
     // The decoder is opened (for geometric modes: the tile rebuilt) only from checked bytes.
-    let prepared = prepared.map(FlatSections::open).transpose()?;
+    let prepared = prepared.map(|p| p.open(lights)).transpose()?;
     Ok(Some(Data::new(
         (views.to_vec(), lights.to_vec()),
         btf,
@@ -380,12 +384,18 @@ struct FlatSections {
     vdim_error: (f64, f64),
     side_decode_seconds: f64,
     notes: Vec<String>,
+    shaded: bool,
 }
 
 impl FlatSections {
-    /// Opens the decoder from the side information.
-    fn open(self) -> Result<Prepared> {
-        let decoder = FlatDecoder::open(&self.side)?;
+    /// Opens the decoder from the side information (with its geometric term under `lights`
+    /// when the Flat-BTF was normalized).
+    fn open(self, lights: &[Direction]) -> Result<Prepared> {
+        let mut decoder = FlatDecoder::open(&self.side)?;
+        if self.shaded {
+            let m = self.fbtf.shape().rows;
+            decoder.set_shading(GeometricTerm::of_side(&self.side, lights, m)?)?;
+        }
         Ok(Prepared {
             fbtf: self.fbtf,
             mask: self.mask,
@@ -434,7 +444,13 @@ fn load_flat<R: Read>(i: &mut In<R>, views: &[Direction]) -> Result<FlatSections
     let vdim_error = (i.f64()?, i.f64()?);
     let side_decode_seconds = i.f64()?;
     let notes_text = text(i.block()?)?;
+    let shaded = match i.u64()? {
+        0 => false,
+        1 => true,
+        t => bail!("unknown shading flag {t}"),
+    };
     Ok(FlatSections {
+        shaded,
         fbtf,
         mask,
         side,
@@ -500,7 +516,76 @@ impl Hash {
 
 #[cfg(test)]
 mod tests {
-    use super::Hash;
+    use super::{Data, Hash, load, save};
+    use btf_core::{Btf, BtfShape, Sampling};
+    use btf_synth::Scene;
+    use btf_synth::flat_pipeline::{ParallaxConfig, TileInput, prepare};
+    use btf_synth::vdim::VdimParams;
+
+    /// A cached model with a Flat-BTF divided by its geometric term reads back with the same
+    /// values and a decoder that multiplies by the same term (recomputed from the side
+    /// information); one without the division reads back without a term.
+    #[test]
+    fn a_cached_shaded_flat_btf_reads_back_with_its_decoder_term() {
+        let n = 16;
+        let params = btf_meso::ModelParams {
+            resolution: 12,
+            seed: 1,
+        };
+        let tile = btf_meso::models::build(btf_meso::Model::Pulli, &params).unwrap();
+        let param = btf_param::ParamMethod::Mvc
+            .parameterize(&tile.mesh)
+            .unwrap();
+        let gi = btf_param::geometry_image::geometry_image(
+            &tile.mesh,
+            &param,
+            &tile.material.albedo,
+            n,
+            2,
+        )
+        .unwrap();
+        let scene = Scene::new(&tile.mesh, tile.material.clone()).unwrap();
+        let input = TileInput {
+            mesh: &tile.mesh,
+            material: &tile.material,
+            scene: &scene,
+            gi: &gi,
+            uv: &param.uv,
+        };
+        let views = "grid:2x3@50".parse::<Sampling>().unwrap().directions();
+        let lights = "grid:2x2@45".parse::<Sampling>().unwrap().directions();
+        let vdim = VdimParams {
+            resolution: n,
+            samples_per_axis: 1,
+        };
+        let dir = std::env::temp_dir().join(format!("flatbtf-rd-inputs-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        for shaded in [false, true] {
+            let mut p = prepare(input, &views, &lights, vdim, &ParallaxConfig::default()).unwrap();
+            if shaded {
+                p.normalize_shading(&lights).unwrap();
+            }
+            let shape = BtfShape::new(views.len(), lights.len(), n, n).unwrap();
+            let d = Data::new(
+                (views.clone(), lights.clone()),
+                Btf::zeros_f16(shape).unwrap(),
+                Some(p),
+                Vec::new(),
+            );
+            let path = dir.join(format!("pulli-{shaded}.bin"));
+            save(&path, "fingerprint", "pulli", &d).unwrap();
+            let back = load(&path, "fingerprint", "pulli", &views, &lights)
+                .unwrap()
+                .unwrap();
+            let (a, b) = (d.flat().unwrap(), back.flat().unwrap());
+            assert_eq!(a.decoder.shading().is_some(), shaded);
+            assert_eq!(a.decoder.shading(), b.decoder.shading());
+            for v in 0..views.len() {
+                assert_eq!(a.fbtf.view_f32(v), b.fbtf.view_f32(v), "view {v}");
+            }
+        }
+        std::fs::remove_dir_all(&dir).ok();
+    }
 
     #[test]
     fn checksum_sees_every_byte_and_does_not_depend_on_the_split() {

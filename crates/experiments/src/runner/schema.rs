@@ -14,6 +14,7 @@ use super::table3::Table3;
 use btf_codec::Registry;
 use btf_core::sampling::Sampling;
 use btf_synth::parallax::ParallaxMode;
+use btf_synth::shading::FlatShading;
 use btf_synth::vdim_store::{ReferencePrecision, VdimStorage};
 use serde::{Deserialize, Serialize};
 use std::ops::Range;
@@ -78,6 +79,7 @@ struct RawExperiment {
     vdim_views: Option<Spanned<String>>,
     image_slices: Option<Spanned<i64>>,
     flat_fit: Option<Spanned<i64>>,
+    flat_shading: Option<Spanned<String>>,
     codecs: Option<Spanned<Vec<RawCodec>>>,
     frames: Option<Spanned<i64>>,
     image_size: Option<Spanned<i64>>,
@@ -230,8 +232,9 @@ impl ExperimentConfig {
 pub const KINDS: [&str; 6] = ["table1", "table2", "table3", "fig10", "rd", "gpu"];
 
 /// The kind-specific keys and the kinds that take them (every other key is common to all).
-const KIND_KEYS: [(&str, &[&str]); 15] = [
+const KIND_KEYS: [(&str, &[&str]); 16] = [
     ("parallax", &["rd"]),
+    ("flat_shading", &["rd"]),
     ("image_slices", &["rd"]),
     ("flat_fit", &["rd", "table1"]),
     ("vdim_views", &["rd"]),
@@ -551,6 +554,7 @@ fn present_kind_keys(raw: &RawExperiment) -> Vec<(&'static str, Range<usize>)> {
         at("vdim_views", &raw.vdim_views),
         at("image_slices", &raw.image_slices),
         at("flat_fit", &raw.flat_fit),
+        at("flat_shading", &raw.flat_shading),
         at("codecs", &raw.codecs),
         at("frames", &raw.frames),
         at("image_size", &raw.image_size),
@@ -937,6 +941,24 @@ fn rd_config(
         None => super::slice_metrics::DEFAULT_SLICES,
     };
     let flat_fit = flat_fit(ctx, raw)?;
+    let flat_shading = match &raw.flat_shading {
+        Some(v) => v
+            .get_ref()
+            .parse::<FlatShading>()
+            .map_err(|e| ctx.err(&v.span(), format!("key 'flat_shading': {e}")))?,
+        None => FlatShading::None,
+    };
+    if flat_shading == FlatShading::Geometric && parallax == ParallaxMode::Sampled {
+        let span = raw
+            .flat_shading
+            .as_ref()
+            .map(|v| v.span())
+            .unwrap_or_default();
+        return Err(ctx.err(
+            &span,
+            "key 'flat_shading': \"geometric\" needs geometry at the decoder (parallax \"auto\", \"identity\", \"height-map\", \"mesh\" or \"estimated\"), not \"sampled\"".into(),
+        ));
+    }
     Ok(Rd {
         vdim_spp,
         vdim,
@@ -946,6 +968,7 @@ fn rd_config(
         heights_from_data,
         image_slices,
         flat_fit,
+        flat_shading,
     })
 }
 
@@ -1186,6 +1209,17 @@ mod tests {
                 "{e}"
             );
         }
+        let rd = "experiment = 'rd'\nmodels = ['pulli']\n[[codecs]]\nname = 'raw'\n";
+        let e = check(&rd.replace("[[", "flat_shading = 'phong'\n[["));
+        assert!(
+            e.starts_with("x.toml:3:") && e.contains("flat_shading") && e.contains("geometric"),
+            "{e}"
+        );
+        let e = check(&rd.replace("[[", "parallax = 'sampled'\nflat_shading = 'geometric'\n[["));
+        assert!(
+            e.starts_with("x.toml:4:") && e.contains("flat_shading") && e.contains("sampled"),
+            "{e}"
+        );
         let e = load(Path::new("no/such/file.toml"), Scale::Paper, &registry())
             .unwrap_err()
             .to_string();
