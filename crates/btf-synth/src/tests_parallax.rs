@@ -12,9 +12,9 @@ use btf_core::{Direction, Sampling};
 use btf_meso::models::{Model, ModelParams, build};
 use btf_param::geometry_image::geometry_image;
 
-const N: usize = 16;
+pub(crate) const N: usize = 16;
 
-fn views() -> Vec<Direction> {
+pub(crate) fn views() -> Vec<Direction> {
     "grid:3x4@60".parse::<Sampling>().unwrap().directions()
 }
 
@@ -54,7 +54,7 @@ fn prepared_with(
 }
 
 /// [`prepared_with`] under `lights`, with the tile's scene.
-fn prepared_lit(
+pub(crate) fn prepared_lit(
     model: Model,
     config: &ParallaxConfig,
     lights: &[Direction],
@@ -161,7 +161,7 @@ fn encoder_and_decoder_maps_are_bit_identical() {
 }
 
 /// `prepare` on a test scene with (x, y) texture coordinates, lit from the zenith.
-fn prepare_scene(
+pub(crate) fn prepare_scene(
     (mesh, uv): (btf_meso::Mesh, Vec<[f64; 2]>),
     mode: ParallaxMode,
 ) -> crate::Result<crate::flat_pipeline::Prepared> {

@@ -2,13 +2,12 @@
 //! trip of the encoder and the decoder, and the errors.
 
 use crate::flat::FlatBtfBuilder;
-use crate::flat_pipeline::{ParallaxConfig, TileInput, prepare};
+use crate::flat_pipeline::ParallaxConfig;
 use crate::parallax::{self, ParallaxMode};
 use crate::scene::Scene;
 use crate::shading::{G_MIN, GeometricTerm};
 use crate::test_scenes::{geometry_image, lambert_plateau};
-use crate::vdim::VdimParams;
-use btf_core::{Direction, Rgb, Sampling};
+use btf_core::{Direction, Rgb};
 use btf_meso::models::{Model, ModelParams, build};
 
 fn deg(t: f64, p: f64) -> Direction {
@@ -119,40 +118,14 @@ fn a_phong_flat_btf_normalizes_to_pi_f() {
 /// and `finish` gives the point-shaded Flat-BTF back within f16.
 #[test]
 fn the_decoder_term_undoes_the_encoder_normalization() {
-    let n = 16;
-    let tile = build(
-        Model::Pulli,
-        &ModelParams {
-            resolution: 12,
-            seed: 1,
-        },
-    )
-    .unwrap();
-    let param = btf_param::ParamMethod::Mvc
-        .parameterize(&tile.mesh)
-        .unwrap();
-    let gi =
-        btf_param::geometry_image::geometry_image(&tile.mesh, &param, &tile.material.albedo, n, 2)
-            .unwrap();
-    let scene = Scene::new(&tile.mesh, tile.material.clone()).unwrap();
-    let input = TileInput {
-        mesh: &tile.mesh,
-        material: &tile.material,
-        scene: &scene,
-        gi: &gi,
-        uv: &param.uv,
-    };
-    let views = "grid:3x4@60".parse::<Sampling>().unwrap().directions();
+    let n = crate::tests_parallax::N;
+    let views = crate::tests_parallax::views();
     let lights = lights();
-    let vdim = VdimParams {
-        resolution: n,
-        samples_per_axis: 1,
-    };
     let config = ParallaxConfig {
         mode: ParallaxMode::HeightMap,
         ..ParallaxConfig::default()
     };
-    let mut p = prepare(input, &views, &lights, vdim, &config).unwrap();
+    let (mut p, _, scene) = crate::tests_parallax::prepared_lit(Model::Pulli, &config, &lights);
     let shaded: Vec<Vec<f32>> = (0..views.len())
         .map(|v| p.fbtf.view_f32(v).into_owned())
         .collect();
@@ -164,7 +137,8 @@ fn the_decoder_term_undoes_the_encoder_normalization() {
             panic!("height-map side information expected")
         };
         let (mesh, params) = parallax::decode_geometry(bytes).unwrap();
-        parallax::DecodedTile::new(&mesh, n, Some(&tile.material), params.parameterization).unwrap()
+        parallax::DecodedTile::new(&mesh, n, Some(scene.material()), params.parameterization)
+            .unwrap()
     };
     let term = p.decoder.shading().unwrap();
     let mm = n * n;
@@ -210,28 +184,12 @@ fn the_decoder_term_undoes_the_encoder_normalization() {
 /// identity's term is the flat one, cos θ of the light.
 #[test]
 fn sampled_side_information_has_no_geometric_term() {
-    let (mesh, uv, scene) = lambert_plateau(0.3, 0.5);
-    let n = 8;
-    let gi = geometry_image(&mesh, &uv, [0.5; 3], n);
-    let material = crate::test_scenes::lambert([0.5; 3]);
-    let input = TileInput {
-        mesh: &mesh,
-        material: &material,
-        scene: &scene,
-        gi: &gi,
-        uv: &uv,
-    };
-    let views = [deg(0.0, 0.0), deg(45.0, 10.0)];
-    let vdim = VdimParams {
-        resolution: n,
-        samples_per_axis: 1,
-    };
-    let config = ParallaxConfig {
-        mode: ParallaxMode::Sampled,
-        ..ParallaxConfig::default()
-    };
-    let mut p = prepare(input, &views, &lights(), vdim, &config).unwrap();
-    let e = p.normalize_shading(&lights()).unwrap_err().to_string();
+    let plateau = crate::test_scenes::plateau(0.3);
+    let mut p = crate::tests_parallax::prepare_scene(plateau, ParallaxMode::Sampled).unwrap();
+    let e = p
+        .normalize_shading(&[deg(0.0, 0.0)])
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("flat_shading") && e.contains("sampled"), "{e}");
     assert!(p.decoder.shading().is_none());
     let flat = GeometricTerm::flat(&lights(), 4);
