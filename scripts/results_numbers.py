@@ -441,6 +441,58 @@ def rd_paper_q8():
     return out
 
 
+def rd_paper_shading():
+    """The Flat-BTF divided by the decoder's geometric term (`flat_shading = "geometric"`):
+    issue 11's equal-bytes ratios at M = N (rd_paper_shading_n.csv, against its own BTF points)
+    and issue 13's best ΔE at ≥ 1:100 and ≥ 1:500 with M = 1.75 N (rd_paper_shading.csv), the
+    latter over every paper-scale file."""
+    n_file, m_file = "rd_paper_shading_n", "rd_paper_shading"
+    files = ["rd_paper", "rd_paper_sqrt", "rd_paper_lpca", "rd_paper_q8", "rd_paper_q8b",
+             "rd_paper_q8c", n_file, m_file]
+    curves = {f: rd_points(f) for f in files}
+    raw8 = {r["model"]: float(r["value"]) for r in load("rd_paper")
+            if r["metric"] == "raw8_bytes"}
+    label = {"btf": "BTF", "fbtf-vdim": "Flat-BTF"}
+
+    def floor(name, m):
+        return next((float(r["value"]) for r in load(name) if r["model"] == m
+                     and r["codec"] == "none" and r["metric"] == "de_mean"), None)
+
+    def words(codec, s):
+        kv = parse_setting(s)
+        return f"{short(codec, s)} {kv.get('precision', 'f16')} {kv.get('transform', 'linear')}"
+
+    def best(m, ratio, named):
+        e, codec, s, rep, b, f = best_point(named, m, ratio, raw8)
+        return f"{e:.3f} ({words(codec, s)}, {label[rep]}, 1:{raw8[m] / b:.0f}, {f})"
+
+    out = ["| model | floor ΔE at M = N: plain → geometric | ratio fbtf / btf at equal bytes, "
+           "pca-global f16, k = 1, 2, 4, 8 (M = N, geometric) | floor ΔE at M = 1.75 N "
+           "(geometric) | best ΔE at ≥ 1:100, any file | best ΔE at ≥ 1:500, any file |",
+           "| --- | --- | --- | --- | --- | --- |"]
+    for m in ALPHABETICAL:
+        r = dict(ratios(n_file, "pca-global", m))
+        cells = ", ".join("—" if r.get(k) is None else f"{r[k]:.2f}" for k in (1, 2, 4, 8))
+        f0, fn, fm = (floor(f, m) for f in ("rd_paper", n_file, m_file))
+        out.append(f"| {cap(m)} | {f0:.2f} → {'—' if fn is None else f'{fn:.2f}'} | "
+                   f"{cells} | {'—' if fm is None else f'{fm:.2f}'} | "
+                   f"{best(m, 100, curves)} | {best(m, 500, curves)} |")
+    out.append("")
+    enc = {(r["model"], r["codec"], r["setting"], r["representation"]): float(r["value"])
+           for f in (n_file, m_file) for r in load(f) if r["metric"] == "encode_seconds"}
+    for name, what in ((m_file, "M = 1.75 N, q8"), (n_file, "M = N, f16")):
+        for m in ALPHABETICAL:
+            pts = [(b, e, codec, s, rep) for (mm, codec, rep), curve in curves[name].items()
+                   if mm == m and codec != "none" and rep == "fbtf-vdim" for s, b, e in curve]
+            if not pts:
+                continue
+            out.append(f"- {cap(m)}, {what}, Flat-BTF ÷ G, ΔE mean at 1:ratio, encode seconds: "
+                       + "; ".join(f"{short(codec, s)}: {e:.3f} at 1:{raw8[m] / b:.0f}, "
+                                   f"{enc[m, codec, s, rep]:.0f} s"
+                                   for b, e, codec, s, rep in sorted(pts)) + ".")
+    return out
+
+
 def ratios_generic(c, m, codec):
     btf = c[m, codec, "btf"]
     res = []
@@ -476,7 +528,7 @@ def jobs():
 
 BLOCKS = {"table1": table1, "table2": table2, "table3": table3, "fig10": fig10, "rd": rd,
           "rd_paper": rd_paper, "rd_paper_sqrt": rd_paper_sqrt, "rd_paper_q8": rd_paper_q8,
-          "jobs": jobs}
+          "rd_paper_shading": rd_paper_shading, "jobs": jobs}
 PATTERN = re.compile(r"(<!-- BEGIN generated: (\w+) -->\n)(.*?)(<!-- END generated -->)", re.S)
 
 
