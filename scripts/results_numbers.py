@@ -299,6 +299,19 @@ def short(codec, setting):
     return codec
 
 
+def floor(name, m):
+    """Model m's floor in file `name` (codec `none`, Flat-BTF ∘ VDIM uncompressed); None if
+    the file has no such row."""
+    return next((float(r["value"]) for r in load(name) if r["model"] == m
+                 and r["codec"] == "none" and r["metric"] == "de_mean"), None)
+
+
+def words(codec, s):
+    """`short` with the point's precision and transform: `lpca 32 × 16 q8 sqrt`."""
+    kv = parse_setting(s)
+    return f"{short(codec, s)} {kv.get('precision', 'f16')} {kv.get('transform', 'linear')}"
+
+
 def rd_paper():
     """Issue 11's and 13's goals and issue 12's time goals, from rd_paper.csv."""
     rows = load("rd_paper")
@@ -401,19 +414,11 @@ def rd_paper_q8():
     # The file that built each model's fitted inputs (its floor and lpca 32 × 8 f16).
     home = {m: f for f in ("rd_paper_q8", "rd_paper_q8c") for (m, _, _) in curves[f]}
 
-    def floor(name, m):
-        return next(float(r["value"]) for r in load(name) if r["model"] == m
-                    and r["codec"] == "none" and r["metric"] == "de_mean")
-
     def lpca32x8(name, m):
         return next(e for s, _, e in curves[name][m, "lpca", "fbtf-vdim"]
                     if parse_setting(s)["components"] == "8"
                     and parse_setting(s)["clusters"] == "32"
                     and parse_setting(s)["precision"] == "f16")
-
-    def words(codec, s):
-        kv = parse_setting(s)
-        return f"{short(codec, s)} {kv.get('precision', 'f16')} {kv.get('transform', 'linear')}"
 
     def best(m, ratio):
         e, codec, s, rep, b, f = best_point(curves, m, ratio, raw8)
@@ -453,14 +458,6 @@ def rd_paper_shading():
     raw8 = {r["model"]: float(r["value"]) for r in load("rd_paper")
             if r["metric"] == "raw8_bytes"}
     label = {"btf": "BTF", "fbtf-vdim": "Flat-BTF"}
-
-    def floor(name, m):
-        return next((float(r["value"]) for r in load(name) if r["model"] == m
-                     and r["codec"] == "none" and r["metric"] == "de_mean"), None)
-
-    def words(codec, s):
-        kv = parse_setting(s)
-        return f"{short(codec, s)} {kv.get('precision', 'f16')} {kv.get('transform', 'linear')}"
 
     def best(m, ratio, named):
         e, codec, s, rep, b, f = best_point(named, m, ratio, raw8)

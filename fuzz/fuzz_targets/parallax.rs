@@ -19,7 +19,7 @@ fuzz_target!(|data: &[u8]| {
             if FlatDecoder::open(&side).is_ok() {
                 // The stream's first view as the one light (any direction it decodes).
                 let lights = &params.views[..params.views.len().min(1)];
-                let _ = GeometricTerm::of_side(&side, lights, params.flat_resolution);
+                let _ = GeometricTerm::of_side(&side, lights);
             }
         }
     }

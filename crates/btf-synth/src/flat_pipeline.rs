@@ -337,8 +337,8 @@ impl FlatDecoder {
                 ))
             }
             SideInfo::Geometry { bytes, .. } => {
-                let (mesh, params) = parallax::decode_geometry(bytes)?;
-                let (maps, masks) = parallax::rebuild(&mesh, &params)?;
+                let (tile, params) = parallax::decode_tile(bytes)?;
+                let (maps, masks) = tile.maps(&params.views, params.vdim)?;
                 Ok(Self::from_parts(
                     params.vdim.resolution,
                     params.flat_resolution,
@@ -628,7 +628,7 @@ impl Prepared {
             lights.len(),
         )?;
         let clock = std::time::Instant::now();
-        let term = GeometricTerm::of_side(&self.side, lights, shape.rows)?;
+        let term = GeometricTerm::of_side(&self.side, lights)?;
         let seconds = clock.elapsed().as_secs_f64();
         let m = shape.rows;
         for v in 0..shape.views {

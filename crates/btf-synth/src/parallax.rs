@@ -25,7 +25,7 @@
 //! the decoder predicts from the decoded heights by periodic central differences).
 //!
 //! Architecture invariant: the encoder builds its Flat-BTF, mask and VDIMs from the decoded
-//! tile ([`decode_geometry`]) with the same code as the decoder ([`rebuild`]), so both hold
+//! tile ([`decode_geometry`]) with the same code as the decoder ([`decode_tile`]), so both hold
 //! bit-identical maps on the same build (tested). Quantization must not flip a triangle nor
 //! break the tile's validity; [`encode_geometry`] refuses (returns why) when it would.
 
@@ -406,18 +406,20 @@ pub fn decode_geometry(bytes: &[u8]) -> Result<(Mesh, RebuildParams)> {
     ))
 }
 
-/// The VDIMs and undefined-texel masks of a decoded tile, as the decoder rebuilds them: its
-/// mean value parameterization, its geometry image at M, then per view the visibility of
-/// every Flat-BTF texel and the VDIM. Errors when the decoded mesh is not a valid tile.
-pub fn rebuild(mesh: &Mesh, params: &RebuildParams) -> Result<(Vec<VdimView>, Vec<Vec<bool>>)> {
-    // A damaged stream can hold a grid that is no tile (collapsed or folded cells).
-    btf_meso::validate::validate(mesh).map_err(|e| SynthError::Corrupt {
+/// Decodes a geometry stream into the tile the decoder works on: the mesh validated (a
+/// damaged stream can hold a grid that is no tile: collapsed or folded cells), parameterized
+/// by the stream's method, its geometry image at the stream's M and its scene (a grey
+/// Lambertian). Its VDIMs and masks are [`DecodedTile::maps`] at the stream's views; its
+/// geometric term is `crate::shading::GeometricTerm::of_side`'s.
+pub fn decode_tile(bytes: &[u8]) -> Result<(DecodedTile, RebuildParams)> {
+    let (mesh, params) = decode_geometry(bytes)?;
+    btf_meso::validate::validate(&mesh).map_err(|e| SynthError::Corrupt {
         what: "decoded tile",
         found: e.to_string(),
         expected: "a valid tile".into(),
     })?;
-    let geometry = DecodedTile::new(mesh, params.flat_resolution, None, params.parameterization)?;
-    geometry.maps(&params.views, params.vdim)
+    let tile = DecodedTile::new(&mesh, params.flat_resolution, None, params.parameterization)?;
+    Ok((tile, params))
 }
 
 /// A decoded tile ready for synthesis: parameterization, geometry image and scene.

@@ -116,21 +116,17 @@ impl GeometricTerm {
         }
     }
 
-    /// The term the decoder computes from the side information alone, at M = `m`: the decoded
-    /// tile's geometry image and shadows for a geometric mode, the flat term for `identity`.
-    /// Errors: `sampled` side information (it holds no geometry), a corrupt geometry stream.
-    pub fn of_side(side: &SideInfo, lights: &[Direction], m: usize) -> Result<Self> {
+    /// The term the decoder computes from the side information alone, at the side
+    /// information's M: the decoded tile's geometry image and shadows for a geometric mode
+    /// ([`parallax::decode_tile`]), the flat term for `identity`. Errors: `sampled` side
+    /// information (it holds no geometry), a corrupt geometry stream.
+    pub fn of_side(side: &SideInfo, lights: &[Direction]) -> Result<Self> {
         match side {
-            SideInfo::Identity { .. } => Ok(Self::flat(lights, m)),
+            SideInfo::Identity {
+                flat_resolution, ..
+            } => Ok(Self::flat(lights, *flat_resolution)),
             SideInfo::Geometry { bytes, .. } => {
-                let (mesh, params) = parallax::decode_geometry(bytes)?;
-                // A damaged stream can hold a grid that is no tile (as the VDIM rebuild checks).
-                btf_meso::validate::validate(&mesh).map_err(|e| SynthError::Corrupt {
-                    what: "decoded tile",
-                    found: e.to_string(),
-                    expected: "a valid tile".into(),
-                })?;
-                let tile = parallax::DecodedTile::new(&mesh, m, None, params.parameterization)?;
+                let (tile, _) = parallax::decode_tile(bytes)?;
                 Ok(Self::from_builder(&FlatBtfBuilder::new(
                     &tile.scene,
                     &tile.gi,

@@ -393,8 +393,7 @@ impl FlatSections {
     fn open(self, lights: &[Direction]) -> Result<Prepared> {
         let mut decoder = FlatDecoder::open(&self.side)?;
         if self.shaded {
-            let m = self.fbtf.shape().rows;
-            decoder.set_shading(GeometricTerm::of_side(&self.side, lights, m)?)?;
+            decoder.set_shading(GeometricTerm::of_side(&self.side, lights)?)?;
         }
         Ok(Prepared {
             fbtf: self.fbtf,
