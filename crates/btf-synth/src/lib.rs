@@ -109,6 +109,7 @@ pub mod reference;
 pub mod scene;
 pub mod shading;
 pub mod shadow_map;
+pub mod texel_density;
 pub mod trace;
 pub mod vdim;
 pub mod vdim_store;

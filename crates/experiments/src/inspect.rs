@@ -1,6 +1,7 @@
 //! `experiments inspect`: one tile's meso-geometry, parameterization and maps, as files and
 //! pictures, with the time of each stage.
 
+use crate::density;
 use crate::preview::{IsoLineView, render_iso_lines, side_by_side};
 use crate::staging::Staging;
 use crate::tile::TileArgs;
@@ -37,12 +38,27 @@ pub struct InspectArgs {
     /// printed either way).
     #[arg(long, default_value = "mvc")]
     parameterization: String,
+    /// Reference resolution N of the sampling figures (Flat-BTF texels per reference texel
+    /// of every view, at M = N, for both parameterizations).
+    #[arg(long, default_value_t = 256)]
+    reference: usize,
+    /// Views of the sampling figures (a sampling: ubo81, grid:PxA@T, list:θ,φ;…).
+    #[arg(long, default_value = "ubo81")]
+    views: String,
+    /// VDIM rays per texel of the sampling figures (S x S, as table1's vdim_spp).
+    #[arg(long, default_value_t = 2)]
+    vdim_spp: usize,
 }
 
 /// Runs `experiments inspect`.
 pub fn run(args: &InspectArgs) -> Result<()> {
     crate::check_flag("maps", args.maps, 8..=4096)?;
     crate::check_flag("supersample", args.supersample, 1..=8)?;
+    crate::check_flag("reference", args.reference, 8..=4096)?;
+    crate::check_flag("vdim-spp", args.vdim_spp, 1..=8)?;
+    let views = btf_core::Sampling::parse(&args.views)
+        .map_err(|e| anyhow::anyhow!("invalid --views {:?}: {e}", args.views))?
+        .directions();
     let mut stages: Vec<(&str, f64)> = Vec::new();
     let clock = Instant::now();
     let mut source = args.tile.clone();
@@ -85,6 +101,25 @@ pub fn run(args: &InspectArgs) -> Result<()> {
         ("stretch", distortion(&tile.mesh, &stretch)),
     ];
     stages.push(("distortion reports", clock.elapsed().as_secs_f64()));
+
+    let clock = Instant::now();
+    let scene = btf_synth::Scene::new(&tile.mesh, tile.material.clone())
+        .with_context(|| format!("cannot trace {}", tile.name))?;
+    let (n, spp) = (args.reference, args.vdim_spp);
+    let mut densities = Vec::new();
+    for (name, p) in [("mvc", &mvc), ("stretch", &stretch)] {
+        let gi = geometry_image(&tile.mesh, p, &tile.material.albedo, n, args.supersample)?;
+        densities.push(density::measure(
+            &scene,
+            name,
+            (&p.uv, &gi),
+            &views,
+            n,
+            spp,
+        )?);
+    }
+    drop(scene);
+    stages.push(("sampling figures (VDIMs)", clock.elapsed().as_secs_f64()));
     let param = match chosen {
         ParamMethod::Mvc => mvc,
         ParamMethod::Stretch(_) => stretch,
@@ -137,6 +172,10 @@ pub fn run(args: &InspectArgs) -> Result<()> {
     };
     write_png_srgb(staging.path("albedo.png"), &albedo)?;
     write_exr_rgb(staging.path("albedo.exr"), &albedo)?;
+    std::fs::write(
+        staging.path("texel_density.csv"),
+        density::csv_rows(&densities),
+    )?;
     stages.push(("write files", clock.elapsed().as_secs_f64()));
     let written = staging.commit()?;
 
@@ -161,6 +200,7 @@ pub fn run(args: &InspectArgs) -> Result<()> {
         args.supersample,
         gi.coverage()
     );
+    print!("{}", density::text(&densities, n));
     for (stage, seconds) in &stages {
         println!("  {stage:<40} {seconds:>9.3} s");
     }
@@ -176,4 +216,79 @@ fn to_u8(img: &Image) -> Vec<[u8; 3]> {
         .iter()
         .map(|p| p.map(|c| (c.clamp(0.0, 1.0) * 255.0).round() as u8))
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        args: InspectArgs,
+    }
+
+    fn args(out: &std::path::Path, extra: &[&str]) -> InspectArgs {
+        let mut argv = vec![
+            "inspect",
+            "pulli",
+            "--mesh-resolution",
+            "16",
+            "--maps",
+            "16",
+        ];
+        argv.extend_from_slice(&["--reference", "16"]);
+        if !extra.contains(&"--views") {
+            argv.extend_from_slice(&["--views", "grid:2x3@60"]);
+        }
+        argv.extend_from_slice(extra);
+        argv.push("--out");
+        argv.push(out.to_str().unwrap());
+        Cli::parse_from(argv).args
+    }
+
+    #[test]
+    fn inspect_writes_the_sampling_figures_of_both_parameterizations() {
+        let dir = std::env::temp_dir().join(format!("flatbtf-inspect-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        run(&args(&dir, &[])).unwrap();
+        let csv = std::fs::read_to_string(dir.join("texel_density.csv")).unwrap();
+        // grid:2x3@60 has rings θ = 15° and 45°: two rings and `all` per parameterization.
+        let lines: Vec<&str> = csv.lines().collect();
+        assert_eq!(lines.len(), 1 + 2 * 3, "{csv}");
+        assert_eq!(lines[0], density::CSV_HEADER);
+        for (line, name) in lines[1..].iter().zip(["mvc", "mvc", "mvc", "stretch"]) {
+            assert!(line.starts_with(&format!("{name},")), "{line}");
+        }
+        // Every share is a fraction and M for 90 % is at least M for half.
+        for line in &lines[1..] {
+            let f: Vec<f64> = line
+                .split(',')
+                .skip(2)
+                .map(|x| x.parse().unwrap())
+                .collect();
+            assert!(
+                f[0] > 0.0 && (0.0..=1.0).contains(&f[3]) && f[4] <= f[3],
+                "{line}"
+            );
+            assert!(f[6] >= f[5], "{line}");
+        }
+        assert!(dir.join("mesh.obj").exists());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn bad_sampling_flags_name_the_flag_and_write_nothing() {
+        let dir = std::env::temp_dir().join(format!("flatbtf-inspect-bad-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let err = run(&args(&dir, &["--views", "grid:0x3"])).unwrap_err();
+        assert!(
+            format!("{err:#}").contains("invalid --views \"grid:0x3\""),
+            "{err:#}"
+        );
+        let err = run(&args(&dir, &["--vdim-spp", "9"])).unwrap_err();
+        assert_eq!(format!("{err:#}"), "invalid --vdim-spp 9 (expected 1..=8)");
+        assert!(!dir.exists());
+    }
 }

@@ -20,6 +20,7 @@
 
 pub mod codecs;
 mod convert;
+mod density;
 mod export;
 mod inspect;
 mod preview;
