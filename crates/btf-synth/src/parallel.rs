@@ -74,6 +74,9 @@ const PAR_CHUNK: usize = 1024;
 /// Most grid entries of one caster (the grid is coarsened for very grazing directions).
 const MAX_ENTRIES: f64 = 16.0e6;
 
+/// Most grid cells per unit (per axis) of one caster.
+const MAX_GRID: f64 = 2048.0;
+
 /// Target number of grid entries per triangle (memory vs candidates per query).
 const ENTRIES_PER_TRIANGLE: f64 = 12.0;
 
@@ -253,33 +256,38 @@ impl ParallelCaster {
             boxes.push((ti as u32, lo, hi, z32));
             projected.push((q, det));
         }
-        // Grid: the finest whose bins hold about ENTRIES_PER_TRIANGLE entries per triangle
-        // (bisection on the bounding-box cell count), so memory stays O(triangles).
+        // Grid: the finest whose bins hold about ENTRIES_PER_TRIANGLE entries per triangle,
+        // so memory stays O(triangles). The bounding boxes' cell count at g cells per unit is
+        // Σ (w g + 1)(h g + 1) = A g² + B g + n (w, h: a box's sides), so g is the positive
+        // root of A g² + B g + n = target, clamped to [1, 2048].
         // Chunked sums in a fixed order (deterministic, whatever rayon's scheduling).
-        let entries_at = |g: f64| -> f64 {
-            let parts: Vec<f64> = boxes
-                .par_chunks(PAR_CHUNK)
-                .map(|c| {
-                    c.iter()
-                        .map(|(_, lo, hi, _)| {
-                            ((hi[0] - lo[0]) * g + 1.0) * ((hi[1] - lo[1]) * g + 1.0)
-                        })
-                        .sum::<f64>()
+        let parts: Vec<(f64, f64)> = boxes
+            .par_chunks(PAR_CHUNK)
+            .map(|c| {
+                c.iter().fold((0.0, 0.0), |(a, b), (_, lo, hi, _)| {
+                    let (w, h) = (hi[0] - lo[0], hi[1] - lo[1]);
+                    (a + w * h, b + w + h)
                 })
-                .collect();
-            parts.iter().sum()
-        };
+            })
+            .collect();
+        let (a, b) = parts
+            .iter()
+            .fold((0.0, 0.0), |(a, b), p| (a + p.0, b + p.1));
         let target = (ENTRIES_PER_TRIANGLE * boxes.len() as f64).min(MAX_ENTRIES);
-        let (mut glo, mut ghi) = (1.0f64, 2048.0f64);
-        for _ in 0..20 {
-            let mid = (glo * ghi).sqrt();
-            if entries_at(mid) > target {
-                ghi = mid;
-            } else {
-                glo = mid;
-            }
-        }
-        let g = glo;
+        let c = boxes.len() as f64 - target;
+        let g = if a > 0.0 {
+            (-b + (b * b - 4.0 * a * c).max(0.0).sqrt()) / (2.0 * a)
+        } else if b > 0.0 {
+            -c / b
+        } else {
+            // No box has a side: every grid gives one entry a box.
+            1.0
+        };
+        let g = if g.is_finite() {
+            g.clamp(1.0, MAX_GRID)
+        } else {
+            1.0
+        };
         let grid = g as usize;
         let g = grid as f64;
         let gi = grid as i64;
@@ -289,6 +297,7 @@ impl ParallelCaster {
         // Binned in parallel over chunks of triangles, concatenated in triangle order.
         let bin = |boxes: &[(u32, [f64; 2], [f64; 2], f32)], projected: &[([[f64; 2]; 3], f64)]| {
             let mut binned: Vec<(u32, Entry)> = Vec::with_capacity(boxes.len() * 16);
+            let mut cols: Vec<[f64; 3]> = Vec::new();
             for (&(ti, lo, hi, zmax), &(q, det)) in boxes.iter().zip(projected) {
                 let base = lo.map(|c| c.floor() as i64);
                 let cx = [
@@ -301,18 +310,32 @@ impl ParallelCaster {
                 ];
                 let sign = det.signum();
                 let tol = -2.0 * SLACK * det.abs();
-                // Edge functions in the shifted frame: sign * e_k(p) >= 0 inside.
+                // Edge functions in the shifted frame: sign * e_k(p) >= 0 inside, with
+                // e_k(p) = ex (py - ay) - ey (px - ax). A cell is separated when some edge
+                // function is below `tol` at all four corners; its largest corner value is at
+                // the corner that maximizes each term (rounded operations are monotone, so
+                // it is the largest computed value too), a row term minus a column term.
                 let v = q.map(|p| [p[0] - base[0] as f64, p[1] - base[1] as f64]);
                 let edges = [(v[0], v[1]), (v[1], v[2]), (v[2], v[0])];
+                let terms: [(f64, f64, bool, bool, [f64; 2]); 3] = edges.map(|(a, b)| {
+                    let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
+                    // The row of the cell's top (bottom) edge maximizes sign·ex·(py − ay)
+                    // when sign·ex > 0 (< 0); the left (right) column maximizes −sign·ey·px
+                    // when sign·ey > 0 (< 0).
+                    (ex, ey, sign * ex > 0.0, sign * ey > 0.0, a)
+                });
+                // The column terms of every column of the box, once per triangle.
+                cols.clear();
+                cols.extend((cx[0]..=cx[1]).map(|x| {
+                    let (x0, x1) = (x as f64 / g, (x + 1) as f64 / g);
+                    terms.map(|(_, ey, _, left, a)| ey * (if left { x0 } else { x1 } - a[0]))
+                }));
                 for y in cy[0]..=cy[1] {
-                    for x in cx[0]..=cx[1] {
-                        let (x0, y0) = (x as f64 / g, y as f64 / g);
-                        let (x1, y1) = ((x + 1) as f64 / g, (y + 1) as f64 / g);
-                        let separated = edges.iter().any(|(a, b)| {
-                            let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
-                            let f = |px: f64, py: f64| sign * (ex * (py - a[1]) - ey * (px - a[0]));
-                            f(x0, y0).max(f(x1, y0)).max(f(x0, y1)).max(f(x1, y1)) < tol
-                        });
+                    let (y0, y1) = (y as f64 / g, (y + 1) as f64 / g);
+                    let rows =
+                        terms.map(|(ex, _, top, _, a)| ex * (if top { y1 } else { y0 } - a[1]));
+                    for (x, col) in (cx[0]..=cx[1]).zip(&cols) {
+                        let separated = (0..3).any(|k| sign * (rows[k] - col[k]) < tol);
                         if separated {
                             continue;
                         }
@@ -413,6 +436,20 @@ impl ParallelCaster {
     /// along `-dir`, first hit coming from the viewer's side (the highest covering surface).
     /// Same result as [`PeriodicTracer::reference_ray`] with `view = dir`.
     pub fn first_hit(&self, tracer: &PeriodicTracer, x: f64, y: f64) -> Option<Hit> {
+        let (tri, bary, cell) = self.first_hit_at(x, y)?;
+        let local_position = tracer.point_on(tri, bary);
+        Some(Hit {
+            t: -local_position[2] / self.dir.z,
+            triangle: tri,
+            bary,
+            cell,
+            local_position,
+        })
+    }
+
+    /// [`ParallelCaster::first_hit`]'s triangle, barycentrics and tile copy alone (no hit
+    /// point): what a VDIM files a hit under.
+    pub(crate) fn first_hit_at(&self, x: f64, y: f64) -> Option<(u32, [f64; 3], [i32; 2])> {
         let (q, base, entries) = self.cell(x, y);
         let mut best: Option<(f64, u32, f64, f64, [i32; 2])> = None;
         for e in entries {
@@ -431,18 +468,14 @@ impl ParallelCaster {
         let (_, tri, w1, w2, off) = best?;
         let u = w1.clamp(0.0, 1.0);
         let v = w2.clamp(0.0, 1.0 - u);
-        let bary = [1.0 - u - v, u, v];
-        let local_position = tracer.point_on(tri, bary);
-        Some(Hit {
-            t: -local_position[2] / self.dir.z,
-            triangle: tri,
-            bary,
-            cell: [
+        Some((
+            tri,
+            [1.0 - u - v, u, v],
+            [
                 (base[0] - i64::from(off[0])) as i32,
                 (base[1] - i64::from(off[1])) as i32,
             ],
-            local_position,
-        })
+        ))
     }
 
     /// Whether a surface point (of tile copy (0, 0)) sees this direction: the geometric normal

@@ -86,33 +86,33 @@ pub(crate) fn vdim_with_caster(
     caster: &crate::parallel::ParallelCaster,
 ) -> VdimView {
     let tris = scene.triangles();
-    cast_view(scene.tracer(), caster, view, params, |h| {
-        let t = tris[h.triangle as usize];
+    cast_view(caster, view, params, |tri, bary, cell| {
+        let t = tris[tri as usize];
         [0, 1].map(|c| {
-            h.bary[0] * uv[t[0] as usize][c]
-                + h.bary[1] * uv[t[1] as usize][c]
-                + h.bary[2] * uv[t[2] as usize][c]
-                + h.cell[c] as f64
+            bary[0] * uv[t[0] as usize][c]
+                + bary[1] * uv[t[1] as usize][c]
+                + bary[2] * uv[t[2] as usize][c]
+                + cell[c] as f64
         })
     })
 }
 
-/// The VDIM of one view whose hits are filed under `file(hit)`'s unwrapped (s, t): the
-/// S × S subsample rays of each texel cast by `caster` (along `view`), the (s, t) of the rays
-/// that hit averaged; a texel none hit holds its centre and `hit = false`.
+/// The VDIM of one view whose hits are filed under `file(triangle, barycentrics, tile
+/// copy)`'s unwrapped (s, t): the S × S subsample rays of each texel cast by `caster` (along
+/// `view`), the (s, t) of the rays that hit averaged; a texel none hit holds its centre and
+/// `hit = false`.
 pub(crate) fn cast_view<F>(
-    tracer: &crate::trace::PeriodicTracer,
     caster: &crate::parallel::ParallelCaster,
     view: Direction,
     params: &VdimParams,
     file: F,
 ) -> VdimView
 where
-    F: Fn(&crate::trace::Hit) -> [f64; 2] + Sync,
+    F: Fn(u32, [f64; 3], [i32; 2]) -> [f64; 2] + Sync,
 {
     let n = params.resolution;
     let s = params.samples_per_axis;
-    let per: Vec<([f64; 2], bool)> = (0..n * n)
+    let (coords, hit): (Vec<[f64; 2]>, Vec<bool>) = (0..n * n)
         .into_par_iter()
         .map(|k| {
             let (col, row) = (k % n, k / n);
@@ -122,8 +122,8 @@ where
                 for a in 0..s {
                     let x = (col as f64 + (a as f64 + 0.5) / s as f64) / n as f64;
                     let y = (row as f64 + (b as f64 + 0.5) / s as f64) / n as f64;
-                    if let Some(h) = caster.first_hit(tracer, x, y) {
-                        let st = file(&h);
+                    if let Some((tri, bary, cell)) = caster.first_hit_at(x, y) {
+                        let st = file(tri, bary, cell);
                         acc[0] += st[0];
                         acc[1] += st[1];
                         hits += 1;
@@ -139,12 +139,12 @@ where
                 (acc.map(|c| c / hits as f64), true)
             }
         })
-        .collect();
+        .unzip();
     VdimView {
         direction: view,
         resolution: n,
-        coords: per.iter().map(|p| p.0).collect(),
-        hit: per.iter().map(|p| p.1).collect(),
+        coords,
+        hit,
     }
 }
 

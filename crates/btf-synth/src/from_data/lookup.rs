@@ -84,9 +84,9 @@ pub fn true_vdim_in(
         .map(|&view| {
             check_direction("view", view)?;
             let caster = ParallelCaster::new(truth.tracer(), DVec3::from_array(view.to_vec()));
-            Ok(cast_view(truth.tracer(), &caster, view, params, |h| {
-                let p = h.position();
-                top_map_at(top, p[0], p[1])
+            Ok(cast_view(&caster, view, params, |tri, bary, cell| {
+                let p = truth.tracer().point_on(tri, bary);
+                top_map_at(top, p[0] + f64::from(cell[0]), p[1] + f64::from(cell[1]))
             }))
         })
         .collect()
