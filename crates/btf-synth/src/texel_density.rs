@@ -19,6 +19,7 @@
 
 use crate::error::{Result, check_param};
 use crate::vdim::VdimView;
+use rayon::prelude::*;
 
 /// `q` of every texel of `view` (row-major, `N · N`) for an M × M Flat-BTF: Flat-BTF texels
 /// in the parameter-space footprint of the reference texel; `None` where the VDIM gives no
@@ -37,6 +38,7 @@ pub fn texels_per_sample(view: &VdimView, m: usize) -> Result<Vec<Option<f32>>> 
     crate::error::check_len("VDIM hits", view.hit.len(), n * n)?;
     let scale = (m * m) as f64;
     Ok((0..n * n)
+        .into_par_iter()
         .map(|k| {
             if !view.hit[k] {
                 return None;
@@ -99,11 +101,12 @@ impl TexelDensity {
     /// The distribution of the defined values of `q` (measured at resolution `m`).
     pub fn new(m: usize, q: impl IntoIterator<Item = Option<f32>>) -> Self {
         let mut sorted: Vec<f32> = q.into_iter().flatten().collect();
-        sorted.sort_unstable_by(f32::total_cmp);
+        sorted.par_sort_unstable_by(f32::total_cmp);
         TexelDensity { m, sorted }
     }
 
-    /// Merges another distribution measured at the same M.
+    /// Merges another distribution measured at the same M (sorts the union: to gather many,
+    /// collect their values and call [`TexelDensity::new`] once).
     ///
     /// Errors: a distribution measured at another M.
     pub fn merge(&mut self, other: &TexelDensity) -> Result<()> {
@@ -114,7 +117,7 @@ impl TexelDensity {
             "the same M",
         )?;
         self.sorted.extend_from_slice(&other.sorted);
-        self.sorted.sort_unstable_by(f32::total_cmp);
+        self.sorted.par_sort_unstable_by(f32::total_cmp);
         Ok(())
     }
 

@@ -23,25 +23,39 @@ pub struct ViewSet {
 }
 
 impl ViewSet {
-    fn new(n: usize) -> Self {
-        ViewSet {
-            density: TexelDensity::new(n, []),
-            seen: vec![false; n * n],
-        }
-    }
-
-    fn add(&mut self, density: &TexelDensity, seen: &[bool]) -> Result<()> {
-        self.density.merge(density)?;
-        for (a, &b) in self.seen.iter_mut().zip(seen) {
-            *a |= b;
-        }
-        Ok(())
-    }
-
     /// The share of Flat-BTF texels (M = N) that no view of the set sees: texels spent on
     /// surface these views never show.
     pub fn unseen(&self) -> f64 {
         self.seen.iter().filter(|&&s| !s).count() as f64 / self.seen.len().max(1) as f64
+    }
+}
+
+/// A [`ViewSet`] being gathered: the values of q unsorted (sorted once, at the end).
+struct Gathering {
+    q: Vec<Option<f32>>,
+    seen: Vec<bool>,
+}
+
+impl Gathering {
+    fn new(n: usize) -> Self {
+        Gathering {
+            q: Vec::new(),
+            seen: vec![false; n * n],
+        }
+    }
+
+    fn add(&mut self, q: &[Option<f32>], seen: &[bool]) {
+        self.q.extend_from_slice(q);
+        for (a, &b) in self.seen.iter_mut().zip(seen) {
+            *a |= b;
+        }
+    }
+
+    fn finish(self, n: usize) -> ViewSet {
+        ViewSet {
+            density: TexelDensity::new(n, self.q),
+            seen: self.seen,
+        }
     }
 }
 
@@ -73,25 +87,28 @@ pub fn measure(
     let params = VdimParams::new(n, spp);
     let texels = FlatBtfBuilder::new(scene, gi, &[])
         .with_context(|| format!("Flat-BTF texels of {name}"))?;
-    let mut rings: BTreeMap<i64, (f64, ViewSet)> = BTreeMap::new();
-    let mut all = ViewSet::new(n);
+    let mut rings: BTreeMap<i64, (f64, Gathering)> = BTreeMap::new();
+    let mut all = Gathering::new(n);
     for v in views {
         let view = vdim_view(scene, uv, *v, &params).with_context(|| format!("VDIM of {name}"))?;
-        let d = TexelDensity::new(n, texels_per_sample(&view, n)?);
+        let q = texels_per_sample(&view, n)?;
         let seen = texels.visibility(*v)?;
         let theta = v.theta.to_degrees();
         let key = (theta * 100.0).round() as i64;
         rings
             .entry(key)
-            .or_insert_with(|| (theta, ViewSet::new(n)))
+            .or_insert_with(|| (theta, Gathering::new(n)))
             .1
-            .add(&d, &seen)?;
-        all.add(&d, &seen)?;
+            .add(&q, &seen);
+        all.add(&q, &seen);
     }
     Ok(DensityReport {
         name: name.to_string(),
-        rings: rings.into_values().collect(),
-        all,
+        rings: rings
+            .into_values()
+            .map(|(theta, g)| (theta, g.finish(n)))
+            .collect(),
+        all: all.finish(n),
     })
 }
 
