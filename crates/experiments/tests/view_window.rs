@@ -60,6 +60,8 @@ struct Xvfb {
     child: Child,
     display: String,
     runtime: PathBuf,
+    /// Xvfb's stdout, held open so that a later write cannot kill it with SIGPIPE.
+    _stdout: BufReader<std::process::ChildStdout>,
 }
 
 impl Xvfb {
@@ -83,9 +85,8 @@ impl Xvfb {
             .spawn()
             .expect("Xvfb starts");
         let mut line = String::new();
-        BufReader::new(child.stdout.take().unwrap())
-            .read_line(&mut line)
-            .unwrap();
+        let mut stdout = BufReader::new(child.stdout.take().unwrap());
+        stdout.read_line(&mut line).unwrap();
         let display = format!(":{}", line.trim());
         assert!(line.trim().parse::<u32>().is_ok(), "Xvfb said {line:?}");
         let runtime = dir.join("xdg");
@@ -95,11 +96,44 @@ impl Xvfb {
             use std::os::unix::fs::PermissionsExt;
             let _ = std::fs::set_permissions(&runtime, std::fs::Permissions::from_mode(0o700));
         }
-        Some(Xvfb {
+        let mut x = Xvfb {
             child,
             display,
             runtime,
-        })
+            _stdout: stdout,
+        };
+        x.wait_until_it_answers();
+        Some(x)
+    }
+
+    /// Waits (at most 30 s) until a client can connect: on a loaded machine the first
+    /// connection right after `-displayfd` has been seen to fail.
+    fn wait_until_it_answers(&mut self) {
+        if !tool("xdotool") {
+            return;
+        }
+        let start = Instant::now();
+        loop {
+            let answered = self
+                .command("xdotool")
+                .arg("getdisplaygeometry")
+                .stdout(Stdio::null())
+                .stderr(Stdio::null())
+                .status()
+                .is_ok_and(|s| s.success());
+            if answered {
+                return;
+            }
+            if let Ok(Some(status)) = self.child.try_wait() {
+                panic!("Xvfb on {} exited: {status}", self.display);
+            }
+            assert!(
+                start.elapsed() < Duration::from_secs(30),
+                "Xvfb on {} accepts no connection after 30 s",
+                self.display
+            );
+            std::thread::sleep(Duration::from_millis(50));
+        }
     }
 
     fn command(&self, program: &str) -> Command {
