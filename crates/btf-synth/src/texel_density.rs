@@ -263,6 +263,11 @@ mod tests {
         assert!((q[3 * n + 2].unwrap() - 1.0).abs() < 1e-5);
         let d = TexelDensity::new(n, q);
         assert_eq!(d.len(), n * n - 4);
+        let mut twice = d.clone();
+        twice.merge(&d).unwrap();
+        assert_eq!(twice.len(), 2 * d.len());
+        assert_eq!(twice.quantile(0.5), d.quantile(0.5));
+        assert_eq!(twice.share_undersampled(n), d.share_undersampled(n));
         assert!(texels_per_sample(&view, 0).is_err());
         let mut other = TexelDensity::new(2 * n, []);
         assert!(other.merge(&d).is_err());
