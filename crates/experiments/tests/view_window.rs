@@ -55,13 +55,19 @@ fn skip(why: &str) {
     let _ = writeln!(err, "note: window test did not run: {why}");
 }
 
-/// An Xvfb server on a free display, killed on drop.
+/// One Xvfb at a time: the two window tests run in parallel otherwise, and CI saw a viewer
+/// fail to connect to its server while the other test's server started or stopped.
+static ONE_SERVER: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+/// An Xvfb server on a free display, terminated on drop.
 struct Xvfb {
     child: Child,
     display: String,
     runtime: PathBuf,
     /// Xvfb's stdout, held open so that a later write cannot kill it with SIGPIPE.
     _stdout: BufReader<std::process::ChildStdout>,
+    /// Held while the server lives (released after `drop` has stopped it).
+    _one_at_a_time: std::sync::MutexGuard<'static, ()>,
 }
 
 impl Xvfb {
@@ -70,6 +76,7 @@ impl Xvfb {
             skip("no Xvfb (apt-get install xvfb)");
             return None;
         }
+        let one_at_a_time = ONE_SERVER.lock().unwrap_or_else(|e| e.into_inner());
         let mut child = Command::new("Xvfb")
             .args([
                 "-displayfd",
@@ -101,6 +108,7 @@ impl Xvfb {
             display,
             runtime,
             _stdout: stdout,
+            _one_at_a_time: one_at_a_time,
         };
         x.wait_until_it_answers();
         Some(x)
@@ -146,7 +154,18 @@ impl Xvfb {
 }
 
 impl Drop for Xvfb {
+    /// SIGTERM first, so the server removes its socket and lock file; SIGKILL after 2 s.
     fn drop(&mut self) {
+        let _ = Command::new("kill")
+            .args(["-TERM", &self.child.id().to_string()])
+            .status();
+        let start = Instant::now();
+        while start.elapsed() < Duration::from_secs(2) {
+            if let Ok(Some(_)) = self.child.try_wait() {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
         let _ = self.child.kill();
         let _ = self.child.wait();
     }
