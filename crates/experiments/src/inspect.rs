@@ -48,6 +48,10 @@ pub struct InspectArgs {
     /// VDIM rays per texel of the sampling figures (S x S, as table1's vdim_spp).
     #[arg(long, default_value_t = 2)]
     vdim_spp: usize,
+    /// Skips the sampling figures (their 2 x 81 VDIMs take most of the run) and
+    /// texel_density.csv.
+    #[arg(long)]
+    no_sampling: bool,
 }
 
 /// Runs `experiments inspect`.
@@ -102,24 +106,25 @@ pub fn run(args: &InspectArgs) -> Result<()> {
     ];
     stages.push(("distortion reports", clock.elapsed().as_secs_f64()));
 
-    let clock = Instant::now();
-    let scene = btf_synth::Scene::new(&tile.mesh, tile.material.clone())
-        .with_context(|| format!("cannot trace {}", tile.name))?;
     let (n, spp) = (args.reference, args.vdim_spp);
     let mut densities = Vec::new();
-    for (name, p) in [("mvc", &mvc), ("stretch", &stretch)] {
-        let gi = geometry_image(&tile.mesh, p, &tile.material.albedo, n, args.supersample)?;
-        densities.push(density::measure(
-            &scene,
-            name,
-            (&p.uv, &gi),
-            &views,
-            n,
-            spp,
-        )?);
+    if !args.no_sampling {
+        let clock = Instant::now();
+        let scene = btf_synth::Scene::new(&tile.mesh, tile.material.clone())
+            .with_context(|| format!("cannot trace {}", tile.name))?;
+        for (name, p) in [("mvc", &mvc), ("stretch", &stretch)] {
+            let gi = geometry_image(&tile.mesh, p, &tile.material.albedo, n, args.supersample)?;
+            densities.push(density::measure(
+                &scene,
+                name,
+                (&p.uv, &gi),
+                &views,
+                n,
+                spp,
+            )?);
+        }
+        stages.push(("sampling figures (VDIMs)", clock.elapsed().as_secs_f64()));
     }
-    drop(scene);
-    stages.push(("sampling figures (VDIMs)", clock.elapsed().as_secs_f64()));
     let param = match chosen {
         ParamMethod::Mvc => mvc,
         ParamMethod::Stretch(_) => stretch,
@@ -172,10 +177,12 @@ pub fn run(args: &InspectArgs) -> Result<()> {
     };
     write_png_srgb(staging.path("albedo.png"), &albedo)?;
     write_exr_rgb(staging.path("albedo.exr"), &albedo)?;
-    std::fs::write(
-        staging.path("texel_density.csv"),
-        density::csv_rows(&densities),
-    )?;
+    if !densities.is_empty() {
+        std::fs::write(
+            staging.path("texel_density.csv"),
+            density::csv_rows(&densities),
+        )?;
+    }
     stages.push(("write files", clock.elapsed().as_secs_f64()));
     let written = staging.commit()?;
 
@@ -200,7 +207,9 @@ pub fn run(args: &InspectArgs) -> Result<()> {
         args.supersample,
         gi.coverage()
     );
-    print!("{}", density::text(&densities, n));
+    if !densities.is_empty() {
+        print!("{}", density::text(&densities, n));
+    }
     for (stage, seconds) in &stages {
         println!("  {stage:<40} {seconds:>9.3} s");
     }
@@ -275,6 +284,11 @@ mod tests {
             assert!(f[6] >= f[5], "{line}");
         }
         assert!(dir.join("mesh.obj").exists());
+        std::fs::remove_dir_all(&dir).unwrap();
+        // Without the figures: the same files but texel_density.csv.
+        run(&args(&dir, &["--no-sampling"])).unwrap();
+        assert!(dir.join("mesh.obj").exists() && dir.join("albedo.png").exists());
+        assert!(!dir.join("texel_density.csv").exists());
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
