@@ -5,11 +5,9 @@
 
 use anyhow::{Context, Result};
 use btf_core::Direction;
-use btf_param::GeometryImage;
-use btf_synth::Scene;
-use btf_synth::flat::FlatBtfBuilder;
+use btf_synth::parallax::DecodedTile;
 use btf_synth::texel_density::{TexelDensity, texels_per_sample};
-use btf_synth::vdim::{VdimParams, vdim_view};
+use btf_synth::vdim::VdimParams;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
@@ -69,38 +67,32 @@ pub struct DensityReport {
     pub all: ViewSet,
 }
 
-/// The figures of `uv` (its geometry image `gi` at M = N = `n`) for the reference views
-/// `views` at N = `n` with `spp` × `spp` VDIM rays per texel (as table1's `vdim_spp`).
+/// The figures of a parameterized tile (`tile.uv`, its geometry image at M = N, its scene) for
+/// the reference views `views` at N = M with `spp` × `spp` VDIM rays per texel (as table1's
+/// `vdim_spp`). The VDIM and the visibility mask of a view share one caster
+/// ([`DecodedTile::maps`], the decoder's path).
 pub fn measure(
-    scene: &Scene,
+    tile: &DecodedTile,
     name: &str,
-    (uv, gi): (&[[f64; 2]], &GeometryImage),
     views: &[Direction],
-    n: usize,
     spp: usize,
 ) -> Result<DensityReport> {
-    anyhow::ensure!(
-        gi.resolution == n,
-        "geometry image of {name} is {0} x {0}, expected {n} x {n}",
-        gi.resolution
-    );
-    let params = VdimParams::new(n, spp);
-    let texels = FlatBtfBuilder::new(scene, gi, &[])
-        .with_context(|| format!("Flat-BTF texels of {name}"))?;
+    let n = tile.gi.resolution;
+    let (maps, masks) = tile
+        .maps(views, VdimParams::new(n, spp))
+        .with_context(|| format!("VDIMs and masks of {name}"))?;
     let mut rings: BTreeMap<i64, (f64, Gathering)> = BTreeMap::new();
     let mut all = Gathering::new(n);
-    for v in views {
-        let view = vdim_view(scene, uv, *v, &params).with_context(|| format!("VDIM of {name}"))?;
-        let q = texels_per_sample(&view, n)?;
-        let seen = texels.visibility(*v)?;
-        let theta = v.theta.to_degrees();
+    for (view, seen) in maps.iter().zip(&masks) {
+        let q = texels_per_sample(view, n)?;
+        let theta = view.direction.theta.to_degrees();
         let key = (theta * 100.0).round() as i64;
         rings
             .entry(key)
             .or_insert_with(|| (theta, Gathering::new(n)))
             .1
-            .add(&q, &seen);
-        all.add(&q, &seen);
+            .add(&q, seen);
+        all.add(&q, seen);
     }
     Ok(DensityReport {
         name: name.to_string(),
@@ -180,6 +172,7 @@ pub fn text(reports: &[DensityReport], n: usize) -> String {
 mod tests {
     use super::*;
     use btf_meso::models::{Model, ModelParams, build};
+    use btf_synth::Scene;
 
     #[test]
     fn stretch_gives_pulli_walls_texels_mvc_leaves_without() {
@@ -194,7 +187,6 @@ mod tests {
             },
         )
         .unwrap();
-        let scene = Scene::new(&tile.mesh, tile.material.clone()).unwrap();
         let mvc = btf_param::mvc::mean_value(&tile.mesh).unwrap();
         let stretch = btf_param::ParamMethod::Stretch(btf_param::StretchParams::default())
             .parameterize(&tile.mesh)
@@ -204,20 +196,20 @@ mod tests {
             Direction::from_degrees(75.0, 30.0),
         ];
         let n = 48;
-        let gi = |p: &btf_param::Parameterization| {
-            btf_param::geometry_image::geometry_image(&tile.mesh, p, &tile.material.albedo, n, 1)
-                .unwrap()
+        let tile_of = |p: &btf_param::Parameterization| DecodedTile {
+            uv: p.uv.clone(),
+            gi: btf_param::geometry_image::geometry_image(
+                &tile.mesh,
+                p,
+                &tile.material.albedo,
+                n,
+                1,
+            )
+            .unwrap(),
+            scene: Scene::new(&tile.mesh, tile.material.clone()).unwrap(),
         };
-        let a = measure(&scene, "mvc", (&mvc.uv, &gi(&mvc)), &views, n, 1).unwrap();
-        let b = measure(
-            &scene,
-            "stretch",
-            (&stretch.uv, &gi(&stretch)),
-            &views,
-            n,
-            1,
-        )
-        .unwrap();
+        let a = measure(&tile_of(&mvc), "mvc", &views, 1).unwrap();
+        let b = measure(&tile_of(&stretch), "stretch", &views, 1).unwrap();
         assert_eq!(a.rings.len(), 2);
         let (top_a, top_b) = (&a.rings[0].1.density, &b.rings[0].1.density);
         let (low_a, low_b) = (&a.rings[1].1.density, &b.rings[1].1.density);

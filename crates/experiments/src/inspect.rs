@@ -108,20 +108,22 @@ pub fn run(args: &InspectArgs) -> Result<()> {
 
     let (n, spp) = (args.reference, args.vdim_spp);
     let mut densities = Vec::new();
+    // The chosen parameterization's geometry image of the figures, when it is the one asked
+    // for below (same size and supersampling).
+    let mut reused_gi = None;
     if !args.no_sampling {
         let clock = Instant::now();
-        let scene = btf_synth::Scene::new(&tile.mesh, tile.material.clone())
-            .with_context(|| format!("cannot trace {}", tile.name))?;
         for (name, p) in [("mvc", &mvc), ("stretch", &stretch)] {
-            let gi = geometry_image(&tile.mesh, p, &tile.material.albedo, n, args.supersample)?;
-            densities.push(density::measure(
-                &scene,
-                name,
-                (&p.uv, &gi),
-                &views,
-                n,
-                spp,
-            )?);
+            let sampled = btf_synth::parallax::DecodedTile {
+                uv: p.uv.clone(),
+                gi: geometry_image(&tile.mesh, p, &tile.material.albedo, n, args.supersample)?,
+                scene: btf_synth::Scene::new(&tile.mesh, tile.material.clone())
+                    .with_context(|| format!("cannot trace {}", tile.name))?,
+            };
+            densities.push(density::measure(&sampled, name, &views, spp)?);
+            if name == chosen.name() && n == args.maps {
+                reused_gi = Some(sampled.gi);
+            }
         }
         stages.push(("sampling figures (VDIMs)", clock.elapsed().as_secs_f64()));
     }
@@ -131,13 +133,16 @@ pub fn run(args: &InspectArgs) -> Result<()> {
     };
 
     let clock = Instant::now();
-    let gi = geometry_image(
-        &tile.mesh,
-        &param,
-        &tile.material.albedo,
-        args.maps,
-        args.supersample,
-    )?;
+    let gi = match reused_gi {
+        Some(gi) => gi,
+        None => geometry_image(
+            &tile.mesh,
+            &param,
+            &tile.material.albedo,
+            args.maps,
+            args.supersample,
+        )?,
+    };
     stages.push(("geometry images", clock.elapsed().as_secs_f64()));
 
     let staging = Staging::new(&args.out)?;
